@@ -1,0 +1,56 @@
+// The bounding mesh: one-sided simplification by constrained edge contraction.
+//
+// Every contraction point v* minimises the edge quadric (the paper's Eq. 4 with a corrected bevel
+// weight) subject to lying on the outer side of every plane of the triangles around both edge ends
+// (inner side for an inner bounding mesh). Each tetrahedron (v*, T) over an old triangle T then has
+// the same orientation, so the generalised winding number never decreases (outer) or never increases
+// (inner) anywhere: the outer result contains the input, the inner result is contained by it.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <string>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull {
+
+enum class Side { outer, inner };
+enum class Metric {
+  modified,  ///< plane quadrics plus a bevel term per edge, a true bound on the wedge distance
+  classic    ///< Garland–Heckbert plane quadrics, for comparison
+};
+
+struct BoundingMeshOptions {
+  Side side = Side::outer;
+  Metric metric = Metric::modified;
+  /// Stop when the mesh has this many vertices (0: no count target).
+  std::size_t target_vertices = 0;
+  /// Stop at this fraction of the input vertex count (0: no ratio target).
+  double target_ratio = 0.0;
+  /// Stop before a contraction whose cost exceeds epsilon^2 (mesh units; infinity: no limit).
+  double epsilon = std::numeric_limits<double>::infinity();
+  /// Compute a certified upper bound of the one-sided distance result -> input after simplifying.
+  bool certify_distance = true;
+};
+
+struct BoundingMeshResult {
+  Mesh mesh;                       ///< closed, manifold, no self-intersections
+  std::size_t input_vertices = 0;
+  std::size_t contractions = 0;
+  double max_cost_distance = 0.0;  ///< sqrt of the largest quadric cost contracted (the paper's bound)
+  /// Certified upper bound of max over result points of the distance to the input (mesh units);
+  /// negative when not computed.
+  double distance_bound = -1.0;
+  std::string stop_reason;         ///< "target", "epsilon" or "no valid contraction"
+  std::size_t rejected_infeasible = 0;  ///< no point satisfies every plane constraint
+  std::size_t rejected_topology = 0;    ///< link condition or tetrahedral fold
+  std::size_t rejected_geometry = 0;    ///< flipped, degenerate or self-intersecting triangles
+  double seconds = 0.0;            ///< simplification time, certification excluded
+};
+
+/// Simplify a closed, consistently oriented, manifold mesh one-sidedly. Throws Error when the
+/// mesh is not closed and manifold (run make_closed first for real-world input).
+BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options);
+
+}  // namespace safehull

@@ -1,0 +1,40 @@
+// Distances between points and triangle meshes: a bounding volume hierarchy over triangles.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull {
+
+/// Closest-point queries against a fixed triangle soup. Build once, query from any thread.
+class MeshDistance {
+ public:
+  explicit MeshDistance(const Mesh& mesh);
+  ~MeshDistance();
+  MeshDistance(MeshDistance&&) noexcept;
+  MeshDistance& operator=(MeshDistance&&) noexcept;
+
+  /// Unsigned distance from p to the nearest triangle.
+  double distance(const Vec3& p) const;
+  /// Nearest point on the mesh to p; `triangle` receives its triangle index when not null.
+  Vec3 closest_point(const Vec3& p, int* triangle = nullptr) const;
+
+ private:
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
+};
+
+/// Bounds of the one-sided Hausdorff distance max_{x in from} d(x, to).
+struct DistanceBounds {
+  double lower = 0.0;  ///< attained at a sampled point
+  double upper = 0.0;  ///< certified: no point of `from` is farther than this from `to`
+};
+
+/// Branch and bound over the triangles of `from` (distance is 1-Lipschitz): refines until
+/// upper - lower <= relative_tolerance * upper (or an absolute floor of 1e-9 of the diagonal).
+DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to,
+                                  double relative_tolerance = 0.05);
+
+}  // namespace safehull

@@ -1,0 +1,32 @@
+// Loading and saving meshes.
+#pragma once
+
+#include <string>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull {
+
+struct LoadOptions {
+  /// Weld vertices closer than this fraction of the bounding-box diagonal (STL and DAE import
+  /// give about six copies of each vertex, and many CAD parts only close after tolerant welding).
+  /// 0 welds exactly equal positions only; negative disables welding.
+  double weld_tolerance = 1e-6;
+};
+
+/// Load every triangle of a mesh file through assimp (STL, OBJ, PLY, OFF, DAE, glTF, ...).
+/// Node transforms are baked in, lines and points dropped, polygons triangulated, units applied,
+/// Collada up-axis ignored (as ROS tools do). Throws Error naming the file for a missing or
+/// unreadable file, no triangles, or non-finite coordinates.
+Mesh load_mesh(const std::string& path, const LoadOptions& options = {});
+
+/// Write a mesh; the format follows the extension: .stl (binary), .obj, .off, .ply (binary).
+/// OBJ and OFF are written with round-trip precision; STL's float32 coordinates are handled by
+/// the caller (see `round_outward`). Written to a temporary file and renamed: a failed write
+/// leaves no file. Throws Error naming the file.
+void save_mesh(const std::string& path, const Mesh& mesh);
+
+/// Write `contents` to `path` atomically (temporary file in the same folder, then rename).
+void write_file_atomic(const std::string& path, const std::string& contents);
+
+}  // namespace safehull

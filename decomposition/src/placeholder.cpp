@@ -1,0 +1,2 @@
+// Placeholder translation unit until the decomposition lands.
+namespace safehull {}

@@ -1,0 +1,36 @@
+find_package(Catch2 REQUIRED)
+include(Catch)
+
+# Real meshes and robots live beside the project in ../shared/data; tests that need them skip,
+# saying so, when it is absent. SAFEHULL_SHARED_DATA overrides the location at run time.
+set(SAFEHULL_SHARED_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Independent checkers (winding number, brute-force distances, mesh generators): they use the
+# Mesh struct only, never the algorithms under test.
+file(GLOB SAFEHULL_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(safehull_test_support STATIC ${SAFEHULL_TEST_SUPPORT_SOURCES})
+target_include_directories(safehull_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(safehull_test_support PUBLIC safehull_core Catch2::Catch2)
+target_compile_definitions(safehull_test_support PUBLIC
+  SAFEHULL_SHARED_DATA_DEFAULT="${SAFEHULL_SHARED_DATA_DEFAULT}"
+  SAFEHULL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SAFEHULL_BINARY="$<TARGET_FILE:safehull>")
+safehull_warnings(safehull_test_support)
+
+function(safehull_test_module name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${name} ${sources})
+  target_link_libraries(test_${name} PRIVATE safehull_test_support ${ARGN})
+  add_dependencies(test_${name} safehull)
+  safehull_warnings(test_${name})
+  catch_discover_tests(test_${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    PROPERTIES ENVIRONMENT "SAFEHULL_BINARY=$<TARGET_FILE:safehull>")
+endfunction()
+
+safehull_test_module(core safehull_core)
+safehull_test_module(decomposition safehull_decomposition Qhull::qhull_r fcl)
+safehull_test_module(urdf safehull_urdf tinyxml2::tinyxml2 fcl)
+safehull_test_module(cli)

@@ -1,0 +1,5 @@
+file(GLOB SAFEHULL_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(safehull ${SAFEHULL_TOOL_SOURCES})
+target_link_libraries(safehull PRIVATE safehull_core safehull_decomposition safehull_urdf)
+safehull_warnings(safehull)
+install(TARGETS safehull EXPORT safehullTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,2 @@
+// Placeholder translation unit until the URDF rewriter lands.
+namespace safehull {}
