@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross(), used with Vec3 everywhere
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -39,12 +40,12 @@ std::size_t weld_vertices(Mesh& mesh, double tolerance);
 
 /// Facts about the topology of a mesh, for validation and reports.
 struct Topology {
-  std::size_t boundary_edges = 0;      ///< edges with one triangle
-  std::size_t nonmanifold_edges = 0;   ///< edges with three or more triangles
+  std::size_t boundary_edges = 0;        ///< edges with one triangle
+  std::size_t nonmanifold_edges = 0;     ///< edges with three or more triangles
   std::size_t nonmanifold_vertices = 0;  ///< vertices whose triangle fan is not one disc
-  std::size_t misoriented_edges = 0;   ///< edges whose two triangles use it in the same direction
+  std::size_t misoriented_edges = 0;     ///< edges whose two triangles use it in the same direction
   std::size_t degenerate_triangles = 0;  ///< repeated index
-  std::size_t components = 0;          ///< edge-connected components
+  std::size_t components = 0;            ///< edge-connected components
   bool closed_manifold() const {
     return boundary_edges == 0 && nonmanifold_edges == 0 && nonmanifold_vertices == 0 &&
            misoriented_edges == 0 && degenerate_triangles == 0;
