@@ -1,2 +1,0 @@
-// Placeholder translation unit until the URDF rewriter lands.
-namespace safehull {}
