@@ -1,0 +1,68 @@
+#include "urdf_pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/decompose.hpp"
+#include "safehull/error.hpp"
+#include "safehull/repair.hpp"
+
+namespace safehull::urdf_pipeline {
+
+static void append(Mesh& to, const Mesh& from) {
+  const int offset = static_cast<int>(to.vertices.size());
+  to.vertices.insert(to.vertices.end(), from.vertices.begin(), from.vertices.end());
+  for (const Triangle& t : from.triangles)
+    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+}
+
+Result process(const Mesh& original, const ConvertOptions& options, const std::string& name) {
+  const auto start = std::chrono::steady_clock::now();
+  Result result;
+  result.input_triangles = original.triangles.size();
+  result.input_vertices = original.vertices.size();
+  if (original.triangles.empty()) throw Error(name, "mesh holds no triangles");
+  const double diag = diagonal(original);
+  if (!(diag > 0)) throw Error(name, "mesh is degenerate (zero-size bounding box)");
+  const double epsilon = options.epsilon_relative ? options.epsilon * diag : options.epsilon;
+  if (!(epsilon > 0)) throw Error(name, "epsilon must be positive");
+
+  // The wrapper of open parts gets half the budget, as the preprocessing promises for it.
+  RepairOptions repair_options;
+  repair_options.wrapper_distance = epsilon / 2;
+  RepairResult repaired = make_closed(original, repair_options);
+  if (repaired.parts.empty()) throw Error(name, "repair produced no closed part");
+
+  BoundingMeshOptions bm_options;
+  bm_options.side = Side::outer;
+  bm_options.epsilon = epsilon;
+  bm_options.certify_distance = true;
+  Mesh bounding;
+  double bm_bound = 0.0;
+  for (const Mesh& part : repaired.parts) {
+    BoundingMeshResult bm = bounding_mesh(part, bm_options);
+    // Without a certificate, the paper's quadric bound is the honest fallback.
+    bm_bound =
+        std::max(bm_bound, bm.distance_bound >= 0 ? bm.distance_bound : bm.max_cost_distance);
+    append(bounding, bm.mesh);
+  }
+  // Triangle inequality over the stages: each adds at most its own distance beyond its input.
+  result.distance_bound = repaired.report.extra_distance + bm_bound;
+
+  if (options.mode == ConvertMode::mesh) {
+    result.outputs.push_back(std::move(bounding));
+  } else {
+    DecomposeOptions d;
+    d.max_hulls = options.max_hulls;
+    d.max_hull_vertices = options.max_hull_vertices;
+    DecomposeResult dr = decompose(bounding, d, original);
+    if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
+    for (ConvexHull& hull : dr.hulls) result.outputs.push_back(std::move(hull.mesh));
+    result.distance_bound += dr.max_bulge;
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace safehull::urdf_pipeline
