@@ -1,0 +1,321 @@
+// safehull check: random probes against a link's original and converted geometry in FCL.
+#include "safehull/check.hpp"
+
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "check_detail.hpp"
+#include "safehull/error.hpp"
+
+namespace safehull {
+
+using namespace check_detail;
+
+const char* to_string(CheckReference reference) {
+  return reference == CheckReference::visual ? "visual" : "collision";
+}
+
+namespace {
+
+struct Probe {
+  bool box = false;
+  double radius = 0;                                       ///< sphere
+  Vec3 half = Vec3::Zero();                                ///< box half extents
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< in the link frame
+};
+
+struct Outcome {
+  bool touched = false;
+  double distance = std::numeric_limits<double>::infinity();  ///< 0 when touched
+  bool error = false;
+  double seconds = 0;  ///< FCL time; complete only when not touched (no early exit)
+};
+
+std::uint64_t mix(std::uint64_t x) {  // splitmix64 finaliser
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
+// Sizes log-uniform over [min_probe, max_probe] x diagonal; half the probes anywhere in the grown
+// box, half straddling the surface (inside, touching, just clear) where a shrunk hull shows.
+Probe make_probe(std::mt19937_64& rng, const LinkGeometry& reference, const Box& region,
+                 double diag, const CheckOptions& options) {
+  Probe p;
+  p.box = uniform(rng) < 0.5;
+  double lo = std::max(options.min_probe, 1e-6), hi = std::max(options.max_probe, lo);
+  double s = diag * lo * std::pow(hi / lo, uniform(rng));
+  if (p.box) {
+    for (int k = 0; k < 3; ++k) p.half[k] = 0.5 * s * (0.25 + 0.75 * uniform(rng));
+  } else {
+    p.radius = 0.5 * s;
+  }
+  // Shoemake: a uniformly random rotation from three uniform numbers.
+  double u1 = uniform(rng), u2 = uniform(rng), u3 = uniform(rng);
+  const double two_pi = 6.283185307179586;
+  Eigen::Quaterniond q(
+      std::sqrt(u1) * std::cos(two_pi * u3), std::sqrt(1 - u1) * std::sin(two_pi * u2),
+      std::sqrt(1 - u1) * std::cos(two_pi * u2), std::sqrt(u1) * std::sin(two_pi * u3));
+  p.pose.linear() = q.normalized().toRotationMatrix();
+  if (uniform(rng) < 0.5) {
+    Vec3 u(uniform(rng), uniform(rng), uniform(rng));
+    p.pose.translation() = region.min + u.cwiseProduct(region.size());
+  } else {
+    double a = uniform(rng), b = uniform(rng), c = uniform(rng);
+    SurfaceSample at = sample_surface(reference, a, b, c);
+    double offset = (2 * uniform(rng) - 1) * (s + 0.02 * diag);
+    p.pose.translation() = at.point + offset * at.normal;
+  }
+  return p;
+}
+
+bool inside_solid(const Element& e, const Vec3& link_point) {
+  if (!e.solid) return false;
+  Vec3 p = e.pose.inverse() * link_point;
+  const Box& b = e.solid->box;
+  if ((p.array() < b.min.array()).any() || (p.array() > b.max.array()).any()) return false;
+  return std::abs(winding_number(e.solid->mesh, p)) >= 0.5;
+}
+
+// Solid distance from the probe to a link's geometry. Spheres are queried as their centre (a
+// zero-radius FCL sphere) minus the radius: exact, where GJK on a sphere is not.
+Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_tolerance) {
+  Outcome out;
+  fcl::Box<double> box(2 * probe.half.x(), 2 * probe.half.y(), 2 * probe.half.z());
+  fcl::Sphere<double> point(0.0);
+  box.computeLocalAABB();
+  point.computeLocalAABB();
+  const fcl::CollisionGeometry<double>* shape =
+      probe.box ? static_cast<const fcl::CollisionGeometry<double>*>(&box) : &point;
+  using clock = std::chrono::steady_clock;
+  for (const Element& e : geometry.elements) {
+    double d = 0;
+    auto start = clock::now();
+    try {
+      bool hit = false;
+      if (probe.box) {
+        fcl::CollisionRequest<double> request(1, false, 1, false, true, fcl::GST_LIBCCD);
+        fcl::CollisionResult<double> result;
+        hit = fcl::collide(e.geometry.get(), e.pose, shape, probe.pose, request, result) > 0;
+      }
+      if (!hit) {
+        fcl::DistanceRequest<double> request(false, false, 0.0, 0.0, gjk_tolerance,
+                                             fcl::GST_LIBCCD);
+        fcl::DistanceResult<double> result;
+        d = fcl::distance(e.geometry.get(), e.pose, shape, probe.pose, request, result);
+        if (!std::isfinite(d) || d >= std::numeric_limits<double>::max() * 0.5) {
+          out.error = true;  // an unsupported pair answers DBL_MAX
+          return out;
+        }
+      }
+      out.seconds += std::chrono::duration<double>(clock::now() - start).count();
+      d = hit ? 0.0 : std::max(d - probe.radius, 0.0);
+    } catch (const std::exception&) {
+      out.error = true;  // libccd can throw on degenerate pairs: counted, never fatal
+      return out;
+    }
+    if (d <= 0) {
+      out.touched = true;
+      out.distance = 0;
+      return out;
+    }
+    out.distance = std::min(out.distance, d);
+  }
+  // Clear of every surface: inside a closed mesh then means the probe lies wholly within it.
+  for (const Element& e : geometry.elements)
+    if (inside_solid(e, probe.pose.translation())) {
+      out.touched = true;
+      out.distance = 0;
+      return out;
+    }
+  return out;
+}
+
+struct LinkWork {
+  const Link* original = nullptr;
+  const Link* converted = nullptr;  ///< null when missing
+};
+
+LinkCheck check_link(const LinkWork& work, const CheckOptions& options) {
+  LinkCheck lc;
+  lc.name = work.original->name;
+  const auto& reference_elements = options.reference == CheckReference::visual
+                                       ? work.original->visuals
+                                       : work.original->collisions;
+  LinkGeometry reference = build_link_geometry(reference_elements, false);
+  lc.original = reference.summary;
+  for (const std::string& n : reference.notes) lc.notes.push_back("original " + n);
+  if (reference.empty) {
+    lc.status = "no geometry";
+    return lc;
+  }
+  lc.size = reference.box.diagonal();
+  if (!work.converted) {
+    lc.status = "missing";
+    lc.violations = 1;
+    return lc;
+  }
+  LinkGeometry converted = build_link_geometry(work.converted->collisions, true);
+  lc.converted = converted.summary;
+  for (const std::string& n : converted.notes) lc.notes.push_back("converted " + n);
+  if (converted.empty) {
+    lc.status = "empty";
+    lc.violations = 1;
+    return lc;
+  }
+  if (!(lc.size > 0)) {
+    lc.notes.push_back("reference geometry has zero size, no probes");
+    return lc;
+  }
+
+  double diag = lc.size, tolerance = options.tolerance * diag;
+  double gjk_tolerance = 1e-12 * diag;
+  Box region = reference.box;
+  region.min -= Vec3::Constant(options.margin * diag);
+  region.max += Vec3::Constant(options.margin * diag);
+  std::mt19937_64 rng(mix(options.seed ^ fnv1a(lc.name)));
+  double sum_lost = 0, t_original = 0, t_converted = 0;
+  for (std::size_t i = 0; i < options.probes; ++i) {
+    Probe probe = make_probe(rng, reference, region, diag, options);
+    Outcome o = evaluate(reference, probe, gjk_tolerance);
+    Outcome c = evaluate(converted, probe, gjk_tolerance);
+    ++lc.probes;
+    if (o.error || c.error) {
+      ++lc.query_errors;
+      continue;
+    }
+    if (o.touched) {
+      ++lc.touching;
+      if (!c.touched && c.distance > tolerance) {
+        ++lc.contact_violations;
+        lc.worst_violation = std::max(lc.worst_violation, c.distance);
+      }
+    } else if (!c.touched) {
+      ++lc.separated;
+      double lost = o.distance - c.distance;
+      if (-lost > tolerance) {
+        ++lc.distance_violations;
+        lc.worst_violation = std::max(lc.worst_violation, -lost);
+      }
+      lc.max_lost = lc.separated == 1 ? lost : std::max(lc.max_lost, lost);
+      sum_lost += lost;
+      t_original += o.seconds;
+      t_converted += c.seconds;
+    }
+  }
+  lc.violations = lc.contact_violations + lc.distance_violations;
+  if (lc.violations) lc.status = "violation";
+  if (lc.separated) {
+    lc.mean_lost = sum_lost / double(lc.separated);
+    lc.t_original = t_original / double(lc.separated);
+    lc.t_converted = t_converted / double(lc.separated);
+    lc.speedup = lc.t_converted > 0 ? lc.t_original / lc.t_converted : 0;
+  }
+  return lc;
+}
+
+}  // namespace
+
+CheckReport check_robot(const std::string& original_urdf, const std::string& converted_urdf,
+                        const CheckOptions& options) {
+  ResolveOptions resolve;
+  resolve.package_paths = options.package_paths;
+  resolve.use_environment = options.use_environment;
+  Robot original = read_robot(original_urdf, resolve);
+  Robot converted = read_robot(converted_urdf, resolve);
+  std::vector<std::pair<std::string, double>> bounds;
+  if (!options.bound_report.empty()) bounds = read_bound_report(options.bound_report);
+
+  CheckReport report;
+  report.original = original_urdf;
+  report.converted = converted_urdf;
+  report.reference = options.reference;
+  std::map<std::string, const Link*> by_name;
+  for (const Link& link : converted.links) by_name.emplace(link.name, &link);
+  std::map<std::string, bool> in_original;
+  std::vector<LinkWork> work;
+  for (const Link& link : original.links) {
+    if (in_original.count(link.name)) continue;  // a duplicate name is the parser's business
+    in_original[link.name] = true;
+    auto it = by_name.find(link.name);
+    work.push_back({&link, it == by_name.end() ? nullptr : it->second});
+  }
+  for (const Link& link : converted.links)
+    if (!in_original.count(link.name)) report.extra_links.push_back(link.name);
+
+  // Links in parallel; each link's probes come from its own seeded generator, so the results do
+  // not depend on the thread count or the order the threads finish in.
+  std::vector<LinkCheck> results(work.size());
+  std::vector<std::exception_ptr> errors(work.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex progress_lock;
+  std::size_t done = 0;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < work.size();) {
+      try {
+        results[i] = check_link(work[i], options);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+      if (options.progress) {
+        std::lock_guard<std::mutex> lock(progress_lock);
+        options.progress(++done, work.size());
+      }
+    }
+  };
+  unsigned jobs = options.jobs ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
+  jobs = unsigned(std::min<std::size_t>(jobs, std::max<std::size_t>(work.size(), 1)));
+  std::vector<std::thread> threads;
+  for (unsigned t = 1; t < jobs; ++t) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+
+  double t_original = 0, t_converted = 0;
+  std::size_t separated = 0;
+  for (LinkCheck& lc : results) {
+    for (const auto& [name, bound] : bounds)
+      if (name == lc.name) {
+        lc.has_bound = true;
+        lc.bound = bound;
+        lc.within_bound = lc.max_lost <= bound + options.tolerance * lc.size;
+        if (!lc.within_bound) ++report.links_over_bound;
+      }
+    report.probes += lc.probes;
+    report.violations += lc.violations;
+    report.query_errors += lc.query_errors;
+    if (lc.separated) report.max_lost = std::max(report.max_lost, lc.max_lost);
+    t_original += lc.t_original * double(lc.separated);
+    t_converted += lc.t_converted * double(lc.separated);
+    separated += lc.separated;
+  }
+  if (separated) {
+    report.t_original = t_original / double(separated);
+    report.t_converted = t_converted / double(separated);
+    report.speedup = t_converted > 0 ? t_original / t_converted : 0;
+  }
+  report.links = std::move(results);
+  return report;
+}
+
+}  // namespace safehull

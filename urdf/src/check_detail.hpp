@@ -1,0 +1,70 @@
+// Internals of safehull check shared by check.cpp (probes, driver, report) and check_geometry.cpp
+// (FCL geometry of a link, inside tests, surface sampling).
+#pragma once
+
+#include <fcl/geometry/collision_geometry.h>
+
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "safehull/check.hpp"
+#include "safehull/mesh.hpp"
+#include "safehull/robot.hpp"
+
+namespace safehull::check_detail {
+
+/// Closed mesh kept for the solid (inside) test: the generalised winding number of a closed,
+/// consistently oriented surface is its nesting depth, so |w| >= 0.5 means inside.
+struct SolidMesh {
+  Mesh mesh;  ///< element frame
+  Box box;    ///< element frame
+};
+
+/// One FCL object of a link, placed in the link frame.
+struct Element {
+  enum class Type { bvh, convex, primitive };
+  Type type = Type::primitive;
+  std::shared_ptr<fcl::CollisionGeometry<double>> geometry;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< element frame -> link frame
+  std::shared_ptr<const SolidMesh> solid;  ///< BVH meshes that are closed: the inside test
+};
+
+/// Surface point with outward normal, for probes placed near the surface.
+struct SurfaceSample {
+  Vec3 point, normal;
+};
+
+struct LinkGeometry {
+  std::vector<Element> elements;
+  CheckGeometry summary;
+  Box box;                  ///< link frame, of all elements (empty when there are none)
+  bool empty = true;        ///< no elements
+  Mesh surface;             ///< link frame: every element's surface (primitives tessellated)
+  std::vector<double> cdf;  ///< cumulative triangle areas of `surface`, for sampling
+  std::vector<std::string> notes;
+};
+
+/// FCL geometry of a list of URDF elements. `convex_meshes`: closed convex meshes become
+/// fcl::Convex (the converted side); otherwise every mesh is a BVHModel<OBBRSS> (the original,
+/// as MoveIt loads it). Throws Error for a mesh that does not load.
+LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, bool convex_meshes);
+
+/// Generalised winding number of `mesh` at `p` (0 outside a closed mesh, +-1 inside).
+double winding_number(const Mesh& mesh, const Vec3& p);
+
+/// A point on `geometry.surface`, area-weighted; `u` are three uniform numbers in [0, 1).
+SurfaceSample sample_surface(const LinkGeometry& geometry, double u0, double u1, double u2);
+
+/// Uniform number in [0, 1) from the 53 high bits: the same on every platform, unlike
+/// std::uniform_real_distribution.
+inline double uniform(std::mt19937_64& rng) {
+  return double(rng() >> 11) * 0x1.0p-53;
+}
+
+/// Per-link bounds from a conversion report: every JSON object with a string "link" (or "name")
+/// and a number under a key containing "bound"; the largest per link. Throws Error naming the file.
+std::vector<std::pair<std::string, double>> read_bound_report(const std::string& path);
+
+}  // namespace safehull::check_detail
