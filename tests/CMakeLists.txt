@@ -31,6 +31,8 @@ function(safehull_test_module name)
 endfunction()
 
 safehull_test_module(core safehull_core)
+# Core tests also reach the internal minimiser and quadrics.
+target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 safehull_test_module(decomposition safehull_decomposition Qhull::qhull_r fcl)
 safehull_test_module(urdf safehull_urdf tinyxml2::tinyxml2 fcl)
 safehull_test_module(cli)

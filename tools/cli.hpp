@@ -41,8 +41,8 @@ struct UsageError {
 
 struct Command {
   const char* name;
-  const char* usage;    ///< one line: arguments and options
-  const char* summary;  ///< one line: what it does
+  const char* usage;                  ///< one line: arguments and options
+  const char* summary;                ///< one line: what it does
   int (*run)(int argc, char** argv);  ///< argv[0] is the subcommand name
 };
 

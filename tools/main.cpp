@@ -13,7 +13,8 @@ using namespace safehull;
 static void print_usage(FILE* out) {
   std::fprintf(out, "usage: safehull COMMAND ...\n\ncommands:\n");
   for (const auto& [name, command] : cli::commands())
-    std::fprintf(out, "  %-10s %s\n             %s\n", name.c_str(), command.summary, command.usage);
+    std::fprintf(out, "  %-10s %s\n             %s\n", name.c_str(), command.summary,
+                 command.usage);
 }
 
 int main(int argc, char** argv) {

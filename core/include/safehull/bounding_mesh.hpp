@@ -3,8 +3,9 @@
 // Every contraction point v* minimises the edge quadric (the paper's Eq. 4 with a corrected bevel
 // weight) subject to lying on the outer side of every plane of the triangles around both edge ends
 // (inner side for an inner bounding mesh). Each tetrahedron (v*, T) over an old triangle T then has
-// the same orientation, so the generalised winding number never decreases (outer) or never increases
-// (inner) anywhere: the outer result contains the input, the inner result is contained by it.
+// the same orientation, so the generalised winding number never decreases (outer) or never
+// increases (inner) anywhere: the outer result contains the input, the inner result is contained by
+// it.
 #pragma once
 
 #include <cstddef>
@@ -35,22 +36,29 @@ struct BoundingMeshOptions {
 };
 
 struct BoundingMeshResult {
-  Mesh mesh;                       ///< closed, manifold, no self-intersections
+  Mesh mesh;  ///< closed, manifold, no self-intersections
   std::size_t input_vertices = 0;
   std::size_t contractions = 0;
-  double max_cost_distance = 0.0;  ///< sqrt of the largest quadric cost contracted (the paper's bound)
+  double max_cost_distance =
+      0.0;  ///< sqrt of the largest quadric cost contracted (the paper's bound)
   /// Certified upper bound of max over result points of the distance to the input (mesh units);
   /// negative when not computed.
   double distance_bound = -1.0;
-  std::string stop_reason;         ///< "target", "epsilon" or "no valid contraction"
+  std::string stop_reason;              ///< "target", "epsilon" or "no valid contraction"
   std::size_t rejected_infeasible = 0;  ///< no point satisfies every plane constraint
   std::size_t rejected_topology = 0;    ///< link condition or tetrahedral fold
   std::size_t rejected_geometry = 0;    ///< flipped, degenerate or self-intersecting triangles
-  double seconds = 0.0;            ///< simplification time, certification excluded
+  double seconds = 0.0;                 ///< simplification time, certification excluded
 };
 
 /// Simplify a closed, consistently oriented, manifold mesh one-sidedly. Throws Error when the
 /// mesh is not closed and manifold (run make_closed first for real-world input).
 BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options);
+
+/// Round every coordinate to float32 (for STL) without giving up the promise: each vertex moves,
+/// one at a time, to a float-representable point on the required side of the planes of all its
+/// triangles (a contraction of a zero-length edge, so the same argument holds). Returns the
+/// largest displacement, to be added to the distance bound. `mesh` must be closed and manifold.
+double round_to_float(Mesh& mesh, Side side);
 
 }  // namespace safehull

@@ -1,0 +1,147 @@
+#include "constrained_minimizer.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+
+namespace safehull::detail {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+// A constraint counts as violated only beyond rounding noise of its own evaluation.
+static double violation_tolerance(const HalfSpace& h, const Vector3d& x) {
+  return 1e-12 * (std::abs(h.e) + h.c.norm() * x.norm()) + 1e-300;
+}
+
+// Step directions for adding constraint p to the active set: z moves the primal point within the
+// face of the active constraints, r tells how their multipliers change.
+static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k, const Vector3d& cp,
+                            Vector3d& z, double r[3]) {
+  const Vector3d gcp = Gi * cp;
+  if (k == 0) {
+    z = gcp;
+    return;
+  }
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> N(3, k);
+  for (int j = 0; j < k; ++j) N.col(j) = active_c[j];
+  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> GiN = Gi * N;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> M = N.transpose() * GiN;
+  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> rhs = GiN.transpose() * cp;
+  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> rv = M.ldlt().solve(rhs);
+  for (int j = 0; j < k; ++j) r[j] = rv[j];
+  z = gcp - GiN * rv;
+}
+
+MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
+                                     const std::vector<HalfSpace>& constraints) {
+  const Matrix3d Gi = G.inverse();
+  Vector3d x = Gi * g;
+  int active[3];
+  Vector3d active_c[3];
+  double u[3];
+  int k = 0;
+  const int n = int(constraints.size());
+  auto drop = [&](int l) {
+    for (int j = l; j + 1 < k; ++j) {
+      active[j] = active[j + 1];
+      active_c[j] = active_c[j + 1];
+      u[j] = u[j + 1];
+    }
+    --k;
+  };
+  // Each outer iteration makes one more constraint active with a strictly larger dual objective,
+  // so the loop is finite; the cap only guards against cycling through rounding.
+  for (int iter = 0; iter < 8 * n + 16; ++iter) {
+    int p = -1;
+    double worst = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double s = constraints[i].c.dot(x) - constraints[i].e;
+      if (s < -violation_tolerance(constraints[i], x) && s < worst) {
+        worst = s;
+        p = i;
+      }
+    }
+    if (p < 0) return {true, x};
+    const Vector3d& cp = constraints[p].c;
+    const double cp_norm = cp.dot(Gi * cp);
+    double up = 0.0;
+    for (int inner = 0; inner < 16; ++inner) {
+      Vector3d z;
+      double r[3] = {0, 0, 0};
+      step_directions(Gi, active_c, k, cp, z, r);
+      double t2 = std::numeric_limits<double>::infinity();
+      int l = -1;
+      for (int j = 0; j < k; ++j)
+        if (r[j] > 0 && u[j] / r[j] < t2) t2 = u[j] / r[j], l = j;
+      const double zc = z.dot(cp);
+      if (zc <= 1e-12 * cp_norm) {
+        // cp depends on the active normals: only a multiplier can give way, else no point
+        // satisfies them all.
+        if (l < 0) return {false, x};
+        for (int j = 0; j < k; ++j) u[j] -= t2 * r[j];
+        up += t2;
+        drop(l);
+        continue;
+      }
+      const double t1 = -(cp.dot(x) - constraints[p].e) / zc;
+      const double t = std::min(t1, t2);
+      x += t * z;
+      for (int j = 0; j < k; ++j) u[j] -= t * r[j];
+      up += t;
+      if (t2 < t1) {
+        drop(l);
+        continue;
+      }
+      active[k] = p;
+      active_c[k] = cp;
+      u[k] = up;
+      ++k;
+      break;
+    }
+  }
+  return {false, x};
+}
+
+MinimizerResult minimize_by_enumeration(const Matrix3d& G, const Vector3d& g,
+                                        const std::vector<HalfSpace>& constraints,
+                                        double feasibility_tolerance) {
+  const Matrix3d Gi = G.inverse();
+  const int n = int(constraints.size());
+  MinimizerResult best;
+  double best_value = std::numeric_limits<double>::infinity();
+  auto consider = [&](const int* subset, int m) {
+    Vector3d x = Gi * g;
+    if (m > 0) {
+      Eigen::MatrixXd N(3, m);
+      Eigen::VectorXd e(m);
+      for (int j = 0; j < m; ++j)
+        N.col(j) = constraints[subset[j]].c, e[j] = constraints[subset[j]].e;
+      const Eigen::MatrixXd M = N.transpose() * Gi * N;
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(M);
+      if (lu.rank() < m) return;
+      const Eigen::VectorXd lambda = lu.solve(e - N.transpose() * x);
+      x += Gi * N * lambda;
+    }
+    for (int i = 0; i < n; ++i)
+      if (constraints[i].c.dot(x) - constraints[i].e < -feasibility_tolerance) return;
+    const double value = 0.5 * x.dot(G * x) - g.dot(x);
+    if (value < best_value) best_value = value, best = {true, x};
+  };
+  consider(nullptr, 0);
+  for (int i = 0; i < n; ++i) {
+    int s1[1] = {i};
+    consider(s1, 1);
+    for (int j = i + 1; j < n; ++j) {
+      int s2[2] = {i, j};
+      consider(s2, 2);
+      for (int l = j + 1; l < n; ++l) {
+        int s3[3] = {i, j, l};
+        consider(s3, 3);
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace safehull::detail

@@ -1,0 +1,38 @@
+// The exact minimiser of a convex quadric subject to half-space constraints in 3D (Eq. 1 of the
+// bounding mesh paper). Internal to core; exposed to tests.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace safehull::detail {
+
+/// The half-space c.x >= e.
+struct HalfSpace {
+  Eigen::Vector3d c;
+  double e;
+};
+
+struct MinimizerResult {
+  bool feasible = false;
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+};
+
+/// min 1/2 x^T G x - g^T x  s.t. every half-space, for a symmetric positive definite G, by the
+/// dual active-set method of Goldfarb and Idnani: it starts at the unconstrained minimum and adds
+/// violated constraints one at a time, dropping those whose multiplier would turn negative, so the
+/// primal point stays optimal for the active subset and the dual objective grows monotonically. It
+/// returns the unique optimum of the strictly convex problem, which is the cheapest feasible
+/// candidate of the paper's exhaustive m = 0..3 enumeration (every candidate is the minimum on a
+/// subspace of some active subset, and the KKT point is one of them), or reports infeasibility
+/// when a violated constraint depends linearly on active ones with no multiplier to give up.
+MinimizerResult minimize_constrained(const Eigen::Matrix3d& G, const Eigen::Vector3d& g,
+                                     const std::vector<HalfSpace>& constraints);
+
+/// The paper's exhaustive search: every subset of 0..3 constraints made active, minimum on its
+/// subspace, the cheapest candidate satisfying all constraints. O(k^3); for tests.
+MinimizerResult minimize_by_enumeration(const Eigen::Matrix3d& G, const Eigen::Vector3d& g,
+                                        const std::vector<HalfSpace>& constraints,
+                                        double feasibility_tolerance);
+
+}  // namespace safehull::detail

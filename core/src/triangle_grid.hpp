@@ -1,0 +1,71 @@
+// A uniform hash grid over the bounding boxes of a changing set of triangles, for the
+// self-intersection check of a contraction. Internal to core.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace safehull::detail {
+
+class TriangleGrid {
+ public:
+  void reset(double cell_size, std::size_t expected_triangles) {
+    cell_ = cell_size;
+    inv_ = 1.0 / cell_size;
+    cells_.clear();
+    cells_.reserve(expected_triangles);
+  }
+  double cell_size() const { return cell_; }
+
+  void insert(int t, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    for_cells(lo, hi, [&](std::uint64_t key) { cells_[key].push_back(t); });
+  }
+  void remove(int t, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    for_cells(lo, hi, [&](std::uint64_t key) {
+      auto it = cells_.find(key);
+      if (it == cells_.end()) return;
+      auto& v = it->second;
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (v[i] == t) {
+          v[i] = v.back();
+          v.pop_back();
+          break;
+        }
+      if (v.empty()) cells_.erase(it);
+    });
+  }
+  /// Calls f(t) for every triangle registered in a cell the box overlaps (possibly repeatedly).
+  template <class F>
+  void query(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
+    for_cells(lo, hi, [&](std::uint64_t key) {
+      auto it = cells_.find(key);
+      if (it == cells_.end()) return;
+      for (int t : it->second) f(t);
+    });
+  }
+
+ private:
+  static std::int64_t clamp_cell(double v) {
+    // 21 bits a coordinate; far-away coordinates share border cells, which stays correct.
+    const double c = std::floor(v);
+    return std::int64_t(std::max(-1048575.0, std::min(1048575.0, c)));
+  }
+  template <class F>
+  void for_cells(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
+    std::int64_t l[3], h[3];
+    for (int i = 0; i < 3; ++i) l[i] = clamp_cell(lo[i] * inv_), h[i] = clamp_cell(hi[i] * inv_);
+    for (std::int64_t x = l[0]; x <= h[0]; ++x)
+      for (std::int64_t y = l[1]; y <= h[1]; ++y)
+        for (std::int64_t z = l[2]; z <= h[2]; ++z)
+          f((std::uint64_t(x + 1048576) << 42) | (std::uint64_t(y + 1048576) << 21) |
+            std::uint64_t(z + 1048576));
+  }
+
+  double cell_ = 1.0, inv_ = 1.0;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+}  // namespace safehull::detail

@@ -1,0 +1,336 @@
+// The bounding mesh keeps its promise: outer results contain the input, inner results are
+// contained by it, checked with the independent winding number and distances of tests/support.
+#include <Eigen/Geometry>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "checkers.hpp"
+#include "constrained_minimizer.hpp"
+#include "quadric.hpp"
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/error.hpp"
+#include "safehull/io.hpp"
+#include "shapes.hpp"
+#include "shared_data.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+// Distance from x to the half-plane through the line (p, along unit e) spanned towards unit t.
+double half_plane_distance(const Vec3& x, const Vec3& p, const Vec3& e, const Vec3& t) {
+  Vec3 d = x - p;
+  d -= e * e.dot(d);  // the edge line is infinite: only the cross-section matters
+  const double along = d.dot(t);
+  return along > 0 ? (d - along * t).norm() : d.norm();
+}
+
+struct Check {
+  std::size_t vertices = 0;
+  double outside = 0;   // worst containment violation (mesh units)
+  double measured = 0;  // largest sampled distance result -> input
+  std::size_t intersections = 0;
+  bool closed_manifold = false;
+};
+
+// Everything the promise says, measured independently of the code under test.
+Check check_result(const Mesh& input, const BoundingMeshResult& r, Side side) {
+  Check c;
+  c.vertices = r.mesh.vertices.size();
+  const TopologyCheck topo = check_topology(r.mesh);
+  c.closed_manifold = topo.ok();
+  c.intersections = count_self_intersections(r.mesh);
+  if (side == Side::outer) {
+    std::vector<Vec3> pts = input.vertices;
+    const auto samples = sample_surface(input, 3000, 7);
+    pts.insert(pts.end(), samples.begin(), samples.end());
+    c.outside = max_distance_outside(r.mesh, pts);
+  } else {
+    std::vector<Vec3> pts = r.mesh.vertices;
+    const auto samples = sample_surface(r.mesh, 3000, 7);
+    pts.insert(pts.end(), samples.begin(), samples.end());
+    c.outside = max_distance_outside(input, pts);
+  }
+  std::vector<Vec3> out_samples = sample_surface(r.mesh, 3000, 11);
+  out_samples.insert(out_samples.end(), r.mesh.vertices.begin(), r.mesh.vertices.end());
+  c.measured = max_distance_to(input, out_samples);
+  return c;
+}
+
+void require_promise(const Mesh& input, std::size_t target, Side side, const char* name) {
+  BoundingMeshOptions o;
+  o.side = side;
+  o.target_vertices = target;
+  const BoundingMeshResult r = bounding_mesh(input, o);
+  const Check c = check_result(input, r, side);
+  const double diag = diagonal(input);
+  INFO(name << (side == Side::outer ? " outer" : " inner") << ": " << input.vertices.size()
+            << " -> " << c.vertices << " vertices, stop " << r.stop_reason << ", outside "
+            << c.outside / diag << " of diag, measured " << c.measured / diag << " bound "
+            << r.distance_bound / diag);
+  CHECK(c.closed_manifold);
+  CHECK(c.intersections == 0);
+  CHECK(c.outside <= 1e-6 * diag);
+  CHECK(r.distance_bound >= 0);
+  CHECK(c.measured <= r.distance_bound * (1 + 1e-9) + 1e-12 * diag);
+  CHECK(r.mesh.vertices.size() < input.vertices.size());
+  const double vin = enclosed_volume(input), vout = enclosed_volume(r.mesh);
+  if (side == Side::outer)
+    CHECK(vout >= vin * (1 - 1e-9));
+  else
+    CHECK(vout <= vin * (1 + 1e-9));
+}
+
+}  // namespace
+
+TEST_CASE("bevel bound: x^T Q(e) x bounds the squared distance to the edge's half-planes",
+          "[bounding_mesh][quadric]") {
+  Random rng(3);
+  const Vec3 e(0, 0, 1), p(0.3, -0.2, 0.1);
+  for (int trial = 0; trial < 400; ++trial) {
+    // Two half-planes from the edge line at angles th0, th1 in the cross-section, any dihedral.
+    const double th0 = rng.uniform(0, 2 * M_PI), th1 = th0 + rng.uniform(0.02, 2 * M_PI - 0.02);
+    const Vec3 t0(std::cos(th0), std::sin(th0), 0), t1(std::cos(th1), std::sin(th1), 0);
+    // Outward normals of a consistently oriented pair: rotate the tangents by -90 and +90 degrees.
+    const Vec3 n0 = e.cross(t0).normalized() * -1.0, n1 = e.cross(t1).normalized();
+    const detail::Quadric q = detail::Quadric::plane(n0, n0.dot(p)) +
+                              detail::Quadric::plane(n1, n1.dot(p)) +
+                              detail::bevel_quadric(n0, n1, p, p + e);
+    for (int s = 0; s < 50; ++s) {
+      const Vec3 x = p + Vec3(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
+      const double d = std::min(half_plane_distance(x, p, e, t0), half_plane_distance(x, p, e, t1));
+      INFO("angle " << (th1 - th0) << " <n0,n1> " << n0.dot(n1));
+      REQUIRE(q(x - Vec3::Zero()) >= d * d * (1 - 1e-9) - 1e-12);
+    }
+  }
+}
+
+TEST_CASE("bevel bound: the paper's alpha = <n1,n2> fails on sharp edges",
+          "[bounding_mesh][quadric]") {
+  // A thin blade: half-planes 10 degrees apart. A point beyond the ridge is close to both planes.
+  const double phi = 5 * M_PI / 180;
+  const Vec3 t0(std::cos(phi), std::sin(phi), 0), t1(std::cos(phi), -std::sin(phi), 0);
+  const Vec3 n0(-std::sin(phi), std::cos(phi), 0), n1(-std::sin(phi), -std::cos(phi), 0);
+  const double alpha = n0.dot(n1);
+  const Vec3 s = n0 + n1;
+  const Vec3 x(-1, 0, 0);
+  const double paper =
+      std::pow(n0.dot(x), 2) + std::pow(n1.dot(x), 2) + alpha * std::pow(s.dot(x), 2);
+  CHECK(paper < 1.0);  // the true squared distance to the blade is 1
+  const detail::Quadric q = detail::Quadric::plane(n0, 0) + detail::Quadric::plane(n1, 0) +
+                            detail::bevel_quadric(n0, n1, Vec3::Zero(), Vec3(0, 0, 1));
+  CHECK(q(x) >= 1.0 - 1e-12);
+  (void)t0;
+  (void)t1;
+}
+
+TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
+          "[bounding_mesh][qp]") {
+  Random rng(5);
+  int feasible = 0, infeasible = 0, constrained = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    // Random PSD quadric of rank 1..3 (flat regions, cylinders), regularised as the simplifier
+    // does.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    const int rank = 1 + trial % 3;
+    for (int i = 0; i < rank; ++i) {
+      Vec3 n(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      A += n.normalized() * n.normalized().transpose();
+    }
+    A.diagonal().array() += 1e-9 * A.trace();
+    const Vec3 g(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    std::vector<detail::HalfSpace> cons;
+    const int k = 3 + trial % 10;
+    for (int i = 0; i < k; ++i) {
+      Vec3 c(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      c.normalize();
+      cons.push_back({c, rng.uniform(-0.5, 0.3)});
+    }
+    const auto fast = detail::minimize_constrained(A, g, cons);
+    const auto brute = detail::minimize_by_enumeration(A, g, cons, 1e-9);
+    REQUIRE(fast.feasible == brute.feasible);
+    if (!fast.feasible) {
+      ++infeasible;
+      continue;
+    }
+    ++feasible;
+    const Vec3 unconstrained = A.inverse() * g;
+    if ((unconstrained - fast.x).norm() > 1e-9) ++constrained;
+    const double f_fast = 0.5 * fast.x.dot(A * fast.x) - g.dot(fast.x);
+    const double f_brute = 0.5 * brute.x.dot(A * brute.x) - g.dot(brute.x);
+    REQUIRE(f_fast == Approx(f_brute).epsilon(1e-7).margin(1e-9));
+    for (const auto& h : cons) REQUIRE(h.c.dot(fast.x) - h.e >= -1e-9);
+  }
+  CHECK(feasible > 500);
+  CHECK(infeasible > 50);
+  CHECK(constrained > 300);
+}
+
+TEST_CASE("outer and inner bounding meshes of generated shapes keep the promise",
+          "[bounding_mesh]") {
+  struct Shape {
+    const char* name;
+    Mesh mesh;
+    std::size_t target;
+  };
+  const Shape shapes[] = {
+      {"icosphere", icosphere(4, 1.0), 120},
+      {"torus", torus(2.0, 0.5, 64, 32), 200},
+      {"fine cube", box(Vec3(1, 2, 3), 16), 8},
+      {"plate with holes", box_with_through_holes(), 60},
+      {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
+      {"L", l_shape(1.0, 1.0, 6), 40},
+      {"U", u_shape(1.0, 1.0, 6), 40},
+      {"fork", fork_shape(1.0, 1.0, 6), 60},
+      {"hollow box", hollow_box(2.0, 1.0, 8), 40},
+  };
+  for (const Shape& s : shapes) {
+    require_promise(s.mesh, s.target, Side::outer, s.name);
+    require_promise(s.mesh, s.target, Side::inner, s.name);
+  }
+}
+
+TEST_CASE("far from the origin the promise still holds", "[bounding_mesh]") {
+  const Mesh m = translated(torus(0.2, 0.05, 48, 24), Vec3(1000.0, -2000.0, 500.0));
+  require_promise(m, 100, Side::outer, "far torus");
+  require_promise(m, 100, Side::inner, "far torus");
+}
+
+TEST_CASE("a fine flat-faced cube reduces to its 8 corners exactly", "[bounding_mesh]") {
+  const Mesh cube = box(Vec3(1, 1, 1), 12);
+  BoundingMeshOptions o;
+  o.target_vertices = 8;
+  const auto r = bounding_mesh(cube, o);
+  CHECK(r.mesh.vertices.size() == 8);
+  CHECK(r.distance_bound <= 1e-6);
+  CHECK(enclosed_volume(r.mesh) == Approx(1.0).epsilon(1e-6));
+}
+
+TEST_CASE("epsilon stops before the quadric cost exceeds epsilon^2", "[bounding_mesh]") {
+  const Mesh m = icosphere(4, 1.0);
+  BoundingMeshOptions o;
+  o.epsilon = 0.01;
+  const auto r = bounding_mesh(m, o);
+  CHECK(r.stop_reason == "epsilon");
+  CHECK(r.max_cost_distance <= 0.01);
+  CHECK(r.mesh.vertices.size() < m.vertices.size());
+  CHECK(r.mesh.vertices.size() > 12);
+  BoundingMeshOptions loose = o;
+  loose.epsilon = 0.05;
+  CHECK(bounding_mesh(m, loose).mesh.vertices.size() < r.mesh.vertices.size());
+}
+
+TEST_CASE("classic metric also keeps the promise", "[bounding_mesh]") {
+  const Mesh m = torus(2.0, 0.5, 48, 24);
+  BoundingMeshOptions o;
+  o.metric = Metric::classic;
+  o.target_vertices = 150;
+  const auto r = bounding_mesh(m, o);
+  const Check c = check_result(m, r, Side::outer);
+  CHECK(c.closed_manifold);
+  CHECK(c.intersections == 0);
+  CHECK(c.outside <= 1e-6 * diagonal(m));
+}
+
+TEST_CASE("the same input gives the same output", "[bounding_mesh]") {
+  const Mesh m = torus(2.0, 0.7, 40, 20);
+  BoundingMeshOptions o;
+  o.target_ratio = 0.2;
+  const auto a = bounding_mesh(m, o), b = bounding_mesh(m, o);
+  REQUIRE(a.mesh.vertices.size() == b.mesh.vertices.size());
+  REQUIRE(a.mesh.triangles == b.mesh.triangles);
+  for (std::size_t i = 0; i < a.mesh.vertices.size(); ++i)
+    REQUIRE(a.mesh.vertices[i] == b.mesh.vertices[i]);
+}
+
+TEST_CASE("rounding to float32 keeps containment", "[bounding_mesh]") {
+  const Mesh m = translated(icosphere(3, 0.37), Vec3(123.456, 7.89, -42.0));
+  BoundingMeshOptions o;
+  o.target_vertices = 60;
+  auto r = bounding_mesh(m, o);
+  const double moved = round_to_float(r.mesh, Side::outer);
+  for (const Vec3& v : r.mesh.vertices) REQUIRE(double(float(v.x())) == v.x());
+  CHECK(moved < 1e-4);
+  std::vector<Vec3> pts = m.vertices;
+  CHECK(max_distance_outside(r.mesh, pts) == 0.0);
+}
+
+TEST_CASE("broken input is refused with a clear error", "[bounding_mesh]") {
+  BoundingMeshOptions o;
+  o.target_vertices = 10;
+  Mesh open = icosphere(2, 1.0);
+  open.triangles.pop_back();
+  CHECK_THROWS_WITH(bounding_mesh(open, o), Catch::Contains("boundary edges"));
+  Mesh empty;
+  CHECK_THROWS_AS(bounding_mesh(empty, o), Error);
+  Mesh nan = icosphere(2, 1.0);
+  nan.vertices[3].x() = std::nan("");
+  CHECK_THROWS_WITH(bounding_mesh(nan, o), Catch::Contains("non-finite"));
+  Mesh doubled = merged(icosphere(1, 1.0), icosphere(1, 1.0));
+  doubled.triangles.push_back(doubled.triangles[0]);
+  CHECK_THROWS_AS(bounding_mesh(doubled, o), Error);
+}
+
+TEST_CASE("bunny: outer and inner bounding meshes keep the promise", "[bounding_mesh][data]") {
+  const std::string path = shared_path("meshes/bunny/bunny.obj");
+  if (path.empty()) return;
+  const Mesh bunny = load_mesh(path);
+  require_promise(bunny, 400, Side::outer, "bunny");
+  require_promise(bunny, 400, Side::inner, "bunny");
+}
+
+TEST_CASE("bumpy sphere 41k -> 1000 keeps the promise", "[bounding_mesh][data]") {
+  const std::string path = shared_path("meshes/bumpy/bumpy_s6.off");
+  if (path.empty()) return;
+  const Mesh bumpy = load_mesh(path);
+  require_promise(bumpy, 1000, Side::outer, "bumpy_s6");
+}
+
+TEST_CASE("safehull mesh: clear errors, no output file", "[bounding_mesh][cli]") {
+  const char* bin = std::getenv("SAFEHULL_BINARY");
+  const std::string binary = bin && *bin ? bin : SAFEHULL_BINARY;
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "safehull_test_cli_mesh";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto run = [&](const std::string& args) {
+    const std::string cmd =
+        binary + " mesh " + args + " 2>" + (dir / "err.txt").string() + " >/dev/null";
+    const int status = std::system(cmd.c_str());
+    std::ifstream in(dir / "err.txt");
+    std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return std::make_pair(status, err);
+  };
+  {
+    auto [status, err] =
+        run((dir / "missing.obj").string() + " " + (dir / "out.obj").string() + " --vertices 10");
+    CHECK(status != 0);
+    CHECK(err.find("missing.obj") != std::string::npos);
+    CHECK(!fs::exists(dir / "out.obj"));
+  }
+  {
+    std::ofstream(dir / "lines.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\n";
+    auto [status, err] =
+        run((dir / "lines.obj").string() + " " + (dir / "out.obj").string() + " --vertices 3");
+    CHECK(status != 0);
+    CHECK(err.find("lines.obj") != std::string::npos);
+    CHECK(!fs::exists(dir / "out.obj"));
+  }
+  {
+    const Mesh sphere = icosphere(2, 1.0);
+    save_mesh((dir / "sphere.obj").string(), sphere);
+    auto [status, err] =
+        run((dir / "sphere.obj").string() + " " + (dir / "out.stl").string() + " --vertices 30");
+    CHECK(status == 0);
+    REQUIRE(fs::exists(dir / "out.stl"));
+    const Mesh back = load_mesh((dir / "out.stl").string());
+    CHECK(max_distance_outside(back, sphere.vertices) == 0.0);
+  }
+  fs::remove_all(dir);
+}
