@@ -18,6 +18,11 @@ struct LoadOptions {
 /// Node transforms are baked in, lines and points dropped, polygons triangulated, units applied,
 /// Collada up-axis ignored (as ROS tools do). Throws Error naming the file for a missing or
 /// unreadable file, no triangles, or non-finite coordinates.
+///
+/// Triangle-only OBJ, OFF and PLY files (safehull's own outputs among them) are read by
+/// safehull itself, exactly in double precision; everything else goes through assimp, which
+/// keeps positions and node matrices in float (about 1e-7 relative error). The extension is
+/// matched case-insensitively. Vertices are then welded (see `weld_vertices`).
 Mesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
 /// Write a mesh; the format follows the extension: .stl (binary), .obj, .off, .ply (binary).

@@ -36,6 +36,12 @@ double diagonal(const Mesh& mesh);
 /// degenerate (two equal indices) and unreferenced vertices. Deterministic: the surviving
 /// vertex of a cluster is the one with the smallest input index. Returns the number of vertices
 /// merged away.
+///
+/// Greedy in index order (not union-find): each vertex joins the smallest-index earlier
+/// survivor within distance <= `tolerance`, so no vertex moves further than `tolerance` and
+/// chains of near neighbours never collapse. Survivors keep their relative input order.
+/// `tolerance` 0 merges equal positions only (-0 equals +0); a negative one merges nothing but
+/// still drops degenerate triangles and unreferenced vertices. Non-finite vertices never merge.
 std::size_t weld_vertices(Mesh& mesh, double tolerance);
 
 /// Facts about the topology of a mesh, for validation and reports.
@@ -51,6 +57,9 @@ struct Topology {
            misoriented_edges == 0 && degenerate_triangles == 0;
   }
 };
+/// Degenerate triangles are counted and otherwise ignored (no edges, no component). A vertex
+/// counts as non-manifold when its triangles fall into several edge-connected fans (bow-tie);
+/// the ends of a non-manifold edge are reported through `nonmanifold_edges` only.
 Topology analyse_topology(const Mesh& mesh);
 
 /// Signed volume (positive for a closed mesh oriented outward).

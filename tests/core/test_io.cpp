@@ -1,0 +1,557 @@
+// Loading and saving meshes. Expected values come from the files' own numbers, parsed here
+// with a few lines of independent code (positions, facet counts, float arrays), or from
+// synthetic files written byte by byte in the test.
+#include <unistd.h>
+
+#include <array>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "safehull/error.hpp"
+#include "safehull/io.hpp"
+#include "shared_data.hpp"
+
+using namespace safehull;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "safehull-test-io-XXXXXX").string();
+    REQUIRE(::mkdtemp(pattern.data()) != nullptr);
+    path = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+  std::size_t entries() const {
+    return static_cast<std::size_t>(std::distance(fs::directory_iterator(path), {}));
+  }
+};
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  REQUIRE(out.good());
+}
+
+LoadOptions no_weld() {
+  LoadOptions o;
+  o.weld_tolerance = -1.0;
+  return o;
+}
+
+Box box_of(const std::vector<Vec3>& points) {
+  Mesh m;
+  m.vertices = points;
+  return bounding_box(m);
+}
+
+bool boxes_agree(const Box& a, const Box& b, double tolerance) {
+  return (a.min - b.min).cwiseAbs().maxCoeff() <= tolerance &&
+         (a.max - b.max).cwiseAbs().maxCoeff() <= tolerance;
+}
+
+// Lines starting with `keyword` and the numbers after it (OBJ "v", ASCII STL "vertex").
+std::vector<Vec3> keyword_points(const std::string& path, const std::string& keyword) {
+  std::ifstream in(path);
+  std::vector<Vec3> points;
+  std::string line, word;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    Vec3 p;
+    if (s >> word && word == keyword && s >> p.x() >> p.y() >> p.z()) points.push_back(p);
+  }
+  return points;
+}
+
+std::size_t count_lines_starting(const std::string& path, const std::string& keyword) {
+  std::ifstream in(path);
+  std::size_t n = 0;
+  std::string line, word;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    n += s >> word && word == keyword;
+  }
+  return n;
+}
+
+// Numbers of a Collada <float_array id="...">.
+std::vector<double> dae_float_array(const std::string& path, const std::string& id) {
+  const std::string text = read_bytes(path);
+  const std::size_t at = text.find("<float_array id=\"" + id + "\"");
+  REQUIRE(at != std::string::npos);
+  const std::size_t begin = text.find('>', at) + 1, end = text.find("</float_array>", begin);
+  std::istringstream s(text.substr(begin, end - begin));
+  std::vector<double> values;
+  for (double v; s >> v;) values.push_back(v);
+  return values;
+}
+
+template <typename T>
+void put(std::string& out, T value) {
+  char b[sizeof(T)];
+  std::memcpy(b, &value, sizeof(T));  // the test machine is little-endian, as the formats are
+  out.append(b, sizeof(T));
+}
+
+// A binary STL written by hand: `header` (padded to 80 bytes), then the triangles.
+std::string binary_stl(const std::string& header, const std::vector<std::array<Vec3, 3>>& tris) {
+  std::string out = header;
+  out.resize(80, ' ');
+  put<std::uint32_t>(out, static_cast<std::uint32_t>(tris.size()));
+  for (const auto& t : tris) {
+    for (int k = 0; k < 3; ++k) put<float>(out, 0.0f);
+    for (const Vec3& p : t)
+      for (int k = 0; k < 3; ++k) put<float>(out, static_cast<float>(p[k]));
+    put<std::uint16_t>(out, 0);
+  }
+  return out;
+}
+
+const std::vector<Vec3> tet = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
+const std::vector<Triangle> tet_triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+
+// Whether every point of `x` has a point of `y` within `tol`.
+bool near_some(const std::vector<Vec3>& x, const std::vector<Vec3>& y, double tol) {
+  for (const Vec3& p : x) {
+    bool found = false;
+    for (const Vec3& q : y) found |= (p - q).norm() <= tol;
+    if (!found) return false;
+  }
+  return true;
+}
+
+bool same_point_sets(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double tol) {
+  return near_some(a, b, tol) && near_some(b, a, tol);
+}
+
+// A closed mesh with coordinates that do not survive float or short decimal printing.
+Mesh awkward_mesh() {
+  Mesh m;
+  const double c[] = {1.0 / 3.0,          1e8 + 1.0 / 7.0,         -2.5e-12,   0.1,
+                      123456.78901234567, 4.9406564584124654e-324, -7.0 / 9.0, 2.0 / 3.0e5};
+  for (int i = 0; i < 4; ++i)
+    m.vertices.push_back(tet[i] * 1000.0 + Vec3(c[i], c[(i + 3) % 8], c[(i + 5) % 8]));
+  m.triangles = tet_triangles;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("OBJ, OFF and PLY round-trip exactly and deterministically", "[io]") {
+  TempDir dir;
+  const Mesh m = awkward_mesh();
+  for (const char* name : {"a.obj", "a.off", "a.ply", "UPPER.OBJ", "UPPER.OFF", "UPPER.PLY"}) {
+    INFO(name);
+    const std::string path = dir.file(name);
+    save_mesh(path, m);
+    const Mesh back = load_mesh(path, no_weld());
+    CHECK(back.vertices == m.vertices);
+    CHECK(back.triangles == m.triangles);
+    const Mesh welded = load_mesh(path);  // default welding leaves far-apart vertices alone
+    CHECK(welded.vertices == m.vertices);
+    // Same mesh, same bytes: nothing time- or path-dependent in the file.
+    const std::string again = dir.file(std::string("again_") + name);
+    save_mesh(again, m);
+    CHECK(read_bytes(path) == read_bytes(again));
+  }
+  CHECK(dir.entries() == 12);  // no temporary files left behind
+}
+
+TEST_CASE("binary STL round-trips at float precision", "[io][stl]") {
+  TempDir dir;
+  const Mesh m = awkward_mesh();
+  for (const char* name : {"a.stl", "A.STL"}) {
+    const std::string path = dir.file(name);
+    save_mesh(path, m);
+    const std::string bytes = read_bytes(path);
+    REQUIRE(bytes.size() == 84 + 50 * m.triangles.size());
+    CHECK(bytes.compare(0, 5, "solid") != 0);
+    const Mesh back = load_mesh(path, no_weld());
+    REQUIRE(back.triangles.size() == m.triangles.size());
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const Vec3& p = m.vertices[m.triangles[t][k]];
+        // Component by component: Eigen's nested cast<float>().cast<double>() may skip the
+        // rounding when optimised.
+        Vec3 expected;
+        for (int i = 0; i < 3; ++i) expected[i] = static_cast<double>(static_cast<float>(p[i]));
+        CHECK(back.vertices[back.triangles[t][k]] == expected);
+      }
+      // The stored normal is the unit normal of the triangle.
+      float n[3];
+      std::memcpy(n, bytes.data() + 84 + 50 * t, sizeof n);
+      const Vec3& a = m.vertices[m.triangles[t][0]];
+      const Vec3 normal =
+          (m.vertices[m.triangles[t][1]] - a).cross(m.vertices[m.triangles[t][2]] - a).normalized();
+      CHECK(Vec3(n[0], n[1], n[2]).dot(normal) == Approx(1.0).epsilon(1e-6));
+    }
+    CHECK(load_mesh(path).vertices.size() == m.vertices.size());
+    CHECK(analyse_topology(load_mesh(path)).closed_manifold());
+  }
+}
+
+TEST_CASE("binary STL with a 'solid' or 'COLOR=' header, and ASCII STL", "[io][stl]") {
+  TempDir dir;
+  std::vector<std::array<Vec3, 3>> tris;
+  for (const Triangle& t : tet_triangles) tris.push_back({tet[t[0]], tet[t[1]], tet[t[2]]});
+  for (const char* header :
+       {"solid trap: binary despite the first word", "COLOR=\xff\x00\x00\x7f"}) {
+    INFO(header);
+    const std::string path = dir.file("trap.stl");
+    write_bytes(path, binary_stl(header, tris));
+    const Mesh m = load_mesh(path);
+    CHECK(m.vertices.size() == 4);
+    CHECK(m.triangles.size() == 4);
+    CHECK(analyse_topology(m).closed_manifold());
+    CHECK(signed_volume(m) == Approx(1.0 / 6.0));
+  }
+  std::string ascii = "solid one\n";
+  for (const auto& t : tris) {
+    ascii += " facet normal 0 0 0\n  outer loop\n";
+    for (const Vec3& p : t)
+      ascii += "   vertex " + std::to_string(p.x() * 2) + " " + std::to_string(p.y() * 2) + " " +
+               std::to_string(p.z() * 2) + "\n";
+    ascii += "  endloop\n endfacet\n";
+  }
+  ascii += "endsolid one\n";
+  const std::string path = dir.file("ascii.STL");
+  write_bytes(path, ascii);
+  const Mesh m = load_mesh(path);
+  CHECK(m.triangles.size() == 4);
+  CHECK(signed_volume(m) == Approx(8.0 / 6.0));
+}
+
+TEST_CASE("glTF and GLB: node transforms baked, lines dropped", "[io][gltf]") {
+  TempDir dir;
+  // Buffer: 4 float32 positions, then 12 uint16 indices (tetrahedron).
+  std::string buffer;
+  for (const Vec3& p : tet)
+    for (int k = 0; k < 3; ++k) put<float>(buffer, static_cast<float>(p[k]));
+  for (const Triangle& t : tet_triangles)
+    for (int v : t) put<std::uint16_t>(buffer, static_cast<std::uint16_t>(v));
+  REQUIRE(buffer.size() == 72);
+  auto json = [](const std::string& buffer_entry) {
+    // Node 0: translate (10,0,0), rotate 90 degrees about z; child node 1: scale 2.
+    return std::string(R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)") +
+           R"("nodes":[{"translation":[10,0,0],"rotation":[0,0,0.70710678118654752,0.70710678118654752],"children":[1]},)" +
+           R"({"scale":[2,2,2],"mesh":0}],)" +
+           R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"mode":4},)" +
+           R"({"attributes":{"POSITION":0},"mode":1}]}],)" + R"("buffers":[)" + buffer_entry +
+           R"(],"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},)" +
+           R"({"buffer":0,"byteOffset":48,"byteLength":24}],)" +
+           R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3",)" +
+           R"("min":[0,0,0],"max":[1,1,1]},)" +
+           R"({"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"}]})";
+  };
+  static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string encoded;
+  for (std::size_t i = 0; i < buffer.size(); i += 3) {
+    const std::uint32_t n = static_cast<unsigned char>(buffer[i]) << 16 |
+                            static_cast<unsigned char>(buffer[i + 1]) << 8 |
+                            static_cast<unsigned char>(buffer[i + 2]);
+    for (int k = 3; k >= 0; --k) encoded += b64[(n >> (6 * k)) & 63];
+  }
+  write_bytes(
+      dir.file("tet.gltf"),
+      json(R"({"byteLength":72,"uri":"data:application/octet-stream;base64,)" + encoded + "\"}"));
+  std::string chunk = json(R"({"byteLength":72})");
+  while (chunk.size() % 4) chunk += ' ';
+  std::string glb = "glTF";
+  put<std::uint32_t>(glb, 2);
+  put<std::uint32_t>(glb, static_cast<std::uint32_t>(12 + 8 + chunk.size() + 8 + buffer.size()));
+  put<std::uint32_t>(glb, static_cast<std::uint32_t>(chunk.size()));
+  glb += "JSON" + chunk;
+  put<std::uint32_t>(glb, static_cast<std::uint32_t>(buffer.size()));
+  glb += std::string("BIN\0", 4) + buffer;
+  write_bytes(dir.file("tet.GLB"), glb);
+
+  std::vector<Vec3> expected;  // T * R * S: (x, y, z) -> (10 - 2y, 2x, 2z)
+  for (const Vec3& p : tet) expected.push_back(Vec3(10 - 2 * p.y(), 2 * p.x(), 2 * p.z()));
+  for (const char* name : {"tet.gltf", "tet.GLB"}) {
+    INFO(name);
+    const Mesh m = load_mesh(dir.file(name));
+    CHECK(m.triangles.size() == 4);
+    CHECK(same_point_sets(m.vertices, expected, 1e-6));
+    CHECK(signed_volume(m) == Approx(8.0 / 6.0).epsilon(1e-6));
+    CHECK(analyse_topology(m).closed_manifold());
+  }
+}
+
+static std::string dae(const std::string& unit, const std::string& primitives,
+                       const std::string& nodes) {
+  return R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset>)" +
+         unit +
+         R"(<up_axis>Z_UP</up_axis></asset>
+<library_geometries><geometry id="tet"><mesh>
+<source id="tet-pos"><float_array id="tet-pos-array" count="12">0 0 0 1 0 0 0 1 0 0 0 1</float_array>
+<technique_common><accessor source="#tet-pos-array" count="4" stride="3"><param name="X" type="float"/>
+<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="tet-vtx"><input semantic="POSITION" source="#tet-pos"/></vertices>)" +
+         primitives + R"(</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="scene">)" +
+         nodes + R"(</visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#scene"/></scene></COLLADA>
+)";
+}
+
+TEST_CASE("Collada: units, nested node transforms, up-axis ignored, lines dropped", "[io][dae]") {
+  TempDir dir;
+  const std::string triangles =
+      R"(<triangles count="4"><input semantic="VERTEX" source="#tet-vtx" offset="0"/>)"
+      R"(<p>0 2 1 0 1 3 0 3 2 1 2 3</p></triangles>)";
+  const std::string lines =
+      R"(<lines count="2"><input semantic="VERTEX" source="#tet-vtx" offset="0"/><p>0 1 2 3</p></lines>)";
+  const std::string nodes = R"(
+<node id="outer"><translate>100 0 0</translate><rotate>0 0 1 90</rotate>
+  <node id="inner"><scale>2 2 2</scale><instance_geometry url="#tet"/></node></node>
+<node id="second"><matrix>1 0 0 0 0 1 0 50 0 0 1 0 0 0 0 1</matrix><instance_geometry url="#tet"/></node>)";
+  const std::string path = dir.file("scene.DAE");
+  write_bytes(path, dae(R"(<unit meter="0.001" name="millimetre"/>)", triangles + lines, nodes));
+  std::vector<Vec3> expected;
+  for (const Vec3& p : tet) expected.push_back(0.001 * Vec3(100 - 2 * p.y(), 2 * p.x(), 2 * p.z()));
+  for (const Vec3& p : tet) expected.push_back(0.001 * Vec3(p.x(), p.y() + 50, p.z()));
+  const Mesh m = load_mesh(path);
+  CHECK(m.triangles.size() == 8);
+  // assimp keeps positions and node matrices in float: about 1e-7 relative error.
+  CHECK(same_point_sets(m.vertices, expected, 1e-7));
+  CHECK(signed_volume(m) == Approx(1e-9 * (8.0 + 1.0) / 6.0).epsilon(1e-6));
+  const Topology t = analyse_topology(m);
+  CHECK(t.components == 2);
+  CHECK(t.boundary_edges == 0);
+
+  const std::string only_lines = dir.file("lines.dae");
+  write_bytes(only_lines, dae("", lines, R"(<node id="n"><instance_geometry url="#tet"/></node>)"));
+  CHECK_THROWS_AS(load_mesh(only_lines), Error);
+}
+
+TEST_CASE("the bunny in OBJ, PLY and STL welds to the same closed mesh", "[io][shared]") {
+  const std::string obj = test::shared_path("meshes/bunny/bunny.obj");
+  const std::string ply = test::shared_path("meshes/bunny/bunny.ply");
+  const std::string stl = test::shared_path("meshes/bunny/bunny.stl");
+  if (obj.empty() || ply.empty() || stl.empty()) return;
+  const std::vector<Vec3> positions = keyword_points(obj, "v");
+  const std::size_t faces = count_lines_starting(obj, "f");
+  REQUIRE(positions.size() == 1839);
+  const Box reference = box_of(positions);
+  double volume = 0.0;
+  for (const std::string& path : {obj, ply, stl}) {
+    INFO(path);
+    const Mesh m = load_mesh(path);
+    CHECK(m.vertices.size() == positions.size());
+    CHECK(m.triangles.size() == faces);
+    CHECK(analyse_topology(m).closed_manifold());
+    CHECK(analyse_topology(m).components == 1);
+    CHECK(boxes_agree(bounding_box(m), reference, 1e-6 * reference.diagonal()));
+    if (volume == 0.0) volume = signed_volume(m);
+    CHECK(signed_volume(m) > 0.0);
+    CHECK(signed_volume(m) == Approx(volume).epsilon(1e-6));
+  }
+  // OBJ and PLY are read exactly: the same doubles as strtod gives.
+  CHECK(load_mesh(obj).vertices == positions);
+  CHECK(load_mesh(ply).vertices == positions);
+}
+
+TEST_CASE("assimp's test models load with the geometry their files hold", "[io][shared]") {
+  const std::string root = test::shared_path("meshes/assimp_testmodels/models");
+  if (root.empty()) return;
+  SECTION("ASCII STL: triangle count and bounding box from its own text; binary twin agrees") {
+    const std::string ascii = root + "/STL/Spider_ascii.stl",
+                      binary = root + "/STL/Spider_binary.stl";
+    const std::vector<Vec3> corners = keyword_points(ascii, "vertex");
+    const Box reference = box_of(corners);
+    const Mesh a = load_mesh(ascii, no_weld()), b = load_mesh(binary, no_weld());
+    CHECK(a.triangles.size() == corners.size() / 3);
+    CHECK(b.triangles.size() == a.triangles.size());
+    CHECK(boxes_agree(bounding_box(a), reference, 1e-6 * reference.diagonal()));
+    CHECK(boxes_agree(bounding_box(b), reference, 1e-5 * reference.diagonal()));
+  }
+  SECTION("upper-case binary STL: triangle count from its header") {
+    const std::string path = root + "/STL/3DSMaxExport.STL";
+    const std::string bytes = read_bytes(path);
+    std::uint32_t n;
+    std::memcpy(&n, bytes.data() + 80, 4);
+    CHECK(load_mesh(path, no_weld()).triangles.size() == n);
+  }
+  SECTION("two solids in one ASCII STL, a sphere with a hole") {
+    CHECK(load_mesh(root + "/STL/triangle_with_two_solids.stl").triangles.size() ==
+          count_lines_starting(root + "/STL/triangle_with_two_solids.stl", "facet"));
+    CHECK(analyse_topology(load_mesh(root + "/STL/sphereWithHole.stl")).boundary_edges > 0);
+  }
+  SECTION("quad OBJ files (through assimp): closed unit boxes") {
+    for (const char* name : {"/OBJ/box.obj", "/OBJ/testmixed.obj"}) {
+      INFO(name);
+      const Box reference = box_of(keyword_points(root + name, "v"));
+      const Mesh m = load_mesh(root + name);
+      CHECK(analyse_topology(m).closed_manifold());
+      CHECK(boxes_agree(bounding_box(m), reference, 1e-6 * reference.diagonal()));
+      CHECK(signed_volume(m) == Approx(reference.size().prod()));
+    }
+  }
+  SECTION("PLY, ASCII and binary: the same closed cube") {
+    const Mesh a = load_mesh(root + "/PLY/cube.ply"), b = load_mesh(root + "/PLY/cube_binary.ply");
+    CHECK(analyse_topology(a).closed_manifold());
+    CHECK(a.vertices == b.vertices);
+    CHECK(a.triangles == b.triangles);
+    CHECK(signed_volume(a) == Approx(bounding_box(a).size().prod()));
+  }
+  SECTION("Collada triangle strips: a closed box spanning its float array") {
+    const std::string path = root + "/Collada/cube_tristrips.dae";
+    const std::vector<double> v = dae_float_array(path, "BlueSG-positions-array");
+    std::vector<Vec3> points;
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3)
+      points.push_back(Vec3(v[i], v[i + 1], v[i + 2]));
+    const Box reference = box_of(points);
+    const Mesh m = load_mesh(path);
+    CHECK(analyse_topology(m).closed_manifold());
+    CHECK(boxes_agree(bounding_box(m), reference, 1e-6 * reference.diagonal()));
+    CHECK(signed_volume(m) == Approx(reference.size().prod()).epsilon(1e-5));
+  }
+  SECTION("Collada instance_node: one copy per instance, each through its node chain, in inches") {
+    const std::string path = root + "/Collada/teapot_instancenodes.DAE";
+    const std::vector<double> v = dae_float_array(path, "Teapot01-mesh-positions-array");
+    // Node Teapot01 translates by t1; node "hansong" (t2) instantiates Teapot01 again.
+    const Vec3 t1(-3.80132, 2.58064, 0), t2(-120.80132, 2.58064, 0);
+    std::vector<Vec3> expected;
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+      const Vec3 p(v[i], v[i + 1], v[i + 2]);
+      expected.push_back(0.0254 * (p + t1));
+      expected.push_back(0.0254 * (p + t1 + t2));
+    }
+    const Box reference = box_of(expected);
+    const Mesh m = load_mesh(path, no_weld());
+    // A single instance would miss the left half of the box; every vertex is one of the copies.
+    CHECK(boxes_agree(bounding_box(m), reference, 1e-6 * reference.diagonal()));
+    CHECK(near_some(m.vertices, expected, 1e-6 * reference.diagonal()));
+    const std::string text = read_bytes(path);
+    const std::size_t at = text.find("count=\"", text.find("<triangles "));
+    REQUIRE(at != std::string::npos);
+    CHECK(m.triangles.size() == 2 * std::stoul(text.substr(at + 7)));
+  }
+  SECTION("Collada polylist (duck) loads closed") {
+    CHECK(analyse_topology(load_mesh(root + "/Collada/duck.dae")).closed_manifold());
+  }
+}
+
+TEST_CASE("an inch Collada file comes out in metres, like its STL twin", "[io][shared][dae]") {
+  const std::string base =
+      "meshes/edge_cases/kuka_kr210_inch_units/kuka_kr210_support/meshes/kr210l150/";
+  const std::string dae_path = test::shared_path(base + "visual/base_link.dae");
+  const std::string stl_path = test::shared_path(base + "collision/base_link.stl");
+  if (dae_path.empty() || stl_path.empty()) return;
+  const Box visual = bounding_box(load_mesh(dae_path)),
+            collision = bounding_box(load_mesh(stl_path));
+  CHECK(boxes_agree(visual, collision, 0.01 * collision.diagonal()));
+  // And not by accident: the file's raw numbers are in inches, 39 times larger.
+  CHECK(read_bytes(dae_path).find("meter=\"0.0254\"") != std::string::npos);
+}
+
+TEST_CASE("Robotiq 2F-85: Z_UP visual and Y_UP collision DAEs land in the same frame",
+          "[io][shared][dae]") {
+  const std::string root =
+      test::shared_path("robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes");
+  if (root.empty()) return;
+  for (const char* link : {"inner_finger", "inner_knuckle", "outer_finger", "outer_knuckle"}) {
+    INFO(link);
+    const std::string name = std::string("/robotiq_arg2f_85_") + link + ".dae";
+    const Mesh visual = load_mesh(root + "/visual" + name);
+    const Mesh collision = load_mesh(root + "/collision" + name);
+    CHECK(analyse_topology(collision).closed_manifold());
+    const Box c = bounding_box(collision);
+    CHECK(boxes_agree(bounding_box(visual), c, 1e-3 * c.diagonal()));
+  }
+  // Base link: millimetre DAE (no <unit>; the URDF scales by 0.001) against a metre STL.
+  Mesh visual = load_mesh(root + "/visual/robotiq_arg2f_85_base_link.dae");
+  for (Vec3& p : visual.vertices) p *= 0.001;
+  const Box c = bounding_box(load_mesh(root + "/collision/robotiq_arg2f_base_link.stl"));
+  CHECK(boxes_agree(bounding_box(visual), c, 0.02 * c.diagonal()));
+}
+
+TEST_CASE("load errors name the file", "[io][errors]") {
+  TempDir dir;
+  auto expect_error = [](const std::string& path, const std::string& words) {
+    INFO(path);
+    try {
+      load_mesh(path);
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(e.file() == path);
+      CHECK(std::string(e.what()).find(path) != std::string::npos);
+      CHECK(std::string(e.what()).find(words) != std::string::npos);
+    }
+  };
+  expect_error(dir.file("missing.stl"), "no such file");
+  expect_error(dir.path.string(), "not a regular file");
+  const std::string nan_obj = dir.file("nan.obj");
+  write_bytes(nan_obj, "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
+  expect_error(nan_obj, "non-finite");
+  const std::string nan_quads = dir.file("nan_quads.obj");  // through assimp
+  write_bytes(nan_quads, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 inf 0\nf 1 2 3 4\n");
+  expect_error(nan_quads, "");
+  const std::string inf_off = dir.file("inf.off");
+  write_bytes(inf_off, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1e999 0\n3 0 1 2\n");
+  expect_error(inf_off, "non-finite");
+  const std::string lines = dir.file("lines.obj");
+  write_bytes(lines, "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\np 1\n");
+  expect_error(lines, "no triangles");
+  const std::string degenerate = dir.file("degenerate.obj");
+  write_bytes(degenerate, "v 0 0 0\nv 1 0 0\nv 0 0 0\nf 1 2 3\n");
+  expect_error(degenerate, "degenerate");
+  const std::string garbage = dir.file("garbage.stl");
+  write_bytes(garbage, "this is not a mesh\n");
+  expect_error(garbage, "cannot read");
+  const std::string root = test::shared_path("meshes/assimp_testmodels/models/invalid");
+  if (root.empty()) return;
+  expect_error(root + "/empty.ply", "cannot read");
+  expect_error(root + "/malformed.obj", "cannot read");
+}
+
+TEST_CASE("save errors leave no file behind", "[io][errors]") {
+  TempDir dir;
+  Mesh m;
+  m.vertices = tet;
+  m.triangles = tet_triangles;
+  CHECK_THROWS_AS(save_mesh(dir.file("mesh.xyz"), m), Error);
+  CHECK_THROWS_AS(save_mesh(dir.file("noextension"), m), Error);
+  CHECK_THROWS_AS(save_mesh(dir.file("missing/dir/mesh.obj"), m), Error);
+  Mesh broken = m;
+  broken.triangles.push_back({0, 1, 7});
+  CHECK_THROWS_AS(save_mesh(dir.file("broken.stl"), broken), Error);
+  CHECK(dir.entries() == 0);
+  // A directory where the file should go: the rename fails and the temporary file is removed.
+  fs::create_directory(dir.path / "taken.obj");
+  fs::create_directory(dir.path / "taken.obj" / "child");
+  CHECK_THROWS_AS(save_mesh(dir.file("taken.obj"), m), Error);
+  CHECK(dir.entries() == 1);
+}
+
+TEST_CASE("write_file_atomic replaces the whole file", "[io]") {
+  TempDir dir;
+  const std::string path = dir.file("out.txt");
+  write_file_atomic(path, std::string(10000, 'x'));
+  write_file_atomic(path, "short");
+  CHECK(read_bytes(path) == "short");
+  CHECK(dir.entries() == 1);
+  CHECK((fs::status(path).permissions() & fs::perms::owner_read) != fs::perms::none);
+  CHECK((fs::status(path).permissions() & fs::perms::others_read) != fs::perms::none);
+}
