@@ -1,0 +1,392 @@
+// Closest points on triangle meshes (an AABB tree) and the certified one-sided distance.
+#include "safehull/distance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <string>
+
+#include "safehull/error.hpp"
+
+namespace safehull {
+
+namespace {
+
+const double kInf = std::numeric_limits<double>::infinity();
+
+// Closest point of triangle (a, b, c) to p by its Voronoi regions (vertex, edge, face), as in
+// Ericson, Real-Time Collision Detection 5.1.5: no division until the region is known, so
+// degenerate triangles fall into a vertex or edge region instead of dividing by zero.
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double den = d1 - d3;
+    return den > 0 ? Vec3(a + ab * (d1 / den)) : a;
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double den = d2 - d6;
+    return den > 0 ? Vec3(a + ac * (d2 / den)) : a;
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double den = (d4 - d3) + (d5 - d6);
+    return den > 0 ? Vec3(b + (c - b) * ((d4 - d3) / den)) : b;
+  }
+  const double sum = va + vb + vc;
+  if (!(sum > 0)) {  // degenerate and not caught above: take the best of the three edges
+    Vec3 best = a;
+    auto edge = [&](const Vec3& u, const Vec3& v) {
+      const Vec3 uv = v - u;
+      const double len2 = uv.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((p - u).dot(uv) / len2, 0.0, 1.0) : 0.0;
+      const Vec3 q = u + t * uv;
+      if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
+    };
+    edge(a, b);
+    edge(b, c);
+    edge(c, a);
+    return best;
+  }
+  const double v = vb / sum, w = vc / sum;
+  return a + ab * v + ac * w;
+}
+
+double box_distance2(const Vec3& p, const Vec3& lo, const Vec3& hi) {
+  return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).squaredNorm();
+}
+
+// The tree: nodes in depth-first order, each leaf owning a contiguous range of triangles.
+class Bvh {
+ public:
+  explicit Bvh(const Mesh& mesh) {
+    const int nv = static_cast<int>(mesh.vertices.size());
+    for (const Triangle& t : mesh.triangles)
+      for (int i : t)
+        if (i < 0 || i >= nv) throw Error("", "distance: triangle index out of range");
+    const std::size_t m = mesh.triangles.size();
+    a_.resize(m);
+    b_.resize(m);
+    c_.resize(m);
+    std::vector<Vec3> centroid(m);
+    for (std::size_t t = 0; t < m; ++t) {
+      const Triangle& tri = mesh.triangles[t];
+      a_[t] = mesh.vertices[tri[0]];
+      b_[t] = mesh.vertices[tri[1]];
+      c_[t] = mesh.vertices[tri[2]];
+      if (!a_[t].allFinite() || !b_[t].allFinite() || !c_[t].allFinite())
+        throw Error("", "distance: non-finite vertex coordinates");
+      centroid[t] = (a_[t] + b_[t] + c_[t]) / 3.0;
+    }
+    if (m == 0) return;
+    nodes_.reserve(2 * m / kLeaf + 2);
+    std::vector<int> order(m);
+    for (std::size_t t = 0; t < m; ++t) order[t] = static_cast<int>(t);
+    build(order, 0, static_cast<int>(m), centroid);
+    // Store the triangles in leaf order, so a leaf's triangles are contiguous in memory.
+    std::vector<Vec3> a(m), b(m), c(m);
+    for (std::size_t i = 0; i < m; ++i) {
+      a[i] = a_[order[i]];
+      b[i] = b_[order[i]];
+      c[i] = c_[order[i]];
+    }
+    a_.swap(a);
+    b_.swap(b);
+    c_.swap(c);
+    id_ = order;
+  }
+
+  bool empty() const { return nodes_.empty(); }
+  const Vec3& a(int t) const { return a_[t]; }
+  const Vec3& b(int t) const { return b_[t]; }
+  const Vec3& c(int t) const { return c_[t]; }
+  int original(int t) const { return id_[t]; }
+
+  /// Nearest triangle (tree index) and squared distance. `hint` (tree index or -1) seeds the
+  /// search with a known bound so that more of the tree is pruned.
+  int nearest(const Vec3& p, Vec3* point, double* dist2, int hint = -1) const {
+    double best = kInf;
+    int best_t = -1;
+    Vec3 best_q = p;
+    if (hint >= 0) {
+      best_q = closest_on_triangle(p, a_[hint], b_[hint], c_[hint]);
+      best = (best_q - p).squaredNorm();
+      best_t = hint;
+    }
+    if (!nodes_.empty()) {
+      struct Entry {
+        int node;
+        double d2;
+      };
+      Entry stack[96];
+      int top = 0;
+      stack[top++] = {0, box_distance2(p, nodes_[0].lo, nodes_[0].hi)};
+      while (top) {
+        const Entry e = stack[--top];
+        if (e.d2 >= best) continue;
+        const Node& n = nodes_[e.node];
+        if (n.count > 0) {
+          for (int t = n.first; t < n.first + n.count; ++t) {
+            const Vec3 q = closest_on_triangle(p, a_[t], b_[t], c_[t]);
+            const double d2 = (q - p).squaredNorm();
+            // Among equally near triangles found, prefer the smaller original index.
+            if (d2 < best || (d2 == best && best_t >= 0 && id_[t] < id_[best_t])) {
+              best = d2;
+              best_t = t;
+              best_q = q;
+            }
+          }
+          continue;
+        }
+        const int l = e.node + 1, r = n.first;
+        const double dl = box_distance2(p, nodes_[l].lo, nodes_[l].hi);
+        const double dr = box_distance2(p, nodes_[r].lo, nodes_[r].hi);
+        // Push the farther child first so that the nearer one is searched first.
+        if (dl <= dr) {
+          stack[top++] = {r, dr};
+          stack[top++] = {l, dl};
+        } else {
+          stack[top++] = {l, dl};
+          stack[top++] = {r, dr};
+        }
+      }
+    }
+    if (point) *point = best_q;
+    if (dist2) *dist2 = best;
+    return best_t;
+  }
+
+ private:
+  static constexpr int kLeaf = 4;
+  struct Node {
+    Vec3 lo, hi;
+    int first = 0;  // leaf: first triangle; inner: index of the right child (left is next)
+    int count = 0;  // leaf: number of triangles; inner: 0
+  };
+
+  // Median split on the longest axis of the centroids, ordered by (coordinate, index): the same
+  // tree for the same mesh on every platform. Depth stays near log2(m / kLeaf). Works on a
+  // permutation of the input triangles; the triangles are reordered once at the end.
+  int build(std::vector<int>& order, int first, int last, const std::vector<Vec3>& centroid) {
+    const int node = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
+    Vec3 clo = lo, chi = hi;
+    for (int i = first; i < last; ++i) {
+      const int t = order[i];
+      lo = lo.cwiseMin(a_[t]).cwiseMin(b_[t]).cwiseMin(c_[t]);
+      hi = hi.cwiseMax(a_[t]).cwiseMax(b_[t]).cwiseMax(c_[t]);
+      clo = clo.cwiseMin(centroid[t]);
+      chi = chi.cwiseMax(centroid[t]);
+    }
+    nodes_[node].lo = lo;
+    nodes_[node].hi = hi;
+    if (last - first <= kLeaf) {
+      nodes_[node].first = first;
+      nodes_[node].count = last - first;
+      return node;
+    }
+    int axis = 0;
+    (chi - clo).maxCoeff(&axis);
+    const int mid = first + (last - first) / 2;
+    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + last,
+                     [&](int x, int y) {
+                       const double cx = centroid[x][axis], cy = centroid[y][axis];
+                       return cx != cy ? cx < cy : x < y;
+                     });
+    build(order, first, mid, centroid);
+    const int right = build(order, mid, last, centroid);
+    nodes_[node].first = right;
+    nodes_[node].count = 0;
+    return node;
+  }
+
+  std::vector<Vec3> a_, b_, c_;
+  std::vector<int> id_;
+  std::vector<Node> nodes_;
+};
+
+}  // namespace
+
+struct MeshDistance::Tree : Bvh {
+  using Bvh::Bvh;
+};
+
+MeshDistance::MeshDistance(const Mesh& mesh) : tree_(std::make_unique<Tree>(mesh)) {}
+MeshDistance::~MeshDistance() = default;
+MeshDistance::MeshDistance(MeshDistance&&) noexcept = default;
+MeshDistance& MeshDistance::operator=(MeshDistance&&) noexcept = default;
+
+double MeshDistance::distance(const Vec3& p) const {
+  double d2 = kInf;
+  tree_->nearest(p, nullptr, &d2);
+  return std::sqrt(d2);
+}
+
+Vec3 MeshDistance::closest_point(const Vec3& p, int* triangle) const {
+  Vec3 q = p;
+  const int t = tree_->nearest(p, &q, nullptr);
+  if (triangle) *triangle = t < 0 ? -1 : tree_->original(t);
+  return q;
+}
+
+// ---- One-sided distance -------------------------------------------------------------------
+
+namespace {
+
+struct Sample {
+  Vec3 x;
+  double d = 0.0;  // distance to the target
+  int t = -1;      // nearest target triangle (tree index)
+};
+
+// A piece of a source triangle: three corners and the centroid, all evaluated.
+struct Piece {
+  Sample corner[3];
+  Sample centre;
+  double upper = 0.0;
+};
+
+struct LowerUpperFirst {
+  bool operator()(const Piece& a, const Piece& b) const { return a.upper < b.upper; }
+};
+
+class Refiner {
+ public:
+  explicit Refiner(const Bvh& bvh) : bvh_(bvh) {}
+
+  Sample sample(const Vec3& x, int hint) {
+    Sample s;
+    s.x = x;
+    double d2 = kInf;
+    s.t = bvh_.nearest(x, nullptr, &d2, hint);
+    s.d = std::sqrt(d2);
+    lower_ = std::max(lower_, s.d);
+    ++queries_;
+    return s;
+  }
+
+  // Two certified bounds of max over the piece of d(., target), the smaller one kept:
+  //  - Lipschitz: d(y) <= d(c) + |y - c|, and |y - c| is largest at a corner;
+  //  - convexity: d(y) <= d(y, T) for any one target triangle T, and the distance to a convex
+  //    set is convex, so it is largest at a corner. Exact on flat offsets, where Lipschitz
+  //    bounds would need endless subdivision.
+  double bound(const Piece& p) const {
+    double lipschitz = 0.0;
+    for (const Sample& s : p.corner) lipschitz = std::max(lipschitz, (s.x - p.centre.x).norm());
+    double best = p.centre.d + lipschitz;
+    const int candidates[4] = {p.centre.t, p.corner[0].t, p.corner[1].t, p.corner[2].t};
+    for (int k = 0; k < 4; ++k) {
+      const int t = candidates[k];
+      if (t < 0 || (k > 0 && std::find(candidates, candidates + k, t) != candidates + k)) continue;
+      double worst = 0.0;
+      for (const Sample& s : p.corner) {
+        if (s.t == t) {
+          worst = std::max(worst, s.d);
+        } else {
+          const Vec3 q = closest_on_triangle(s.x, bvh_.a(t), bvh_.b(t), bvh_.c(t));
+          worst = std::max(worst, (q - s.x).norm());
+        }
+        if (worst >= best) break;
+      }
+      best = std::min(best, worst);
+    }
+    return best;
+  }
+
+  Piece make(const Sample& a, const Sample& b, const Sample& c) {
+    Piece p;
+    p.corner[0] = a;
+    p.corner[1] = b;
+    p.corner[2] = c;
+    p.centre = sample((a.x + b.x + c.x) / 3.0, a.t);
+    p.upper = bound(p);
+    return p;
+  }
+
+  double lower() const { return lower_; }
+  std::size_t queries() const { return queries_; }
+
+ private:
+  const Bvh& bvh_;
+  double lower_ = 0.0;
+  std::size_t queries_ = 0;
+};
+
+}  // namespace
+
+DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relative_tolerance) {
+  DistanceBounds result;
+  if (from.triangles.empty()) return result;
+  const int nv = static_cast<int>(from.vertices.size());
+  for (const Triangle& t : from.triangles)
+    for (int i : t)
+      if (i < 0 || i >= nv) throw Error("", "distance: triangle index out of range");
+  const Bvh bvh(to);
+  if (bvh.empty()) {
+    result.lower = result.upper = kInf;
+    return result;
+  }
+  const double tol = std::max(0.0, relative_tolerance);
+  Box box = bounding_box(from);
+  const Box tbox = bounding_box(to);
+  box.min = box.min.cwiseMin(tbox.min);
+  box.max = box.max.cwiseMax(tbox.max);
+  const double floor_gap = 1e-9 * box.diagonal();
+  // Rounding in the distance computations is far below this; adding it keeps `upper` an upper
+  // bound of the exact value, not just of the computed one.
+  const double rounding = 1e-13 * box.diagonal();
+
+  Refiner refiner(bvh);
+  std::vector<Sample> vertex(from.vertices.size());
+  std::vector<char> done(from.vertices.size(), 0);
+  int hint = -1;
+  for (const Triangle& t : from.triangles)
+    for (int i : t)
+      if (!done[i]) {
+        if (!from.vertices[i].allFinite())
+          throw Error("", "distance: non-finite vertex coordinates");
+        vertex[i] = refiner.sample(from.vertices[i], hint);
+        hint = vertex[i].t;
+        done[i] = 1;
+      }
+  std::priority_queue<Piece, std::vector<Piece>, LowerUpperFirst> heap;
+  for (const Triangle& t : from.triangles)
+    heap.push(refiner.make(vertex[t[0]], vertex[t[1]], vertex[t[2]]));
+
+  // Every piece's bound holds, so the largest one bounds the whole mesh at any moment: stopping
+  // at the work cap still returns a certified (if looser) value.
+  const std::size_t max_queries = 2000000 + 20 * from.triangles.size();
+  while (!heap.empty()) {
+    const Piece top = heap.top();
+    const double lower = refiner.lower();
+    if (top.upper - lower <= tol * top.upper || top.upper - lower <= floor_gap) break;
+    if (refiner.queries() >= max_queries) break;
+    heap.pop();
+    const Sample& a = top.corner[0];
+    const Sample& b = top.corner[1];
+    const Sample& c = top.corner[2];
+    const Sample ab = refiner.sample((a.x + b.x) / 2.0, a.t);
+    const Sample bc = refiner.sample((b.x + c.x) / 2.0, b.t);
+    const Sample ca = refiner.sample((c.x + a.x) / 2.0, c.t);
+    heap.push(refiner.make(a, ab, ca));
+    heap.push(refiner.make(ab, b, bc));
+    heap.push(refiner.make(ca, bc, c));
+    heap.push(refiner.make(ab, bc, ca));
+  }
+  result.lower = refiner.lower();
+  result.upper = std::max(heap.empty() ? result.lower : heap.top().upper, result.lower) + rounding;
+  return result;
+}
+
+}  // namespace safehull
