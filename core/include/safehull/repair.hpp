@@ -1,4 +1,10 @@
 // Real-world input: make any triangle soup into closed, oriented, manifold pieces that contain it.
+//
+// Closed components pass through (after welding, removal of duplicate and degenerate triangles,
+// splitting at non-manifold edges and vertices, and consistent outward orientation); inward
+// shells proven to lie inside a closed shell stay with it as cavities; parts proven to lie inside
+// another part are dropped. Whatever stays open or broken is replaced by a voxel wrapper that
+// contains it. See repair.cpp and wrap_voxels.cpp for the containment arguments.
 #pragma once
 
 #include <cstddef>
@@ -9,7 +15,8 @@
 namespace safehull {
 
 struct RepairOptions {
-  /// Weld tolerance as a fraction of the bounding-box diagonal.
+  /// Weld tolerance as a fraction of the bounding-box diagonal (0: exact positions only,
+  /// negative: no welding). No vertex moves farther than this.
   double weld_tolerance = 1e-6;
   /// Resolution target of the conservative wrapper for parts that stay open: its extra distance
   /// is at most this (mesh units). <= 0 picks 0.5% of the diagonal.
@@ -18,15 +25,20 @@ struct RepairOptions {
 
 struct RepairReport {
   std::size_t vertices_welded = 0;
-  std::size_t degenerate_removed = 0;
-  std::size_t duplicates_removed = 0;
-  std::size_t unreferenced_removed = 0;
-  std::size_t components = 0;
-  std::size_t components_closed = 0;    ///< passed through (after repair) as closed manifolds
-  std::size_t components_wrapped = 0;   ///< replaced by a conservative closed wrapper
-  std::size_t orientation_flips = 0;
-  std::size_t nonmanifold_splits = 0;
-  double extra_distance = 0.0;          ///< added to the distance bound by the wrapper (mesh units)
+  std::size_t degenerate_removed = 0;  ///< points/segments already covered by kept triangles
+  std::size_t duplicates_removed =
+      0;  ///< same vertex set as an earlier triangle, either orientation
+  std::size_t unreferenced_removed = 0;  ///< input vertices no triangle uses
+  std::size_t components = 0;            ///< joined across edges with exactly two triangles
+  std::size_t components_closed = 0;     ///< passed through (after repair) as closed manifolds
+  std::size_t components_wrapped = 0;    ///< replaced by a conservative closed wrapper
+  std::size_t orientation_flips = 0;     ///< triangles reversed
+  std::size_t nonmanifold_splits = 0;    ///< non-manifold edges cut plus vertex copies made
+  std::size_t cavities = 0;              ///< inward shells kept inside their outer shell's part
+  std::size_t nested_dropped = 0;        ///< closed parts proven inside another part, dropped
+  std::size_t wrapped_triangles = 0;     ///< input triangles given to the wrapper
+  double voxel_size = 0.0;               ///< the wrapper's grid step (0 when nothing is wrapped)
+  double extra_distance = 0.0;  ///< parts' surfaces lie within this of the input (mesh units)
   double seconds = 0.0;
 };
 
@@ -35,7 +47,10 @@ struct RepairResult {
   RepairReport report;
 };
 
-/// Every point of every input triangle lies inside or on the union of the returned parts.
+/// Every point of every input triangle lies inside or on the union of the returned parts (up to
+/// the weld tolerance), and every point of the parts' surfaces lies within
+/// `report.extra_distance` of an input triangle. Deterministic. Throws Error for no triangles,
+/// indices out of range, or non-finite coordinates.
 RepairResult make_closed(const Mesh& input, const RepairOptions& options = {});
 
 }  // namespace safehull

@@ -1,0 +1,564 @@
+// make_closed: repair that does not move the surface, then a conservative wrapper for the rest.
+//
+// Stages, and why each keeps every input point inside or on the union of the parts:
+//  1. Tolerant weld: each vertex joins the smallest-index representative within the tolerance
+//     (no chaining), so no point moves farther than the tolerance; the largest move is reported
+//     as part of the extra distance.
+//  2. Triangles with a repeated index after welding are points or segments. They are dropped only
+//     when that point or segment is a vertex or an edge of a kept triangle; otherwise they go to
+//     the wrapper. Triangles with the same vertex set (in either orientation) keep the first
+//     copy: the copies cover the same points. Zero-area triangles with three distinct vertices
+//     stay, since removing them would open a closed surface.
+//  3. Components: triangles joined across edges with exactly two triangles, so non-manifold edges
+//     split the surface. Each component is oriented by BFS; it passes through when, within the
+//     component, every edge has two triangles used in opposite directions. Vertices whose
+//     triangles form several fans get one copy per fan (the surface then touches itself there
+//     but is a manifold). A closed component bounds a solid and contains its own triangles.
+//  4. Orientation outward by signed volume, except for an inverted shell proven to be a cavity
+//     of a closed shell (all its vertices inside by winding number, no triangle of it touching or
+//     crossing that shell or its other cavities): it stays inward, in the same part as its outer
+//     shell (a hollow box is one part with two shells). Inverted shells not proven so are flipped.
+//     A part whose shells all lie strictly inside another part's solid (same proof), and that
+//     holds none of that part's cavities, is dropped: its triangles are inside the container.
+//     Everything else is kept as its own part: overlaps between parts are harmless, the union
+//     contains every part.
+//  5. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
+//     coordinates, go to the voxel wrapper (wrap_voxels.cpp), which contains them.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+
+#include "safehull/error.hpp"
+#include "safehull/repair.hpp"
+#include "wrap_voxels.hpp"
+
+namespace safehull {
+namespace {
+
+struct Weld {
+  std::vector<int> rep;
+  std::size_t merged = 0;
+  double max_shift = 0.0;
+};
+
+// Each used vertex, in index order, joins the smallest-index representative within `tol`
+// (representatives never move). Cells of size >= 2 tol: the tolerance ball of a vertex spans at
+// most two cells per axis.
+Weld weld(const std::vector<Vec3>& v, const std::vector<char>& used, double tol) {
+  Weld w;
+  w.rep.resize(v.size());
+  std::iota(w.rep.begin(), w.rep.end(), 0);
+  if (tol < 0.0) return w;
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (used[i]) {
+      lo = lo.cwiseMin(v[i]);
+      hi = hi.cwiseMax(v[i]);
+    }
+  constexpr std::int64_t kCells = (std::int64_t(1) << 21) - 1;
+  double s = std::max(2.0 * tol, (hi - lo).maxCoeff() / double(kCells - 2));
+  if (!(s > 0.0)) s = 1.0;
+  auto cell = [&](double x, int a) {
+    return std::clamp<std::int64_t>(std::int64_t(std::floor((x - lo[a]) / s)), 0, kCells - 1);
+  };
+  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return std::uint64_t(x) << 42 | std::uint64_t(y) << 21 | std::uint64_t(z);
+  };
+  std::vector<std::pair<std::uint64_t, int>> sorted;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (used[i])
+      sorted.emplace_back(key(cell(v[i].x(), 0), cell(v[i].y(), 1), cell(v[i].z(), 2)), int(i));
+  std::sort(sorted.begin(), sorted.end());
+  std::unordered_map<std::uint64_t, std::pair<std::size_t, std::size_t>> range;
+  range.reserve(sorted.size());
+  for (std::size_t i = 0; i < sorted.size();) {
+    std::size_t j = i;
+    while (j < sorted.size() && sorted[j].first == sorted[i].first) ++j;
+    range.emplace(sorted[i].first, std::make_pair(i, j));
+    i = j;
+  }
+  std::vector<char> is_rep(v.size(), 0);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!used[i]) continue;
+    int best = -1;
+    double best_d = 0.0;
+    std::int64_t c0[3], c1[3];
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = cell(v[i][a] - tol, a);
+      c1[a] = cell(v[i][a] + tol, a);
+    }
+    for (std::int64_t x = c0[0]; x <= c1[0]; ++x)
+      for (std::int64_t y = c0[1]; y <= c1[1]; ++y)
+        for (std::int64_t z = c0[2]; z <= c1[2]; ++z) {
+          auto it = range.find(key(x, y, z));
+          if (it == range.end()) continue;
+          for (std::size_t k = it->second.first; k < it->second.second; ++k) {
+            const int j = sorted[k].second;
+            if (j >= int(i) || !is_rep[j] || (best >= 0 && j > best)) continue;
+            const double d = (v[j] - v[i]).norm();
+            if (d <= tol) best = j, best_d = d;
+          }
+        }
+    if (best < 0) {
+      is_rep[i] = 1;
+    } else {
+      w.rep[i] = best;
+      ++w.merged;
+      w.max_shift = std::max(w.max_shift, best_d);
+    }
+  }
+  return w;
+}
+
+struct HalfEdge {
+  int lo, hi, tri;
+  bool forward;  ///< the triangle runs lo -> hi
+  bool operator<(const HalfEdge& o) const {
+    return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : tri < o.tri;
+  }
+};
+
+int find_root(std::vector<int>& parent, int v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+// ---- Nesting proofs -------------------------------------------------------------------------
+
+double winding_number(const Mesh& m, const Vec3& p) {
+  double sum = 0.0;
+  for (const Triangle& t : m.triangles) {
+    const Vec3 a = m.vertices[t[0]] - p, b = m.vertices[t[1]] - p, c = m.vertices[t[2]] - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    sum += 2.0 * std::atan2(num, den);
+  }
+  return sum / (4.0 * M_PI);
+}
+
+bool box_overlap(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi, double tol) {
+  for (int k = 0; k < 3; ++k)
+    if (alo[k] > bhi[k] + tol || blo[k] > ahi[k] + tol) return false;
+  return true;
+}
+
+// Conservative: true when segment pq crosses or comes within `tol` of crossing triangle abc,
+// and whenever it lies (nearly) in the triangle's plane with overlapping boxes.
+bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                           const Vec3& c, double tol) {
+  Vec3 n = (b - a).cross(c - a);
+  const double len = n.norm();
+  if (!(len > 0.0)) return true;  // degenerate: refuse to prove anything
+  n /= len;
+  const double dp = n.dot(p - a), dq = n.dot(q - a);
+  if ((dp > tol && dq > tol) || (dp < -tol && dq < -tol)) return false;
+  if (std::abs(dp - dq) <= tol) return true;  // (nearly) coplanar
+  const Vec3 x = p + (q - p) * (dp / (dp - dq));
+  const Vec3 e[3] = {b - a, c - b, a - c}, o[3] = {a, b, c};
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 inward = n.cross(e[k]).normalized();
+    if (inward.dot(x - o[k]) < -tol) return false;
+  }
+  return true;
+}
+
+bool shells_touch(const Mesh& s, const Mesh& t, double tol, double& work) {
+  Vec3 slo, shi, tlo, thi;
+  auto box = [](const Mesh& m, const Triangle& tr, Vec3& lo, Vec3& hi) {
+    lo = hi = m.vertices[tr[0]];
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(m.vertices[tr[k]]);
+      hi = hi.cwiseMax(m.vertices[tr[k]]);
+    }
+  };
+  for (const Triangle& a : s.triangles) {
+    box(s, a, slo, shi);
+    for (const Triangle& b : t.triangles) {
+      work += 1.0;
+      box(t, b, tlo, thi);
+      if (!box_overlap(slo, shi, tlo, thi, tol)) continue;
+      const Vec3 A[3] = {s.vertices[a[0]], s.vertices[a[1]], s.vertices[a[2]]};
+      const Vec3 B[3] = {t.vertices[b[0]], t.vertices[b[1]], t.vertices[b[2]]};
+      for (int k = 0; k < 3; ++k) {
+        if (segment_hits_triangle(A[k], A[(k + 1) % 3], B[0], B[1], B[2], tol)) return true;
+        if (segment_hits_triangle(B[k], B[(k + 1) % 3], A[0], A[1], A[2], tol)) return true;
+      }
+    }
+  }
+  return false;
+}
+
+struct Shell {
+  Mesh mesh;
+  double volume = 0.0;
+  Vec3 lo, hi;
+  std::vector<int> cavities;  ///< indices of inward shells that belong with this one
+};
+
+// Work (solid angles plus triangle pairs) allowed for nesting proofs: a proof not attempted
+// only keeps a part that could have been dropped, or flips a cavity into a solid.
+constexpr double kNestingWork = 3e7;
+
+bool inside_solid(const std::vector<const Mesh*>& solid, const Mesh& m, double& work) {
+  for (const Vec3& p : m.vertices) {
+    double w = 0.0;
+    for (const Mesh* s : solid) {
+      w += winding_number(*s, p);
+      work += double(s->triangles.size());
+    }
+    if (!(w > 0.5)) return false;
+  }
+  return true;
+}
+
+void attach_cavities(std::vector<Shell>& shells, std::vector<char>& inward, double tol,
+                     double& work, RepairReport& report) {
+  std::vector<int> outer_by_volume;
+  for (std::size_t i = 0; i < shells.size(); ++i)
+    if (!inward[i]) outer_by_volume.push_back(int(i));
+  std::stable_sort(outer_by_volume.begin(), outer_by_volume.end(),
+                   [&](int a, int b) { return shells[a].volume < shells[b].volume; });
+  for (std::size_t n = 0; n < shells.size(); ++n) {
+    if (!inward[n]) continue;
+    Shell& cav = shells[n];
+    bool placed = false;
+    for (int p : outer_by_volume) {
+      Shell& out = shells[p];
+      if (out.volume <= -cav.volume || work > kNestingWork) continue;
+      if ((cav.lo.array() <= out.lo.array()).any() || (cav.hi.array() >= out.hi.array()).any())
+        continue;
+      if (!inside_solid({&out.mesh}, cav.mesh, work)) continue;
+      if (shells_touch(cav.mesh, out.mesh, tol, work)) continue;
+      bool clash = false;
+      for (int k : out.cavities) {
+        const Mesh& other = shells[k].mesh;
+        clash = shells_touch(cav.mesh, other, tol, work) ||
+                std::abs(winding_number(other, cav.mesh.vertices[0])) > 0.5 ||
+                std::abs(winding_number(cav.mesh, other.vertices[0])) > 0.5;
+        if (clash) break;
+      }
+      if (clash) continue;
+      out.cavities.push_back(int(n));
+      placed = true;
+      ++report.cavities;
+      break;
+    }
+    if (!placed) {
+      for (Triangle& t : cav.mesh.triangles) std::swap(t[1], t[2]);
+      report.orientation_flips += cav.mesh.triangles.size();
+      cav.volume = -cav.volume;
+      inward[n] = 0;
+    }
+  }
+}
+
+// Parts: each outward shell with its cavities. Parts proven inside another are dropped.
+std::vector<Mesh> assemble_parts(const std::vector<Shell>& shells, const std::vector<char>& inward,
+                                 double tol, double& work, RepairReport& report) {
+  std::vector<int> order;
+  for (std::size_t i = 0; i < shells.size(); ++i)
+    if (!inward[i]) order.push_back(int(i));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return shells[a].volume > shells[b].volume; });
+  auto members = [&](int i) {
+    std::vector<const Mesh*> m{&shells[i].mesh};
+    for (int c : shells[i].cavities) m.push_back(&shells[c].mesh);
+    return m;
+  };
+  std::vector<char> dropped(shells.size(), 0);
+  for (std::size_t a = 0; a < order.size(); ++a) {
+    const Shell& c = shells[order[a]];
+    for (std::size_t b = 0; b < a && !dropped[order[a]]; ++b) {
+      const Shell& p = shells[order[b]];
+      if (dropped[order[b]] || work > kNestingWork) continue;
+      if ((c.lo.array() <= p.lo.array()).any() || (c.hi.array() >= p.hi.array()).any()) continue;
+      const auto solid = members(order[b]);
+      bool ok = true;
+      for (const Mesh* m : members(order[a])) {
+        ok = ok && inside_solid(solid, *m, work);
+        for (const Mesh* s : solid) ok = ok && !shells_touch(*m, *s, tol, work);
+        if (!ok) break;
+      }
+      for (int k : p.cavities)
+        ok = ok && !(winding_number(c.mesh, shells[k].mesh.vertices[0]) > 0.5);
+      if (ok) {
+        dropped[order[a]] = 1;
+        ++report.nested_dropped;
+      }
+    }
+  }
+  std::vector<Mesh> parts;
+  for (std::size_t i = 0; i < shells.size(); ++i) {
+    if (inward[i] || dropped[i]) continue;
+    Mesh part = shells[i].mesh;
+    for (int c : shells[i].cavities) {
+      const int base = int(part.vertices.size());
+      const Mesh& m = shells[c].mesh;
+      part.vertices.insert(part.vertices.end(), m.vertices.begin(), m.vertices.end());
+      for (Triangle t : m.triangles)
+        part.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    }
+    parts.push_back(std::move(part));
+  }
+  return parts;
+}
+
+}  // namespace
+
+RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  RepairResult result;
+  RepairReport& report = result.report;
+  const std::size_t nv = input.vertices.size(), nt = input.triangles.size();
+  if (nt == 0) throw Error("", "mesh has no triangles");
+  std::vector<char> used(nv, 0);
+  for (std::size_t i = 0; i < nt; ++i)
+    for (int v : input.triangles[i]) {
+      if (v < 0 || std::size_t(v) >= nv)
+        throw Error("", "triangle " + std::to_string(i) + " uses vertex " + std::to_string(v) +
+                            ", which does not exist");
+      used[v] = 1;
+    }
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!used[i]) {
+      ++report.unreferenced_removed;
+    } else if (!input.vertices[i].allFinite()) {
+      throw Error("", "vertex " + std::to_string(i) + " has a non-finite coordinate");
+    }
+  }
+  const double diag = diagonal(input);
+  const double weld_tol = options.weld_tolerance < 0.0 ? -1.0 : options.weld_tolerance * diag;
+  const Weld w = weld(input.vertices, used, weld_tol);
+  report.vertices_welded = w.merged;
+
+  // ---- Stage 2: degenerate and duplicate triangles.
+  std::vector<Triangle> welded(nt);
+  std::vector<int> degenerate, candidates;
+  for (std::size_t i = 0; i < nt; ++i) {
+    const Triangle& t = input.triangles[i];
+    welded[i] = {w.rep[t[0]], w.rep[t[1]], w.rep[t[2]]};
+    const Triangle& r = welded[i];
+    if (r[0] == r[1] || r[1] == r[2] || r[0] == r[2])
+      degenerate.push_back(int(i));
+    else
+      candidates.push_back(int(i));
+  }
+  auto sorted_key = [&](int i) {
+    Triangle k = welded[i];
+    std::sort(k.begin(), k.end());
+    return k;
+  };
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [&](int a, int b) { return sorted_key(a) < sorted_key(b); });
+  std::vector<int> source;  // input triangle of each kept triangle
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (i > 0 && sorted_key(candidates[i]) == sorted_key(candidates[i - 1])) {
+      ++report.duplicates_removed;
+      continue;
+    }
+    source.push_back(candidates[i]);
+  }
+  std::sort(source.begin(), source.end());
+  const int kt = int(source.size());
+  std::vector<Triangle> tri(kt);
+  for (int t = 0; t < kt; ++t) tri[t] = welded[source[t]];
+
+  // ---- Stage 3: edges, components, orientation.
+  std::vector<HalfEdge> he;
+  he.reserve(3 * std::size_t(kt));
+  for (int t = 0; t < kt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = tri[t][k], b = tri[t][(k + 1) % 3];
+      he.push_back({std::min(a, b), std::max(a, b), t, a < b});
+    }
+  std::sort(he.begin(), he.end());
+  std::vector<std::pair<std::size_t, std::size_t>> groups;  // [begin, end) in he per edge
+  for (std::size_t i = 0; i < he.size();) {
+    std::size_t j = i;
+    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
+    groups.emplace_back(i, j);
+    i = j;
+  }
+
+  std::vector<std::vector<std::pair<int, bool>>> nb(kt);  // neighbour, same direction
+  std::vector<int> parent(kt);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const auto& g : groups) {
+    const std::size_t count = g.second - g.first;
+    if (count >= 3) ++report.nonmanifold_splits;
+    if (count != 2) continue;
+    const HalfEdge &a = he[g.first], &b = he[g.first + 1];
+    nb[a.tri].emplace_back(b.tri, a.forward == b.forward);
+    nb[b.tri].emplace_back(a.tri, a.forward == b.forward);
+    const int ra = find_root(parent, a.tri), rb = find_root(parent, b.tri);
+    parent[std::max(ra, rb)] = std::min(ra, rb);
+  }
+  std::vector<int> comp(kt, -1);
+  int ncomp = 0;
+  std::vector<int> comp_of_root(kt, -1);
+  for (int t = 0; t < kt; ++t) {
+    const int r = find_root(parent, t);
+    if (comp_of_root[r] < 0) comp_of_root[r] = ncomp++;
+    comp[t] = comp_of_root[r];
+  }
+  report.components = std::size_t(ncomp);
+  std::vector<char> flip(kt, 0), seen(kt, 0), open(ncomp, 0);
+  for (int s = 0; s < kt; ++s) {  // BFS from each component's first triangle
+    if (seen[s]) continue;
+    std::vector<int> queue{s};
+    seen[s] = 1;
+    for (std::size_t h = 0; h < queue.size(); ++h) {
+      const int t = queue[h];
+      for (const auto& [u, same] : nb[t]) {
+        const char want = char(flip[t] ^ char(same));
+        if (!seen[u]) {
+          seen[u] = 1;
+          flip[u] = want;
+          queue.push_back(u);
+        } else if (flip[u] != want) {
+          open[comp[t]] = 1;  // non-orientable
+        }
+      }
+    }
+  }
+  for (const auto& g : groups) {
+    const std::size_t count = g.second - g.first;
+    if (count == 1) open[comp[he[g.first].tri]] = 1;
+    if (count < 3) continue;
+    // A non-manifold edge: within each component it must still have exactly two triangles,
+    // used in opposite directions.
+    std::vector<std::pair<int, int>> tally;  // component, signed direction sum
+    std::vector<int> counts;
+    for (std::size_t k = g.first; k < g.second; ++k) {
+      const int c = comp[he[k].tri];
+      const int dir = (he[k].forward != bool(flip[he[k].tri])) ? 1 : -1;
+      std::size_t j = 0;
+      while (j < tally.size() && tally[j].first != c) ++j;
+      if (j == tally.size()) tally.emplace_back(c, 0), counts.push_back(0);
+      tally[j].second += dir;
+      ++counts[j];
+    }
+    for (std::size_t j = 0; j < tally.size(); ++j)
+      if (counts[j] != 2 || tally[j].second != 0) open[tally[j].first] = 1;
+  }
+
+  // ---- Closed components become shells; vertices split per fan.
+  std::vector<std::vector<int>> members(ncomp);
+  for (int t = 0; t < kt; ++t) members[comp[t]].push_back(t);
+  std::vector<Shell> shells;
+  std::vector<char> inward;
+  std::vector<int> wrap_comps;
+  std::vector<int> copies(nv, 0);
+  for (int c = 0; c < ncomp; ++c) {
+    if (open[c]) {
+      wrap_comps.push_back(c);
+      continue;
+    }
+    const std::vector<int>& ts = members[c];
+    const int m = int(ts.size());
+    std::vector<Triangle> local(m);
+    for (int i = 0; i < m; ++i) {
+      local[i] = tri[ts[i]];
+      if (flip[ts[i]]) {
+        std::swap(local[i][1], local[i][2]);
+        ++report.orientation_flips;
+      }
+    }
+    std::vector<std::pair<std::uint64_t, int>> directed;  // (a, b) key -> corner 3 i + k of a
+    directed.reserve(3 * std::size_t(m));
+    auto dkey = [](int a, int b) {
+      return std::uint64_t(std::uint32_t(a)) << 32 | std::uint32_t(b);
+    };
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < 3; ++k)
+        directed.emplace_back(dkey(local[i][k], local[i][(k + 1) % 3]), 3 * i + k);
+    std::sort(directed.begin(), directed.end());
+    Shell shell;
+    shell.mesh.triangles.resize(m);
+    std::vector<int> corner_vertex(3 * std::size_t(m), -1);
+    for (int start = 0; start < 3 * m; ++start) {
+      if (corner_vertex[start] >= 0) continue;
+      const int v = local[start / 3][start % 3];
+      const int id = int(shell.mesh.vertices.size());
+      shell.mesh.vertices.push_back(input.vertices[v]);
+      if (copies[v]++ > 0) ++report.nonmanifold_splits;
+      int cur = start;
+      do {
+        corner_vertex[cur] = id;
+        const int x = local[cur / 3][(cur % 3 + 1) % 3];
+        const auto it =
+            std::lower_bound(directed.begin(), directed.end(), std::make_pair(dkey(x, v), -1));
+        const int k2 = it->second;  // corner of x in the neighbour across (v, x)
+        cur = 3 * (k2 / 3) + (k2 % 3 + 1) % 3;
+      } while (cur != start);
+    }
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < 3; ++k) shell.mesh.triangles[i][k] = corner_vertex[3 * i + k];
+    const Box box = bounding_box(shell.mesh);
+    shell.lo = box.min;
+    shell.hi = box.max;
+    shell.volume = signed_volume(shell.mesh);
+    const double d = box.diagonal();
+    if (!(std::abs(shell.volume) > 1e-12 * d * d * d)) {  // flat: bounds no solid
+      wrap_comps.push_back(c);
+      continue;
+    }
+    inward.push_back(shell.volume < 0.0);
+    shells.push_back(std::move(shell));
+    ++report.components_closed;
+  }
+  std::sort(wrap_comps.begin(), wrap_comps.end());
+  report.components_wrapped = wrap_comps.size();
+
+  // ---- Stage 4: cavities, outward orientation, nested parts.
+  double work = 0.0;
+  const double touch_tol = 1e-9 * diag;
+  attach_cavities(shells, inward, touch_tol, work, report);
+  result.parts = assemble_parts(shells, inward, touch_tol, work, report);
+
+  // ---- Stage 5: everything else goes to the wrapper, in input coordinates.
+  std::vector<std::array<Vec3, 3>> loose;
+  auto add_input = [&](int i) {
+    const Triangle& t = input.triangles[i];
+    loose.push_back({input.vertices[t[0]], input.vertices[t[1]], input.vertices[t[2]]});
+  };
+  for (int c : wrap_comps)
+    for (int t : members[c]) add_input(source[t]);
+  std::vector<char> vertex_used(nv, 0);
+  for (const Triangle& t : tri)
+    for (int v : t) vertex_used[v] = 1;
+  for (int i : degenerate) {
+    const Triangle& r = welded[i];
+    const int a = r[0], b = r[0] != r[1] ? r[1] : r[2];
+    bool covered;
+    if (a == b) {
+      covered = vertex_used[a] != 0;
+    } else {
+      const HalfEdge probe{std::min(a, b), std::max(a, b), -1, false};
+      const auto it = std::lower_bound(he.begin(), he.end(), probe);
+      covered = it != he.end() && it->lo == probe.lo && it->hi == probe.hi;
+    }
+    if (covered)
+      ++report.degenerate_removed;
+    else
+      add_input(i);
+  }
+  report.extra_distance = w.max_shift;
+  if (!loose.empty()) {
+    const double budget = options.wrapper_distance > 0.0 ? options.wrapper_distance : 0.005 * diag;
+    detail::VoxelWrap wrap = detail::wrap_with_voxels(loose, budget);
+    report.wrapped_triangles = loose.size();
+    report.voxel_size = wrap.voxel_size;
+    report.extra_distance = std::max(report.extra_distance, wrap.extra_distance);
+    for (Mesh& m : wrap.parts) result.parts.push_back(std::move(m));
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace safehull

@@ -1,0 +1,534 @@
+// Conservative voxel wrapper: the boundary of a union of grid cubes that contains every input
+// triangle.
+//
+// Why it contains the input: a cube is marked when the separating-axis test says it overlaps a
+// triangle, run against the cube grown by a small margin so that rounding can only add cubes.
+// Every point of a triangle lies in some closed cube of the grid, and that cube's test cannot
+// separate them, so the point lies in a marked cube. Cubes are only ever added afterwards, so the
+// solid's union of cubes contains every triangle, and the output surface is exactly its boundary
+// (the corners are the same floating-point grid coordinates that the test used).
+//
+// Why it is a closed manifold: the boundary of a union of cubes is a 2-manifold exactly when the
+// set is well-composed (Latecki, "3D well-composed pictures", 1997): no 2x2 square of cells holds
+// two diagonal filled cells with the other two empty (edges shared by four faces), and no 2x2x2
+// block holds only two opposite filled cells, or only two opposite empty ones (vertices touched
+// diagonally). We remove those configurations by filling one more cell of the block, repeatedly.
+// Filling only adds volume, stays inside the bounding box of the marked cells (so it ends), and
+// each added cell shares a face with a filled one. Every 2x2x2 configuration left has its
+// boundary faces around the centre forming one cycle (checked exhaustively for all 256), so each
+// grid vertex is one surface vertex and each grid edge carries two faces.
+//
+// Then a flood fill from outside (6-connected through empty cells) fills everything it does not
+// reach, so closed regions become solid. Filling whole 6-connected empty components cannot create
+// a critical configuration: in any critical block every cell other than the two diagonal empties
+// is 6-adjacent to one of them, so it would have been filled with them.
+//
+// Extra distance: every boundary face belongs to a marked cube or an added one (a cell filled by
+// the flood has all six neighbours filled). A point of a marked cube lies within its diagonal
+// h*sqrt(3) of the triangle it touches; an added cell at face-distance L from a marked one lies
+// within h*sqrt(6) + (L - 1) h (the 1x1x2 box it forms with its marked neighbour, then one cell
+// per further step).
+#include "wrap_voxels.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <unordered_map>
+
+namespace safehull::detail {
+namespace {
+
+constexpr std::uint8_t kEmpty = 0, kMarked = 1, kOutside = 2, kAdded = 3;
+
+struct Grid {
+  Vec3 origin = Vec3::Zero();
+  double h = 0.0;
+  long n[3] = {0, 0, 0};
+  std::vector<std::uint8_t> cell;
+
+  double coord(int axis, long i) const { return origin[axis] + static_cast<double>(i) * h; }
+  std::size_t index(long x, long y, long z) const {
+    return static_cast<std::size_t>(x + n[0] * (y + n[1] * z));
+  }
+  void unindex(std::size_t id, long& x, long& y, long& z) const {
+    x = static_cast<long>(id % static_cast<std::size_t>(n[0]));
+    const std::size_t r = id / static_cast<std::size_t>(n[0]);
+    y = static_cast<long>(r % static_cast<std::size_t>(n[1]));
+    z = static_cast<long>(r / static_cast<std::size_t>(n[1]));
+  }
+  bool filled(std::size_t id) const { return cell[id] == kMarked || cell[id] == kAdded; }
+};
+
+// Separating-axis test of a triangle (possibly a segment or a point) against an axis-aligned box
+// of half-sizes e around the origin: the 3 box normals, the triangle normal and the 9 edge cross
+// products. Degenerate axes (zero vectors) never separate, which keeps segments and points right.
+bool triangle_box_overlap(const Vec3 (&v)[3], const Vec3& e) {
+  for (int a = 0; a < 3; ++a) {
+    const double lo = std::min({v[0][a], v[1][a], v[2][a]});
+    const double hi = std::max({v[0][a], v[1][a], v[2][a]});
+    if (lo > e[a] || hi < -e[a]) return false;
+  }
+  const Vec3 edge[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  auto separated = [&](const Vec3& axis) {
+    const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
+    const double r = e.cwiseProduct(axis.cwiseAbs()).sum();
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  if (separated(edge[0].cross(edge[1]))) return false;
+  for (int a = 0; a < 3; ++a)
+    for (const Vec3& d : edge)
+      if (separated(Vec3::Unit(a).cross(d))) return false;
+  return true;
+}
+
+// For each 2x2x2 configuration (bit i|j<<1|k<<2 = cell at offset (i,j,k)), the cell to fill to
+// remove a critical configuration, or -1 when there is none.
+std::array<std::int8_t, 256> build_fix_table() {
+  std::array<std::int8_t, 256> table{};
+  for (int c = 0; c < 256; ++c) {
+    auto f = [c](int o) { return (c >> o) & 1; };
+    int fill = -1;
+    for (int ax = 0; ax < 3 && fill < 0; ++ax) {
+      const int b0 = 1 << ((ax + 1) % 3), b1 = 1 << ((ax + 2) % 3);
+      for (int s = 0; s < 2 && fill < 0; ++s) {
+        const int a = s << ax;  // the square's corner with both other bits clear
+        const int d = a ^ b0 ^ b1;
+        if (f(a) && f(d) && !f(a ^ b0) && !f(a ^ b1)) fill = std::min(a ^ b0, a ^ b1);
+        if (!f(a) && !f(d) && f(a ^ b0) && f(a ^ b1)) fill = std::min(a, d);
+      }
+    }
+    for (int a = 0; a < 4 && fill < 0; ++a) {
+      const int b = a ^ 7;
+      if (f(a) != f(b)) continue;
+      bool others_differ = true;
+      for (int o = 0; o < 8; ++o)
+        if (o != a && o != b && f(o) == f(a)) others_differ = false;
+      if (!others_differ) continue;
+      fill = f(a) ? (a ^ 1) : a;  // connect the two filled corners, or fill one empty corner
+    }
+    table[c] = static_cast<std::int8_t>(fill);
+  }
+  return table;
+}
+
+// Marks every cell whose (slightly grown) cube overlaps a triangle; returns the marked cells.
+std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles,
+                              double margin, std::vector<int>& marker) {
+  std::vector<std::pair<std::size_t, int>> hits;
+  for (std::size_t ti = 0; ti < triangles.size(); ++ti) {
+    const auto& t = triangles[ti];
+    long lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      const double mn = std::min({t[0][a], t[1][a], t[2][a]});
+      const double mx = std::max({t[0][a], t[1][a], t[2][a]});
+      lo[a] = std::max(1L, static_cast<long>(std::floor((mn - g.origin[a]) / g.h)) - 1);
+      hi[a] = std::min(g.n[a] - 2, static_cast<long>(std::floor((mx - g.origin[a]) / g.h)) + 1);
+    }
+    auto test = [&](long x, long y, long z) {
+      const std::size_t id = g.index(x, y, z);
+      if (g.cell[id] == kMarked) return;
+      const long i[3] = {x, y, z};
+      Vec3 c, e;
+      for (int a = 0; a < 3; ++a) {
+        const double c0 = g.coord(a, i[a]), c1 = g.coord(a, i[a] + 1);
+        c[a] = 0.5 * (c0 + c1);
+        e[a] = 0.5 * (c1 - c0) + margin;
+      }
+      const Vec3 v[3] = {t[0] - c, t[1] - c, t[2] - c};
+      if (!triangle_box_overlap(v, e)) return;
+      g.cell[id] = kMarked;
+      hits.emplace_back(id, int(ti));
+    };
+    const Vec3 n = (t[1] - t[0]).cross(t[2] - t[0]);
+    int a = 0;
+    n.cwiseAbs().maxCoeff(&a);
+    const double len = n.norm();
+    if (!(len > 0.0) || !(std::abs(n[a]) > 1e-3 * len)) {  // a point or a segment: every cell
+      for (long z = lo[2]; z <= hi[2]; ++z)
+        for (long y = lo[1]; y <= hi[1]; ++y)
+          for (long x = lo[0]; x <= hi[0]; ++x) test(x, y, z);
+      continue;
+    }
+    // Columns along the dominant normal axis: the plane crosses at most a few cells of each
+    // (|slope| <= 1); one cell more on each side covers rounding and the grown cubes.
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const double d = n.dot(t[0]);
+    for (long ib = lo[b]; ib <= hi[b]; ++ib)
+      for (long ic = lo[c]; ic <= hi[c]; ++ic) {
+        double amin = INFINITY, amax = -INFINITY;
+        for (int k = 0; k < 4; ++k) {
+          const double xb = g.coord(b, ib + (k & 1)), xc = g.coord(c, ic + (k >> 1));
+          const double xa = (d - n[b] * xb - n[c] * xc) / n[a];
+          amin = std::min(amin, xa);
+          amax = std::max(amax, xa);
+        }
+        const long a0 = std::max(lo[a], long(std::floor((amin - g.origin[a]) / g.h)) - 1);
+        const long a1 = std::min(hi[a], long(std::floor((amax - g.origin[a]) / g.h)) + 1);
+        long i[3];
+        i[b] = ib;
+        i[c] = ic;
+        for (i[a] = a0; i[a] <= a1; ++i[a]) test(i[0], i[1], i[2]);
+      }
+  }
+  std::sort(hits.begin(), hits.end());
+  std::vector<std::size_t> marked(hits.size());
+  marker.resize(hits.size());
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    marked[i] = hits[i].first;
+    marker[i] = hits[i].second;
+  }
+  return marked;
+}
+
+// Fills cells until no 2x2x2 block is critical; returns the added cells with their face-distance
+// level to the nearest marked cell (an upper bound).
+std::vector<std::pair<std::size_t, int>> make_well_composed(Grid& g,
+                                                            const std::vector<std::size_t>& seeds) {
+  static const std::array<std::int8_t, 256> fix = build_fix_table();
+  std::unordered_map<std::size_t, int> level;
+  std::vector<std::pair<std::size_t, int>> added;
+  std::vector<std::size_t> work = seeds, next;
+  const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
+  while (!work.empty()) {
+    next.clear();
+    for (std::size_t id : work) {
+      long x, y, z;
+      g.unindex(id, x, y, z);
+      for (int b = 0; b < 8; ++b) {
+        const long bx = x - (b & 1), by = y - ((b >> 1) & 1), bz = z - ((b >> 2) & 1);
+        if (bx < 0 || by < 0 || bz < 0 || bx + 1 >= g.n[0] || by + 1 >= g.n[1] || bz + 1 >= g.n[2])
+          continue;
+        const std::size_t base = g.index(bx, by, bz);
+        for (;;) {
+          int config = 0;
+          for (int o = 0; o < 8; ++o) {
+            const std::size_t cid =
+                base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
+                                                ((o >> 2) & 1) * step[2]);
+            config |= g.filled(cid) << o;
+          }
+          const int o = fix[config];
+          if (o < 0) break;
+          const std::size_t cid =
+              base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
+                                              ((o >> 2) & 1) * step[2]);
+          int best = 1 << 20;
+          for (int a = 0; a < 3; ++a)
+            for (int s = -1; s <= 1; s += 2) {
+              const std::size_t nid =
+                  static_cast<std::size_t>(static_cast<long>(cid) + s * step[a]);
+              if (g.cell[nid] == kMarked) best = 0;
+              if (g.cell[nid] == kAdded) best = std::min(best, level[nid]);
+            }
+          g.cell[cid] = kAdded;
+          level[cid] = best + 1;
+          added.emplace_back(cid, best + 1);
+          next.push_back(cid);
+        }
+      }
+    }
+    std::swap(work, next);
+  }
+  for (auto& a : added) a.second = level[a.first];
+  std::sort(added.begin(), added.end());
+  return added;
+}
+
+// Marks every empty cell reachable from the grid's border (kept empty by construction) as
+// outside; empty cells left are enclosed and count as solid.
+void flood_outside(Grid& g) {
+  std::vector<std::size_t> queue;
+  queue.push_back(0);
+  g.cell[0] = kOutside;
+  const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::size_t id = queue[head];
+    long i[3];
+    g.unindex(id, i[0], i[1], i[2]);
+    for (int a = 0; a < 3; ++a) {
+      if (i[a] > 0 && g.cell[id - step[a]] == kEmpty) {
+        g.cell[id - step[a]] = kOutside;
+        queue.push_back(id - step[a]);
+      }
+      if (i[a] + 1 < g.n[a] && g.cell[id + step[a]] == kEmpty) {
+        g.cell[id + step[a]] = kOutside;
+        queue.push_back(id + step[a]);
+      }
+    }
+  }
+}
+
+int find_root(std::vector<int>& parent, int v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+// Distance from p to triangle abc (closest point by Voronoi regions; segments and points too).
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  auto segment = [&](const Vec3& s0, const Vec3& s1) {
+    const Vec3 d = s1 - s0;
+    const double l2 = d.squaredNorm();
+    const double t = l2 > 0.0 ? std::clamp((p - s0).dot(d) / l2, 0.0, 1.0) : 0.0;
+    return (p - (s0 + t * d)).norm();
+  };
+  const Vec3 n = (b - a).cross(c - a);
+  const double n2 = n.squaredNorm();
+  if (n2 > 0.0) {
+    const Vec3 q = p - n * (n.dot(p - a) / n2);
+    const double u = (b - a).cross(q - a).dot(n), v = (c - b).cross(q - b).dot(n),
+                 w = (a - c).cross(q - c).dot(n);
+    if (u >= 0.0 && v >= 0.0 && w >= 0.0) return std::abs(n.dot(p - a)) / std::sqrt(n2);
+  }
+  return std::min({segment(a, b), segment(b, c), segment(c, a)});
+}
+
+// A tighter bound for an added cell: the distance to one triangle is convex, so over the cube it
+// peaks at a corner; any triangle that marked a cell nearby gives a valid bound.
+double added_cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
+                        const std::vector<int>& marker,
+                        const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id,
+                        double fallback, double margin) {
+  long i[3];
+  g.unindex(id, i[0], i[1], i[2]);
+  double best = fallback;
+  for (long dz = -2; dz <= 2; ++dz)
+    for (long dy = -2; dy <= 2; ++dy)
+      for (long dx = -2; dx <= 2; ++dx) {
+        const long x = i[0] + dx, y = i[1] + dy, z = i[2] + dz;
+        if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
+        const std::size_t nid = g.index(x, y, z);
+        const auto it = std::lower_bound(marked.begin(), marked.end(), nid);
+        if (it == marked.end() || *it != nid) continue;
+        const auto& t = triangles[marker[std::size_t(it - marked.begin())]];
+        double worst = 0.0;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
+                            g.coord(2, i[2] + (k >> 2)));
+          worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
+        }
+        best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
+      }
+  return best;
+}
+
+// One boundary face: the cell side on plane `level` of axis `axis` at in-plane cell (u, v) along
+// axes (axis + 1) % 3 and (axis + 2) % 3, facing the positive side when `up`.
+struct Face {
+  int axis, up;
+  long level, v, u;
+  bool operator<(const Face& o) const {
+    if (axis != o.axis) return axis < o.axis;
+    if (up != o.up) return up < o.up;
+    if (level != o.level) return level < o.level;
+    return v != o.v ? v < o.v : u < o.u;
+  }
+  bool same_plane(const Face& o) const { return axis == o.axis && up == o.up && level == o.level; }
+};
+
+// Boundary faces between solid and outside cells, with the distance bound over the cells that
+// carry them.
+std::vector<Face> boundary_faces(const Grid& g, const std::vector<std::size_t>& marked,
+                                 const std::vector<int>& marker,
+                                 const std::vector<std::array<Vec3, 3>>& triangles,
+                                 const std::vector<std::pair<std::size_t, int>>& added,
+                                 double margin, double& bound) {
+  const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
+  const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
+  std::vector<Face> faces;
+  bound = 0.0;
+  auto faces_of = [&](std::size_t id, double cell_bound) {
+    long i[3];
+    g.unindex(id, i[0], i[1], i[2]);
+    for (int a = 0; a < 3; ++a)
+      for (int s = 0; s < 2; ++s) {
+        const std::size_t nid = s ? id + std::size_t(step[a]) : id - std::size_t(step[a]);
+        if (g.cell[nid] != kOutside) continue;
+        bound = std::max(bound, cell_bound);
+        faces.push_back({a, s, i[a] + s, i[(a + 2) % 3], i[(a + 1) % 3]});
+      }
+  };
+  for (std::size_t id : marked) faces_of(id, std::sqrt(3.0) * hs);
+  for (const auto& a : added)
+    faces_of(a.first, added_cell_bound(g, marked, marker, triangles, a.first,
+                                       (std::sqrt(6.0) + (a.second - 1)) * hs, margin));
+  std::sort(faces.begin(), faces.end());
+  return faces;
+}
+
+// The surface of the faces, with coplanar faces merged into rectangles. A rectangle keeps every
+// grid point of its border (so neighbours never see a T-junction: every mesh edge is still a
+// unit grid segment with the same two sides as before) and is fanned from its centre; its
+// interior grid points disappear. Worth it only when w h > w + h; strips stay unit squares.
+// Shells are split by connectivity; vertices are numbered by first use, in face order.
+std::vector<Mesh> surface(const Grid& g, const std::vector<Face>& faces) {
+  const long vn[3] = {g.n[0] + 1, g.n[1] + 1, g.n[2] + 1};
+  std::unordered_map<std::int64_t, int> index;
+  index.reserve(faces.size());
+  std::vector<Vec3> vertices;
+  std::vector<Triangle> triangles;
+  auto grid_vertex = [&](const Face& f, long u, long v) {
+    long p[3];
+    p[f.axis] = f.level;
+    p[(f.axis + 1) % 3] = u;
+    p[(f.axis + 2) % 3] = v;
+    const std::int64_t key = p[0] + vn[0] * (p[1] + vn[1] * p[2]);
+    auto it = index.emplace(key, int(vertices.size()));
+    if (it.second) vertices.emplace_back(g.coord(0, p[0]), g.coord(1, p[1]), g.coord(2, p[2]));
+    return it.first->second;
+  };
+  std::vector<char> used(faces.size(), 0);
+  auto find = [&](std::size_t lo, std::size_t hi, const Face& f) -> long {
+    const auto it = std::lower_bound(faces.begin() + long(lo), faces.begin() + long(hi), f);
+    return (it != faces.begin() + long(hi) && !(f < *it)) ? long(it - faces.begin()) : -1;
+  };
+  for (std::size_t p0 = 0; p0 < faces.size();) {
+    std::size_t p1 = p0;
+    while (p1 < faces.size() && faces[p1].same_plane(faces[p0])) ++p1;
+    for (std::size_t i = p0; i < p1; ++i) {
+      if (used[i]) continue;
+      const Face& f = faces[i];
+      // Greedy: grow along u, then along v while the whole row is free.
+      long w = 1, h = 1;
+      std::vector<long> taken{long(i)};
+      for (;;) {
+        Face q = f;
+        q.u = f.u + w;
+        const long k = find(p0, p1, q);
+        if (k < 0 || used[k]) break;
+        taken.push_back(k);
+        ++w;
+      }
+      for (;;) {
+        std::vector<long> row;
+        Face q = f;
+        q.v = f.v + h;
+        for (long du = 0; du < w; ++du) {
+          q.u = f.u + du;
+          const long k = find(p0, p1, q);
+          if (k < 0 || used[k]) break;
+          row.push_back(k);
+        }
+        if (long(row.size()) < w) break;
+        taken.insert(taken.end(), row.begin(), row.end());
+        ++h;
+      }
+      const bool merge = w >= 2 && h >= 2 && w * h > w + h;
+      if (!merge) {  // keep only the first face; the others are taken again later
+        w = h = 1;
+        taken.resize(1);
+      }
+      for (long k : taken) used[k] = 1;
+      // Border counter-clockwise in (u, v), seen from +axis; reversed for faces facing -axis.
+      std::vector<int> ring;
+      for (long k = 0; k < w; ++k) ring.push_back(grid_vertex(f, f.u + k, f.v));
+      for (long k = 0; k < h; ++k) ring.push_back(grid_vertex(f, f.u + w, f.v + k));
+      for (long k = w; k > 0; --k) ring.push_back(grid_vertex(f, f.u + k, f.v + h));
+      for (long k = h; k > 0; --k) ring.push_back(grid_vertex(f, f.u, f.v + k));
+      if (!f.up) std::reverse(ring.begin(), ring.end());
+      if (!merge) {
+        triangles.push_back({ring[0], ring[1], ring[2]});
+        triangles.push_back({ring[0], ring[2], ring[3]});
+        continue;
+      }
+      const int c = int(vertices.size());
+      Vec3 centre;
+      centre[f.axis] = g.coord(f.axis, f.level);
+      const int ua = (f.axis + 1) % 3, va = (f.axis + 2) % 3;
+      centre[ua] = 0.5 * (g.coord(ua, f.u) + g.coord(ua, f.u + w));
+      centre[va] = 0.5 * (g.coord(va, f.v) + g.coord(va, f.v + h));
+      vertices.push_back(centre);
+      for (std::size_t k = 0; k < ring.size(); ++k)
+        triangles.push_back({c, ring[k], ring[(k + 1) % ring.size()]});
+    }
+    p0 = p1;
+  }
+
+  std::vector<int> parent(vertices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const Triangle& t : triangles)
+    for (int k = 1; k < 3; ++k) parent[find_root(parent, t[k])] = find_root(parent, t[0]);
+  std::vector<int> shell_of_root(vertices.size(), -1), local(vertices.size(), -1);
+  std::vector<Mesh> shells;
+  for (const Triangle& t : triangles) {
+    const int r = find_root(parent, t[0]);
+    if (shell_of_root[r] < 0) {
+      shell_of_root[r] = int(shells.size());
+      shells.emplace_back();
+    }
+    Mesh& m = shells[shell_of_root[r]];
+    Triangle out;
+    for (int k = 0; k < 3; ++k) {
+      int& l = local[t[k]];
+      if (l < 0) {
+        l = int(m.vertices.size());
+        m.vertices.push_back(vertices[t[k]]);
+      }
+      out[k] = l;
+    }
+    m.triangles.push_back(out);
+  }
+  return shells;
+}
+
+}  // namespace
+
+VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
+                           double distance_budget, std::size_t max_cells) {
+  VoxelWrap out;
+  if (triangles.empty()) return out;
+  Vec3 lo = triangles[0][0], hi = triangles[0][0];
+  for (const auto& t : triangles)
+    for (const Vec3& p : t) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  const double extent = (hi - lo).norm();
+  double budget = distance_budget > 0.0 ? distance_budget : 0.005 * extent;
+  if (!(budget > 0.0)) budget = 1e-9;  // a single point: any tiny cube will do
+  // Grown cubes: covers rounding in the projections, which scale with coordinates and extent.
+  const double margin =
+      1e-9 * (budget + extent + lo.cwiseAbs().maxCoeff() + hi.cwiseAbs().maxCoeff());
+
+  double h = (budget - 4.0 * margin) / std::sqrt(3.0);
+  if (!(h > 0.0)) h = budget / std::sqrt(3.0);
+  for (int attempt = 0;; ++attempt) {
+    // Two empty layers below and at least one above the marked cells keep the border outside.
+    Grid g;
+    bool coarsened = false;
+    for (;;) {
+      g.h = h;
+      g.origin = lo - Vec3::Constant(2.0 * h);
+      double cells = 1.0;
+      for (int a = 0; a < 3; ++a) {
+        g.n[a] = static_cast<long>(std::floor((hi[a] - g.origin[a]) / h)) + 3;
+        cells *= static_cast<double>(g.n[a]);
+      }
+      if (cells <= static_cast<double>(max_cells)) break;
+      h *= std::cbrt(cells / static_cast<double>(max_cells)) * 1.01;
+      coarsened = true;
+    }
+    g.cell.assign(static_cast<std::size_t>(g.n[0] * g.n[1] * g.n[2]), kEmpty);
+    std::vector<int> marker;
+    const std::vector<std::size_t> marked = mark(g, triangles, margin, marker);
+    const auto added = make_well_composed(g, marked);
+    flood_outside(g);
+    double bound = 0.0;
+    const std::vector<Face> faces =
+        boundary_faces(g, marked, marker, triangles, added, margin, bound);
+    // An added cell on the surface costs more than a marked one: if that breaks the budget, a
+    // finer grid usually has no such cell there; try once more, then report the truth.
+    if (bound > budget * (1.0 + 1e-9) && !coarsened && attempt < 1) {
+      h *= budget / bound;
+      continue;
+    }
+    out.parts = surface(g, faces);
+    out.extra_distance = bound;
+    out.voxel_size = g.h;
+    out.marked_voxels = marked.size();
+    out.fixed_voxels = added.size();
+    return out;
+  }
+}
+
+}  // namespace safehull::detail
