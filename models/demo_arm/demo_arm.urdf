@@ -21,9 +21,9 @@
 
   <link name="base_link">
     <inertial>
-      <origin xyz="0 0 0.01009" rpy="0 0 0"/>
-      <mass value="7.178"/>
-      <inertia ixx="0.02667" ixy="3.797e-07" ixz="0" iyy="0.02667" iyz="0" izz="0.04347"/>
+      <origin xyz="0 0 0.01012" rpy="0 0 0"/>
+      <mass value="7.181"/>
+      <inertia ixx="0.02669" ixy="3.208e-07" ixz="0" iyy="0.02669" iyz="0" izz="0.04348"/>
     </inertial>
     <visual name="base_link_visual">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -56,9 +56,9 @@
 
   <link name="shoulder_link">
     <inertial>
-      <origin xyz="0 0 0.04069" rpy="0 0 0"/>
-      <mass value="1.705"/>
-      <inertia ixx="0.003933" ixy="0" ixz="0" iyy="0.003479" iyz="0" izz="0.003155"/>
+      <origin xyz="0 0 0.04068" rpy="0 0 0"/>
+      <mass value="1.706"/>
+      <inertia ixx="0.003934" ixy="0" ixz="0" iyy="0.003481" iyz="0" izz="0.003156"/>
     </inertial>
     <visual>
       <geometry>
@@ -76,8 +76,8 @@
   <link name="upper_arm">
     <inertial>
       <origin xyz="0 0 0.09376" rpy="0 0 0"/>
-      <mass value="0.8951"/>
-      <inertia ixx="0.008198" ixy="0" ixz="0" iyy="0.008283" iyz="0" izz="0.0003674"/>
+      <mass value="0.8954"/>
+      <inertia ixx="0.008199" ixy="0" ixz="0" iyy="0.008284" iyz="0" izz="0.0003676"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -96,9 +96,9 @@
 
   <link name="forearm">
     <inertial>
-      <origin xyz="0 0 0.07183" rpy="0 0 0"/>
-      <mass value="0.826"/>
-      <inertia ixx="0.004094" ixy="0" ixz="0" iyy="0.003944" iyz="0" izz="0.0005656"/>
+      <origin xyz="0 0 0.07181" rpy="0 0 0"/>
+      <mass value="0.8264"/>
+      <inertia ixx="0.004095" ixy="0" ixz="0" iyy="0.003945" iyz="0" izz="0.000566"/>
     </inertial>
     <visual>
       <geometry>
@@ -115,9 +115,9 @@
 
   <link name="wrist_roll">
     <inertial>
-      <origin xyz="0 0 0.03285" rpy="0 0 0"/>
-      <mass value="0.2836"/>
-      <inertia ixx="0.0002044" ixy="0" ixz="0" iyy="0.0001671" iyz="0" izz="0.000125"/>
+      <origin xyz="0 0 0.03286" rpy="0 0 0"/>
+      <mass value="0.2837"/>
+      <inertia ixx="0.0002045" ixy="0" ixz="0" iyy="0.0001671" iyz="0" izz="0.0001251"/>
     </inertial>
     <visual>
       <geometry>
@@ -134,9 +134,9 @@
 
   <link name="wrist_pitch">
     <inertial>
-      <origin xyz="0 0 0.01642" rpy="0 0 0"/>
-      <mass value="0.183"/>
-      <inertia ixx="8.962e-05" ixy="0" ixz="0" iyy="9.235e-05" iyz="0" izz="3.467e-05"/>
+      <origin xyz="0 0 0.01611" rpy="0 0 0"/>
+      <mass value="0.1774"/>
+      <inertia ixx="8.826e-05" ixy="0" ixz="0" iyy="9.089e-05" iyz="0" izz="3.327e-05"/>
     </inertial>
     <visual>
       <geometry>
@@ -153,9 +153,9 @@
 
   <link name="tool_flange">
     <inertial>
-      <origin xyz="-4.054e-05 0 0.005428" rpy="0 0 0"/>
+      <origin xyz="-4.357e-05 0 0.005428" rpy="0 0 0"/>
       <mass value="0.3057"/>
-      <inertia ixx="0.0001022" ixy="0" ixz="1.949e-08" iyy="0.000102" iyz="0" izz="0.0001976"/>
+      <inertia ixx="0.0001022" ixy="0" ixz="1.849e-08" iyy="0.0001019" iyz="0" izz="0.0001976"/>
     </inertial>
     <visual>
       <geometry>
@@ -173,8 +173,8 @@
   <link name="gripper_palm">
     <inertial>
       <origin xyz="0 0 0.01581" rpy="0 0 0"/>
-      <mass value="0.4426"/>
-      <inertia ixx="0.0004084" ixy="0" ixz="0" iyy="0.0001886" iyz="0" izz="0.0005203"/>
+      <mass value="0.4433"/>
+      <inertia ixx="0.0004093" ixy="0" ixz="0" iyy="0.0001891" iyz="0" izz="0.0005215"/>
     </inertial>
     <visual>
       <geometry>
@@ -192,9 +192,9 @@
   <!-- both fingers share one mesh; the right finger's joint turns it half a turn -->
   <link name="left_finger">
     <inertial>
-      <origin xyz="0 0.006725 0.02944" rpy="0 0 0"/>
-      <mass value="0.05542"/>
-      <inertia ixx="4.411e-05" ixy="0" ixz="0" iyy="4.509e-05" iyz="1.929e-06" izz="2.82e-06"/>
+      <origin xyz="0 0.006725 0.02943" rpy="0 0 0"/>
+      <mass value="0.05552"/>
+      <inertia ixx="4.417e-05" ixy="0" ixz="0" iyy="4.517e-05" iyz="1.932e-06" izz="2.83e-06"/>
     </inertial>
     <visual>
       <geometry>
@@ -211,9 +211,9 @@
 
   <link name="right_finger">
     <inertial>
-      <origin xyz="0 0.006725 0.02944" rpy="0 0 0"/>
-      <mass value="0.05542"/>
-      <inertia ixx="4.411e-05" ixy="0" ixz="0" iyy="4.509e-05" iyz="1.929e-06" izz="2.82e-06"/>
+      <origin xyz="0 0.006725 0.02943" rpy="0 0 0"/>
+      <mass value="0.05552"/>
+      <inertia ixx="4.417e-05" ixy="0" ixz="0" iyy="4.517e-05" iyz="1.932e-06" izz="2.83e-06"/>
     </inertial>
     <visual>
       <geometry>

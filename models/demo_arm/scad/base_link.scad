@@ -22,7 +22,7 @@ difference() {
   for (i = [0:7]) rotate([0, 0, 22.5 + i * 45])          // foot bolt circle
     translate([71, 0, 0]) zbore(4.5, 0, 14, 1);
   for (i = [0:5]) rotate([0, 0, i * 60])                 // flange bolt circle
-    translate([48, 0, 62]) cylinder(r = 3, h = 20, $fn = FN_HOLE);
+    translate([48, 0, 80]) zhole(2.5, 12, 0.5);          // M6 tapped
   for (i = [0:1]) rotate([0, 0, 30 + i * 180])           // dowel holes
-    translate([36, 0, 70]) cylinder(r = 2, h = 20, $fn = FN_HOLE);
+    translate([36, 0, 80]) zhole(2, 8, 0.3);
 }

@@ -4,7 +4,7 @@
 
 // Facet resolution: high on purpose, the demo must look like dense CAD output.
 FN = 128;      // large circles (bodies, flanges)
-FN_FILLET = 24; // small fillet arcs
+FN_FILLET = 32; // small fillet arcs
 FN_HOLE = 48;  // bolt holes and pin bores
 
 // Disc of radius r, z in [0, h], both rim edges filleted with radius f.
@@ -59,4 +59,13 @@ module cheek(y0, t, rp, a, zb0, zb1, f) {
 module ysym() {
   children();
   mirror([0, 1, 0]) children();
+}
+
+// Blind hole drilled from the face z = 0 down into -z: depth d to the end of
+// the cylindrical part, a 118-degree drill point below it, a chamfer c at the
+// mouth.
+module zhole(r, d, c) {
+  translate([0, 0, -d]) cylinder(r = r, h = d + 1, $fn = FN_HOLE);
+  translate([0, 0, -d - r / tan(59)]) cylinder(r1 = 0, r2 = r, h = r / tan(59), $fn = FN_HOLE);
+  translate([0, 0, -c]) cylinder(r1 = r, r2 = r + c + 1, h = c + 1, $fn = FN_HOLE);
 }

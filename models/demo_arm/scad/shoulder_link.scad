@@ -12,7 +12,7 @@ difference() {
     rdisc(62, 34, 4);
     translate([0, 0, PIN_Z]) ysym() cheek(GAP / 2, CHEEK, 36, 42, -PIN_Z + 20, -PIN_Z + 40, 4);
   }
-  zbore(14, -1, 22, 1.5);                                  // cable bore (blind)
+  mirror([0, 0, 1]) zhole(14, 20, 1.5);                    // cable bore (blind)
   translate([0, 0, PIN_Z]) ybore(10, GAP + 2 * CHEEK, 1.5); // pin bore
   for (s = [-1, 1]) translate([0, s * (GAP / 2 + CHEEK - 3 + 5), PIN_Z])
     rotate([90, 0, 0]) cylinder(r = 17, h = 10, center = true, $fn = FN); // bearing seats

@@ -18,5 +18,5 @@ module profile() {
 difference() {
   rotate_extrude($fn = FN) profile();
   for (i = [0:5]) rotate([0, 0, 30 + i * 60]) translate([26, 0, 0]) zbore(3.2, 0, 10, 0.6);
-  rotate([0, 0, 0]) translate([21, 0, 4]) cylinder(r = 2, h = 10, $fn = FN_HOLE);
+  translate([21, 0, 10]) zhole(2, 6, 0.3); // dowel hole
 }

@@ -14,6 +14,6 @@ difference() {
     translate([0, 0, PIN_Z]) ysym() cheek(GAP / 2, CHEEK, 22, 22, -PIN_Z + 24, -PIN_Z + 38, 3);
   }
   translate([0, 0, PIN_Z]) ybore(6, GAP + 2 * CHEEK, 1);
-  zbore(8, -1, 14, 1);                                       // cable bore (blind)
+  mirror([0, 0, 1]) zhole(8, 14, 1);                          // cable bore (blind)
   for (i = [0:3]) rotate([0, 0, 45 + i * 90]) translate([16, 0, 0]) zbore(2.6, 0, 10, 0.6);
 }
