@@ -196,8 +196,15 @@ LinkCheck check_link(const LinkWork& work, const CheckOptions& options) {
   double sum_lost = 0, t_original = 0, t_converted = 0;
   for (std::size_t i = 0; i < options.probes; ++i) {
     Probe probe = make_probe(rng, reference, region, diag, options);
-    Outcome o = evaluate(reference, probe, gjk_tolerance);
-    Outcome c = evaluate(converted, probe, gjk_tolerance);
+    // Alternate which side goes first: the second query of a probe runs on warmer caches.
+    Outcome o, c;
+    if (i % 2) {
+      c = evaluate(converted, probe, gjk_tolerance);
+      o = evaluate(reference, probe, gjk_tolerance);
+    } else {
+      o = evaluate(reference, probe, gjk_tolerance);
+      c = evaluate(converted, probe, gjk_tolerance);
+    }
     ++lc.probes;
     if (o.error || c.error) {
       ++lc.query_errors;
