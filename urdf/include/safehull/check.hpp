@@ -85,8 +85,9 @@ struct LinkCheck {
   bool has_bound = false;
   double bound = 0;          ///< the conversion's distance bound for this link
   bool within_bound = true;  ///< max_lost <= bound (+ tolerance), or no bound
-  /// Mean FCL time per probe (seconds) over the separated probes: distance queries against every
-  /// element of the link's geometry. speedup = original / converted.
+  /// Mean FCL time per probe (seconds) over the separated probes: the queries against every
+  /// element of the link's geometry (boxes: collide, then distance; spheres: distance of the
+  /// centre), each probe timed twice and the faster kept. speedup = original / converted.
   double t_original = 0, t_converted = 0, speedup = 0;
   std::vector<std::string> notes;  ///< meshes not used as Convex and why, open meshes, ...
 };
