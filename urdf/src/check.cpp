@@ -91,9 +91,9 @@ Probe make_probe(std::mt19937_64& rng, const LinkGeometry& reference, const Box&
 bool inside_solid(const Element& e, const Vec3& link_point) {
   if (!e.solid) return false;
   Vec3 p = e.pose.inverse() * link_point;
-  const Box& b = e.solid->box;
+  const Box& b = e.solid->box();
   if ((p.array() < b.min.array()).any() || (p.array() > b.max.array()).any()) return false;
-  return std::abs(winding_number(e.solid->mesh, p)) >= 0.5;
+  return std::abs(e.solid->winding_number(p)) >= 0.5;
 }
 
 // Solid distance from the probe to a link's geometry. Spheres are queried as their centre (a

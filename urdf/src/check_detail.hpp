@@ -4,6 +4,7 @@
 
 #include <fcl/geometry/collision_geometry.h>
 
+#include <array>
 #include <memory>
 #include <random>
 #include <string>
@@ -16,10 +17,28 @@
 namespace safehull::check_detail {
 
 /// Closed mesh kept for the solid (inside) test: the generalised winding number of a closed,
-/// consistently oriented surface is its nesting depth, so |w| >= 0.5 means inside.
-struct SolidMesh {
-  Mesh mesh;  ///< element frame
-  Box box;    ///< element frame
+/// consistently oriented surface is its nesting depth, so |w| >= 0.5 means inside. A hierarchy
+/// over the triangles makes the winding number cheap (see check_winding.cpp); it is exact.
+class SolidMesh {
+ public:
+  explicit SolidMesh(Mesh mesh);  ///< element frame; reorders the triangles
+  double winding_number(const Vec3& p) const;
+  const Box& box() const { return box_; }
+
+ private:
+  struct Node {
+    Box box;
+    Vec3 centre;
+    int left = -1, right = -1;           ///< children, or -1 for a leaf
+    int begin = 0, end = 0;              ///< triangles (leaf)
+    int edges_begin = 0, edges_end = 0;  ///< unmatched directed edges of the node's triangles
+  };
+  int build(int begin, int end);
+  double node_winding(int node, const Vec3& p) const;
+  Mesh mesh_;
+  Box box_;
+  std::vector<Node> nodes_;
+  std::vector<std::array<int, 2>> edges_;
 };
 
 /// One FCL object of a link, placed in the link frame.
@@ -51,7 +70,8 @@ struct LinkGeometry {
 /// as MoveIt loads it). Throws Error for a mesh that does not load.
 LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, bool convex_meshes);
 
-/// Generalised winding number of `mesh` at `p` (0 outside a closed mesh, +-1 inside).
+/// Generalised winding number of `mesh` at `p` (0 outside a closed mesh, +-1 inside), brute
+/// force over every triangle.
 double winding_number(const Mesh& mesh, const Vec3& p);
 
 /// A point on `geometry.surface`, area-weighted; `u` are three uniform numbers in [0, 1).

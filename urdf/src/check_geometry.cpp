@@ -220,14 +220,12 @@ LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, b
           out.notes.push_back(describe(element) + ": " + why + ", used as BVHModel");
         // The inside test may weld tolerantly: it only decides for points that are clear of the
         // surface by at least a probe's size.
-        auto solid = std::make_shared<SolidMesh>();
-        solid->mesh = mesh;
-        weld_vertices(solid->mesh, 1e-6 * diagonal(mesh));
-        Topology t = analyse_topology(solid->mesh);
+        Mesh welded = mesh;
+        weld_vertices(welded, 1e-6 * diagonal(mesh));
+        Topology t = analyse_topology(welded);
         if (!t.boundary_edges && !t.nonmanifold_edges && !t.misoriented_edges &&
-            !solid->mesh.triangles.empty()) {
-          solid->box = bounding_box(solid->mesh);
-          e.solid = solid;
+            !welded.triangles.empty()) {
+          e.solid = std::make_shared<SolidMesh>(std::move(welded));
           ++out.summary.solid;
         } else {
           out.notes.push_back(describe(element) + ": open or non-manifold (" +
@@ -274,19 +272,6 @@ LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, b
     out.cdf.push_back(total);
   }
   return out;
-}
-
-double winding_number(const Mesh& mesh, const Vec3& p) {
-  // Van Oosterom and Strackee's solid angle of each triangle seen from p.
-  double sum = 0;
-  for (const Triangle& t : mesh.triangles) {
-    Vec3 a = mesh.vertices[t[0]] - p, b = mesh.vertices[t[1]] - p, c = mesh.vertices[t[2]] - p;
-    double la = a.norm(), lb = b.norm(), lc = c.norm();
-    double num = a.dot(b.cross(c));
-    double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-    sum += std::atan2(num, den);
-  }
-  return sum / (2 * 3.14159265358979323846);
 }
 
 SurfaceSample sample_surface(const LinkGeometry& geometry, double u0, double u1, double u2) {
