@@ -393,3 +393,119 @@ TEST_CASE("check: clear errors for bad input", "[check]") {
   CHECK(run_cli("check " + scene.original + " " + scene.original + " --reference x", &out) == 2);
   CHECK(run_cli("check " + scene.original + " " + scene.original + " --probes 0", &out) == 2);
 }
+
+namespace {
+
+struct SharedRobot {
+  std::string name, urdf;
+  std::vector<std::pair<std::string, std::string>> packages;
+};
+
+std::vector<SharedRobot> shared_robots() {
+  std::vector<SharedRobot> out;
+  std::string hexapod = test::shared_path("robots/jpl_athlete_t12/urdf/T12/urdf/T12.URDF");
+  if (!hexapod.empty()) out.push_back({"hexapod", hexapod, {}});
+  std::string abb = test::shared_path("robots/abb_irb2400/abb_irb2400_support/urdf/irb2400.urdf");
+  if (!abb.empty())
+    out.push_back(
+        {"abb_irb2400",
+         abb,
+         {{"abb_irb2400_support", test::shared_path("robots/abb_irb2400/abb_irb2400_support")}}});
+  std::string gripper = test::shared_path(
+      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/robotiq_arg2f_85_model.urdf");
+  if (!gripper.empty()) out.push_back({"robotiq_2f85", gripper, {}});
+  return out;
+}
+
+std::string package_args(const SharedRobot& robot) {
+  std::string s;
+  for (const auto& [name, dir] : robot.packages) s += " --package-path " + name + "=" + dir;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("check: every shared robot checked against itself passes", "[check]") {
+  // Same files on both sides: meshes that are convex become fcl::Convex on the converted side,
+  // the rest BVHModels; open and multi-part shipped meshes must not raise false alarms.
+  for (const SharedRobot& robot : shared_robots()) {
+    INFO(robot.name);
+    CheckOptions o = quick(150);
+    o.package_paths = robot.packages;
+    CheckReport r = check_robot(robot.urdf, robot.urdf, o);
+    CHECK(r.violations == 0);
+    CHECK(r.query_errors == 0);
+    CHECK(std::abs(r.max_lost) <= 1e-9);
+  }
+}
+
+TEST_CASE("check: shipped gripper collision meshes do not contain its visuals", "[check]") {
+  // pitfalls.md: visual meshes stick out of shipped collision meshes; --reference visual sees it.
+  std::string gripper = test::shared_path(
+      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/robotiq_arg2f_85_model.urdf");
+  if (gripper.empty()) return;
+  CheckOptions o = quick(300);
+  o.reference = CheckReference::visual;
+  CHECK(check_robot(gripper, gripper, o).violations > 0);
+}
+
+TEST_CASE("check: a real robot with its meshes scaled down is caught", "[check]") {
+  std::string hexapod = test::shared_path("robots/jpl_athlete_t12/urdf/T12/urdf/T12.URDF");
+  if (hexapod.empty()) return;
+  std::ifstream in(hexapod, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str(), meshes = fs::path(hexapod).parent_path().parent_path().string();
+  std::string shrunk;
+  for (std::size_t pos = 0;;) {
+    std::size_t at = text.find("filename=\"../meshes/", pos);
+    if (at == std::string::npos) {
+      shrunk += text.substr(pos);
+      break;
+    }
+    std::size_t end = text.find('"', at + 11);
+    shrunk += text.substr(pos, at - pos) + "scale=\"0.99 0.99 0.99\" filename=\"" + meshes +
+              text.substr(at + 12, end - at - 12) + "\"";
+    pos = end + 1;
+  }
+  TempDir dir;
+  write(dir / "shrunk.urdf", shrunk);
+  CheckReport r = check_robot(hexapod, dir / "shrunk.urdf", quick(300));
+  std::size_t failing = 0;
+  for (const LinkCheck& l : r.links) failing += l.violations > 0;
+  CHECK(failing >= r.links.size() / 2);
+}
+
+TEST_CASE("check: robots converted by safehull urdf pass, within their bounds",
+          "[check][convert]") {
+  std::vector<SharedRobot> robots = shared_robots();
+  std::string demo = std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/demo_arm.urdf";
+  if (fs::exists(demo)) robots.push_back({"demo_arm", demo, {}});
+  for (const SharedRobot& robot : robots) {
+    INFO(robot.name);
+    TempDir dir;
+    std::string out, report = dir / "report.json";
+    int status = run_cli("urdf " + robot.urdf + " " + (dir / "out") + " --quiet --report " +
+                             report + package_args(robot),
+                         &out);
+    if (status == 2 && out.find("unknown command") != std::string::npos) {
+      WARN("skipped: safehull urdf is not there yet");
+      return;
+    }
+    REQUIRE(status == 0);
+    std::string converted;
+    for (const auto& entry : fs::directory_iterator(dir.path / "out"))
+      if (entry.path().extension() == ".urdf") converted = entry.path().string();
+    REQUIRE(!converted.empty());
+    CheckOptions o = quick(300);
+    o.package_paths = robot.packages;
+    o.bound_report = report;
+    CheckReport r = check_robot(robot.urdf, converted, o);
+    for (const LinkCheck& l : r.links) {
+      INFO(l.name << ": " << l.status << ", worst " << l.worst_violation);
+      CHECK(l.violations == 0);
+      CHECK(l.query_errors == 0);
+      CHECK(l.within_bound);
+    }
+  }
+}
