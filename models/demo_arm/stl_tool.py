@@ -5,7 +5,7 @@
   stl_tool.py check FILE.stl...             closed, manifold, outward, no degenerate faces
   stl_tool.py urdf TEMPLATE OUT.urdf        fill the template's @INERTIAL ...@ lines
 
-The output depends only on the input text, so generate.sh is deterministic.
+The output depends only on the set of triangles, so generate.sh is deterministic.
 """
 import struct
 import sys
@@ -51,12 +51,16 @@ def f32(x):
 
 
 def convert(src, dst, name):
-    tris = read_ascii(src)
+    tris = [[tuple(f32(c * SCALE) for c in p) for p in t] for t in read_ascii(src)]
+    # OpenSCAD (CGAL) writes the same triangles in a different order from run
+    # to run: start each triangle at its smallest vertex (keeping the
+    # orientation) and sort them, so the file depends only on the solid.
+    tris = [t[t.index(min(t)):] + t[:t.index(min(t))] for t in tris]
+    tris.sort()
     # The header must not start with "solid": readers would take it for ASCII.
     header = f"binary STL, safehull demo_arm {name}, metres, CC0".encode()[:80].ljust(80, b" ")
     out = [header, struct.pack("<I", len(tris))]
-    for t in tris:
-        v = [tuple(f32(c * SCALE) for c in p) for p in t]
+    for v in tris:
         n = cross(sub(v[1], v[0]), sub(v[2], v[0]))
         ln = (n[0] ** 2 + n[1] ** 2 + n[2] ** 2) ** 0.5 or 1.0
         out.append(struct.pack("<12fH", *(c / ln for c in n), *v[0], *v[1], *v[2], 0))
