@@ -135,7 +135,10 @@ void run_jobs(std::vector<Job>& jobs, const ConvertOptions& options) {
       if (i >= jobs.size()) return;
       Job& job = jobs[i];
       try {
+        const auto t0 = std::chrono::steady_clock::now();
         job.result = urdf_pipeline::process(load_sources(job.sources), options, job.name);
+        job.result.seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       } catch (const Error& e) {
         job.error_file = e.file();
         job.error = e.problem();

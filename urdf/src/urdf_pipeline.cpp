@@ -5,6 +5,7 @@
 
 #include "safehull/bounding_mesh.hpp"
 #include "safehull/decompose.hpp"
+#include "safehull/distance.hpp"
 #include "safehull/error.hpp"
 #include "safehull/repair.hpp"
 
@@ -47,7 +48,8 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
         std::max(bm_bound, bm.distance_bound >= 0 ? bm.distance_bound : bm.max_cost_distance);
     append(bounding, bm.mesh);
   }
-  // Triangle inequality over the stages: each adds at most its own distance beyond its input.
+  // Bounding mesh surface within bm_bound of the parts' surfaces, which lie within extra_distance
+  // of the input triangles: the triangle inequality certifies the sum.
   result.distance_bound = repaired.report.extra_distance + bm_bound;
 
   if (options.mode == ConvertMode::mesh) {
@@ -58,8 +60,15 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     d.max_hull_vertices = options.max_hull_vertices;
     DecomposeResult dr = decompose(bounding, d, original);
     if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
-    for (ConvexHull& hull : dr.hulls) result.outputs.push_back(std::move(hull.mesh));
-    result.distance_bound += dr.max_bulge;
+    // The decomposition's bulge is sampled at hull vertices, edges and faces, not certified; a
+    // certified surface-to-surface bound (hull surfaces to the original triangles) bounds how
+    // much closer anything can come to the hulls than to the original.
+    Mesh surfaces;
+    for (ConvexHull& hull : dr.hulls) {
+      append(surfaces, hull.mesh);
+      result.outputs.push_back(std::move(hull.mesh));
+    }
+    result.distance_bound = one_sided_distance(surfaces, original).upper;
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

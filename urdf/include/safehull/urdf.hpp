@@ -25,7 +25,7 @@ enum class ConvertSource {
   collision,  ///< each mesh <collision> is converted on its own, keeping its <origin>
   visual      ///< a link's mesh collisions are replaced by geometry that contains all its visual
               ///< meshes (in the link frame, identity origin); links without visual meshes fall
-              ///< back to their collision meshes
+              ///< back to their collision meshes; links without mesh collisions are kept
 };
 
 struct ConvertOptions {
@@ -55,8 +55,10 @@ struct LinkReport {
   std::size_t input_vertices = 0;
   std::size_t hulls = 0;     ///< output <collision> elements made from meshes
   std::size_t vertices = 0;  ///< total vertices of the output meshes
-  /// Upper bound of the distance of the output geometry beyond the input (metres): wrapper +
-  /// bounding mesh bound + decomposition bulge.
+  /// Certified upper bound of the distance from any point of the output surfaces to the input
+  /// triangles (metres): hulls measured against the input by branch and bound; a bounding mesh
+  /// by its own certificate plus the repair wrapper's distance. Nothing can come closer to the
+  /// output than to the input by more than this.
   double distance_bound = 0.0;
   double seconds = 0.0;  ///< processing time; 0 for a link that reuses another link's meshes
   bool shared = false;   ///< reuses meshes made for an earlier link (same content and scale)
