@@ -151,19 +151,23 @@
     </collision>
   </link>
 
+  <!-- the flange mesh is placed turned 30 degrees about the joint axis (visual
+       and collision alike), so the element origins carry a rotation -->
   <link name="tool_flange">
     <inertial>
-      <origin xyz="-4.357e-05 0 0.005428" rpy="0 0 0"/>
+      <origin xyz="-3.773e-05 -2.178e-05 0.005428" rpy="0 0 0"/>
       <mass value="0.3057"/>
-      <inertia ixx="0.0001022" ixy="0" ixz="1.849e-08" iyy="0.0001019" iyz="0" izz="0.0001976"/>
+      <inertia ixx="0.0001022" ixy="1.214e-07" ixz="1.601e-08" iyy="0.000102" iyz="9.245e-09" izz="0.0001976"/>
     </inertial>
     <visual>
+      <origin xyz="0 0 0" rpy="0 0 0.5235988"/>
       <geometry>
         <mesh filename="meshes/tool_flange.stl"/>
       </geometry>
       <material name="anodised_grey"/>
     </visual>
     <collision>
+      <origin xyz="0 0 0" rpy="0 0 0.5235988"/>
       <geometry>
         <mesh filename="meshes/tool_flange.stl"/>
       </geometry>
@@ -192,9 +196,9 @@
   <!-- both fingers share one mesh; the right finger's joint turns it half a turn -->
   <link name="left_finger">
     <inertial>
-      <origin xyz="0 0.006725 0.02943" rpy="0 0 0"/>
-      <mass value="0.05552"/>
-      <inertia ixx="4.417e-05" ixy="0" ixz="0" iyy="4.517e-05" iyz="1.932e-06" izz="2.83e-06"/>
+      <origin xyz="0 0.006729 0.02954" rpy="0 0 0"/>
+      <mass value="0.05546"/>
+      <inertia ixx="4.407e-05" ixy="0" ixz="0" iyy="4.506e-05" iyz="1.928e-06" izz="2.824e-06"/>
     </inertial>
     <visual>
       <geometry>
@@ -211,9 +215,9 @@
 
   <link name="right_finger">
     <inertial>
-      <origin xyz="0 0.006725 0.02943" rpy="0 0 0"/>
-      <mass value="0.05552"/>
-      <inertia ixx="4.417e-05" ixy="0" ixz="0" iyy="4.517e-05" iyz="1.932e-06" izz="2.83e-06"/>
+      <origin xyz="0 0.006729 0.02954" rpy="0 0 0"/>
+      <mass value="0.05546"/>
+      <inertia ixx="4.407e-05" ixy="0" ixz="0" iyy="4.506e-05" iyz="1.928e-06" izz="2.824e-06"/>
     </inertial>
     <visual>
       <geometry>

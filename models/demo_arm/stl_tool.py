@@ -200,8 +200,24 @@ def combine(parts):
     return m, c, t
 
 
+def rotate(c, t, roll, pitch, yaw):
+    """Centre and inertia tensor of a body turned by URDF rpy (R = Rz Ry Rx)."""
+    import math
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    r = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+         [-sp, cp * sr, cp * cr]]
+    ixx, ixy, ixz, iyy, iyz, izz = t
+    m = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+    rm = [[sum(r[a][k] * m[k][b] for k in range(3)) for b in range(3)] for a in range(3)]
+    o = [[sum(rm[a][k] * r[b][k] for k in range(3)) for b in range(3)] for a in range(3)]
+    c = tuple(sum(r[a][k] * c[k] for k in range(3)) for a in range(3))
+    return c, (o[0][0], o[0][1], o[0][2], o[1][1], o[1][2], o[2][2])
+
+
 def inertial_block(words, folder, indent):
-    """@INERTIAL mesh.stl DENSITY [box SX SY SZ X Y Z DENSITY]...@ -> an <inertial> element."""
+    """@INERTIAL mesh.stl DENSITY [rpy R P Y] [box SX SY SZ X Y Z DENSITY]...@ -> <inertial>."""
     parts, i = [], 0
     while i < len(words):
         if words[i] == "box":
@@ -212,6 +228,9 @@ def inertial_block(words, folder, indent):
             vol, c, t = mass_properties(read_binary(folder + "/" + words[i]))
             rho = float(words[i + 1])
             i += 2
+            if i < len(words) and words[i] == "rpy":  # the mesh's <origin rpy>
+                c, t = rotate(c, t, *(float(w) for w in words[i + 1:i + 4]))
+                i += 4
         parts.append((vol * rho, c, tuple(x * rho for x in t)))
     m, c, t = combine(parts)
     # Round to 4 significant digits; tiny off-diagonal terms from facet noise become 0.
@@ -230,7 +249,7 @@ def inertial_block(words, folder, indent):
 
 def fill_urdf(template, out):
     import os
-    folder = os.path.dirname(os.path.abspath(out))
+    folder = os.path.dirname(os.path.abspath(template))  # mesh paths are relative to it
     lines = []
     for line in open(template):
         s = line.strip()

@@ -5,10 +5,12 @@
 // gripping face.
 include <common.scad>
 
+LIFT = 0.5; // the finger clears the palm's top face; only the slider is in the slot
+
 difference() {
   union() {
     hull() {
-      translate([0, 7, 0]) rbox([22, 14, 22], 3);
+      translate([0, 7, LIFT]) rbox([22, 14, 22], 3);
       translate([0, 4.5, 78]) ycyl(8, 9, 2.5);
     }
     translate([0, 9, -7]) rbox([15, 18, 8], 1);     // slider stem
