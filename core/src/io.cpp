@@ -18,11 +18,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <limits>
-#include <string_view>
 #include <utility>
 #include <vector>
 
+#include "io_native.hpp"
 #include "safehull/error.hpp"
 
 namespace safehull {
@@ -100,306 +99,7 @@ static Mesh mesh_from_scene(const std::string& path, const aiScene& scene) {
   return mesh;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Exact readers for OBJ, OFF and PLY. assimp keeps coordinates as float: a double-precision file
-// (safehull's own output among them) would come back moved by up to half a float ulp, and an
-// enclosing mesh could then cut its input. These readers parse doubles, correctly rounded, for
-// the triangle-only subset of each format; for anything else (polygons, free-form geometry,
-// format variants, malformed files) they return false and assimp takes over.
-
 namespace {
-
-bool space(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-}
-
-// Whitespace-separated tokens of one line or of a whole text.
-class Tokens {
- public:
-  explicit Tokens(std::string_view text) : text_(text) {}
-  bool next(std::string_view& token) {
-    while (pos_ < text_.size() && (space(text_[pos_]) || text_[pos_] == '\n')) ++pos_;
-    if (pos_ >= text_.size()) return false;
-    const std::size_t begin = pos_;
-    while (pos_ < text_.size() && !space(text_[pos_]) && text_[pos_] != '\n') ++pos_;
-    token = text_.substr(begin, pos_ - begin);
-    return true;
-  }
-
- private:
-  std::string_view text_;
-  std::size_t pos_ = 0;
-};
-
-// Lines without their comment (from `comment` on) and without surrounding blanks; empty lines
-// are skipped.
-class Lines {
- public:
-  Lines(std::string_view text, char comment) : text_(text), comment_(comment) {}
-  bool next(std::string_view& line) {
-    while (pos_ < text_.size()) {
-      std::size_t end = text_.find('\n', pos_);
-      if (end == std::string_view::npos) end = text_.size();
-      line = text_.substr(pos_, end - pos_);
-      pos_ = end + 1;
-      const std::size_t hash = line.find(comment_);
-      if (hash != std::string_view::npos) line = line.substr(0, hash);
-      while (!line.empty() && space(line.front())) line.remove_prefix(1);
-      while (!line.empty() && space(line.back())) line.remove_suffix(1);
-      if (!line.empty()) return true;
-    }
-    return false;
-  }
-
- private:
-  std::string_view text_;
-  char comment_;
-  std::size_t pos_ = 0;
-};
-
-template <typename T>
-bool parse(std::string_view token, T& value) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  const auto result = std::from_chars(token.data(), token.data() + token.size(), value);
-  return result.ec == std::errc() && result.ptr == token.data() + token.size();
-}
-
-bool parse_point(Tokens& tokens, Vec3& p) {
-  std::string_view t;
-  for (int k = 0; k < 3; ++k)
-    if (!tokens.next(t) || !parse(t, p[k])) return false;
-  return true;
-}
-
-bool indices_valid(const Mesh& mesh) {
-  const int n = static_cast<int>(mesh.vertices.size());
-  for (const Triangle& t : mesh.triangles)
-    for (int v : t)
-      if (v < 0 || v >= n) return false;
-  return true;
-}
-
-bool read_obj(std::string_view text, Mesh& mesh) {
-  Lines lines(text, '#');
-  std::string_view line, keyword, t;
-  while (lines.next(line)) {
-    if (line.back() == '\\') return false;  // continuation lines
-    Tokens tokens(line);
-    tokens.next(keyword);
-    if (keyword == "v") {
-      Vec3 p;
-      if (!parse_point(tokens, p)) return false;
-      mesh.vertices.push_back(p);
-    } else if (keyword == "f") {
-      Triangle tri;
-      int k = 0;
-      for (; tokens.next(t); ++k) {
-        long long index = 0;
-        if (k >= 3 || !parse(t.substr(0, t.find('/')), index) || index == 0) return false;
-        const long long n = static_cast<long long>(mesh.vertices.size());
-        index = index < 0 ? n + index : index - 1;
-        if (index < 0 || index > std::numeric_limits<int>::max()) return false;
-        tri[k] = static_cast<int>(index);
-      }
-      if (k == 3) mesh.triangles.push_back(tri);  // faces of one or two vertices are points
-    } else if (keyword != "vn" && keyword != "vt" && keyword != "o" && keyword != "g" &&
-               keyword != "s" && keyword != "usemtl" && keyword != "mtllib" && keyword != "l" &&
-               keyword != "p") {
-      return false;
-    }
-  }
-  return indices_valid(mesh);
-}
-
-bool read_off(std::string_view text, Mesh& mesh) {
-  Lines lines(text, '#');
-  std::string_view line, t;
-  if (!lines.next(line)) return false;
-  Tokens header(line);
-  if (!header.next(t) || t != "OFF") return false;  // COFF, NOFF, 4OFF, binary OFF: assimp's
-  std::size_t nv = 0, nf = 0;
-  if (!header.next(t)) {
-    if (!lines.next(line)) return false;
-    header = Tokens(line);
-    if (!header.next(t)) return false;
-  }
-  if (!parse(t, nv) || !header.next(t) || !parse(t, nf)) return false;
-  if (nv > text.size() || nf > text.size()) return false;
-  mesh.vertices.resize(nv);
-  for (Vec3& p : mesh.vertices) {
-    if (!lines.next(line)) return false;
-    Tokens tokens(line);
-    if (!parse_point(tokens, p)) return false;
-  }
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (!lines.next(line)) return false;
-    Tokens tokens(line);
-    int n = 0;
-    if (!tokens.next(t) || !parse(t, n) || n > 3) return false;
-    Triangle tri;
-    for (int k = 0; k < n; ++k)
-      if (!tokens.next(t) || !parse(t, tri[k])) return false;
-    if (n == 3) mesh.triangles.push_back(tri);
-  }
-  return indices_valid(mesh);
-}
-
-// PLY scalar types by their two names.
-int ply_size(std::string_view type) {
-  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
-  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
-  if (type == "int" || type == "uint" || type == "int32" || type == "uint32" || type == "float" ||
-      type == "float32")
-    return 4;
-  if (type == "double" || type == "float64") return 8;
-  return 0;
-}
-
-struct PlyProperty {
-  std::string name, type, count_type;  // count_type non-empty for lists
-};
-
-struct PlyElement {
-  std::string name;
-  std::size_t count = 0;
-  std::vector<PlyProperty> properties;
-};
-
-// Values of a PLY body, ASCII or binary, one at a time.
-class PlyBody {
- public:
-  PlyBody(std::string_view body, int format) : body_(body), tokens_(body), format_(format) {}
-  bool read(const std::string& type, double& value) {
-    if (format_ == 0) {
-      std::string_view t;
-      return tokens_.next(t) && parse(t, value);
-    }
-    const int size = ply_size(type);
-    if (pos_ + size > body_.size()) return false;
-    unsigned char b[8];
-    std::memcpy(b, body_.data() + pos_, size);
-    pos_ += size;
-    const std::uint16_t probe = 1;
-    unsigned char host_little;
-    std::memcpy(&host_little, &probe, 1);
-    if ((format_ == 1) != (host_little == 1)) std::reverse(b, b + size);
-    const char c = type[0] == 'u' ? 'u' : type[0];  // 'c', 's', 'i', 'u' (unsigned), 'f', 'd'
-    if (type == "float" || type == "float32") return value = load<float>(b), true;
-    if (type == "double" || type == "float64") return value = load<double>(b), true;
-    if (c == 'u') {
-      if (size == 1) return value = b[0], true;
-      if (size == 2) return value = load<std::uint16_t>(b), true;
-      return value = load<std::uint32_t>(b), true;
-    }
-    if (size == 1) return value = static_cast<signed char>(b[0]), true;
-    if (size == 2) return value = load<std::int16_t>(b), true;
-    return value = load<std::int32_t>(b), true;
-  }
-  std::size_t remaining() const { return body_.size() - (format_ == 0 ? 0 : pos_); }
-
- private:
-  template <typename T>
-  static T load(const unsigned char* b) {
-    T v;
-    std::memcpy(&v, b, sizeof v);
-    return v;
-  }
-  std::string_view body_;
-  Tokens tokens_;
-  int format_;  // 0 ascii, 1 little-endian, 2 big-endian
-  std::size_t pos_ = 0;
-};
-
-bool read_ply(std::string_view text, Mesh& mesh) {
-  if (text.substr(0, 4) != "ply\n" && text.substr(0, 5) != "ply\r\n") return false;
-  const std::size_t end = text.find("end_header");
-  if (end == std::string_view::npos) return false;
-  std::size_t body = text.find('\n', end);
-  if (body == std::string_view::npos) return false;
-  int format = -1;
-  std::vector<PlyElement> elements;
-  Lines header(text.substr(0, end), '\0');
-  std::string_view line, t;
-  header.next(line);  // "ply"
-  while (header.next(line)) {
-    Tokens tokens(line);
-    std::string_view keyword, a, b, c, d;
-    tokens.next(keyword);
-    if (keyword == "format") {
-      if (!tokens.next(a)) return false;
-      format = a == "ascii"                  ? 0
-               : a == "binary_little_endian" ? 1
-               : a == "binary_big_endian"    ? 2
-                                             : -1;
-    } else if (keyword == "element") {
-      PlyElement e;
-      if (!tokens.next(a) || !tokens.next(b) || !parse(b, e.count)) return false;
-      e.name = std::string(a);
-      elements.push_back(e);
-    } else if (keyword == "property") {
-      if (elements.empty() || !tokens.next(a) || !tokens.next(b)) return false;
-      PlyProperty p;
-      if (a == "list") {
-        if (!tokens.next(c) || !tokens.next(d) || !ply_size(b) || !ply_size(c)) return false;
-        p = {std::string(d), std::string(c), std::string(b)};
-      } else {
-        if (!ply_size(a)) return false;
-        p = {std::string(b), std::string(a), ""};
-      }
-      elements.back().properties.push_back(p);
-    } else if (keyword != "comment" && keyword != "obj_info") {
-      return false;
-    }
-  }
-  if (format < 0) return false;
-  PlyBody values(text.substr(body + 1), format);
-  bool has_faces = false;
-  for (const PlyElement& e : elements) {
-    // Every instance takes at least one byte (binary) or two characters (ASCII).
-    if (e.count > values.remaining() && !e.properties.empty()) return false;
-    const bool vertex = e.name == "vertex", face = e.name == "face";
-    int axis[3] = {-1, -1, -1}, list = -1;
-    for (std::size_t i = 0; i < e.properties.size(); ++i) {
-      const PlyProperty& p = e.properties[i];
-      if (vertex && p.count_type.empty() && p.name.size() == 1 && p.name[0] >= 'x' &&
-          p.name[0] <= 'z')
-        axis[p.name[0] - 'x'] = static_cast<int>(i);
-      if (face && !p.count_type.empty() && (p.name == "vertex_indices" || p.name == "vertex_index"))
-        list = static_cast<int>(i);
-    }
-    if (vertex && (axis[0] < 0 || axis[1] < 0 || axis[2] < 0)) return false;
-    if (face && list < 0) return false;
-    has_faces |= face;
-    for (std::size_t n = 0; n < e.count; ++n) {
-      Vec3 p = Vec3::Zero();
-      for (std::size_t i = 0; i < e.properties.size(); ++i) {
-        const PlyProperty& prop = e.properties[i];
-        double value = 0.0;
-        if (prop.count_type.empty()) {
-          if (!values.read(prop.type, value)) return false;
-          for (int k = 0; k < 3; ++k)
-            if (axis[k] == static_cast<int>(i)) p[k] = value;
-          continue;
-        }
-        double count = 0.0;
-        if (!values.read(prop.count_type, count) || count < 0 || count > values.remaining())
-          return false;
-        if (static_cast<int>(i) == list && count > 3) return false;  // polygons: assimp's
-        Triangle tri;
-        for (int k = 0; k < static_cast<int>(count); ++k) {
-          if (!values.read(prop.type, value)) return false;
-          if (static_cast<int>(i) == list) {
-            if (!(value >= 0 && value <= std::numeric_limits<int>::max())) return false;
-            tri[k] = static_cast<int>(value);
-          }
-        }
-        if (static_cast<int>(i) == list && count == 3) mesh.triangles.push_back(tri);
-      }
-      if (vertex) mesh.vertices.push_back(p);
-    }
-  }
-  return has_faces && indices_valid(mesh);
-}
 
 // Drops vertices no triangle uses, keeping the others in their order.
 void drop_unreferenced(Mesh& mesh) {
@@ -447,20 +147,25 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
   if (!fs::exists(path, ec)) throw Error(path, "no such file");
   if (!fs::is_regular_file(path, ec)) throw Error(path, "not a regular file");
 
+  // OBJ, OFF and PLY are read exactly in double (io_native.cpp); only OBJ files with polygons
+  // or free-form geometry go to assimp. Malformed OFF and PLY never reach assimp, whose PLY
+  // reader hangs on some of them.
   const std::string ext = lower_extension(path);
   Mesh mesh;
-  bool exact = false;
+  bool native = false;
   if (ext == ".obj" || ext == ".off" || ext == ".ply") {
     const std::string text = read_file(path);
-    exact = ext == ".obj"   ? read_obj(text, mesh)
-            : ext == ".off" ? read_off(text, mesh)
-                            : read_ply(text, mesh);
-    if (exact)
-      drop_unreferenced(mesh);
-    else
-      mesh = Mesh();
+    if (ext == ".obj") {
+      native = detail::read_obj(path, text, mesh);
+    } else {
+      (ext == ".off" ? detail::read_off : detail::read_ply)(path, text, mesh);
+      native = true;
+    }
   }
-  if (!exact) mesh = load_with_assimp(path);
+  if (native)
+    drop_unreferenced(mesh);
+  else
+    mesh = load_with_assimp(path);
   for (const Vec3& p : mesh.vertices)
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
       throw Error(path, "vertex with a non-finite coordinate (NaN or infinity)");

@@ -509,7 +509,7 @@ TEST_CASE("load errors name the file", "[io][errors]") {
   write_bytes(nan_quads, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 inf 0\nf 1 2 3 4\n");
   expect_error(nan_quads, "");
   const std::string inf_off = dir.file("inf.off");
-  write_bytes(inf_off, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1e999 0\n3 0 1 2\n");
+  write_bytes(inf_off, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 -inf 0\n3 0 1 2\n");
   expect_error(inf_off, "non-finite");
   const std::string lines = dir.file("lines.obj");
   write_bytes(lines, "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\np 1\n");
@@ -522,8 +522,101 @@ TEST_CASE("load errors name the file", "[io][errors]") {
   expect_error(garbage, "cannot read");
   const std::string root = test::shared_path("meshes/assimp_testmodels/models/invalid");
   if (root.empty()) return;
-  expect_error(root + "/empty.ply", "cannot read");
+  expect_error(root + "/empty.ply", "empty");
   expect_error(root + "/malformed.obj", "cannot read");
+}
+
+TEST_CASE("malformed OFF and PLY files are errors, never hangs", "[io][errors]") {
+  TempDir dir;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      // assimp 5.2.5 loops forever on this one: it must never reach assimp.
+      {"truncated_header.ply", "ply\nformat ascii 1.0\nelement vertex 8\n"},
+      {"bad_format.ply", "ply\nformat text 1.0\nelement vertex 0\nend_header\n"},
+      {"short_body.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n\1\2\3"},
+      {"huge_count.ply",
+       "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
+       "property float z\nend_header\n0 0 0\n"},
+      {"bad_index.ply",
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+       "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+       "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"},
+      {"no_header.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
+      {"short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n"},
+      {"huge.off", "OFF\n999999999999 1 0\n0 0 0\n"},
+      {"bad_index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n"},
+      {"binary.off", "OFF BINARY\n"},
+      {"bad_vertex.obj", "v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
+      {"bad_face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n"},
+      {"out_of_range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"},
+  };
+  for (const auto& [name, text] : cases) {
+    INFO(name);
+    const std::string path = dir.file(name);
+    write_bytes(path, text);
+    try {
+      load_mesh(path);
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(e.file() == path);
+    }
+  }
+}
+
+TEST_CASE("PLY and OFF variants: polygons, strips, big-endian, colours", "[io]") {
+  TempDir dir;
+  // A unit cube as six quads: fans give 12 triangles, closed, volume 1.
+  const std::string cube_vertices = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n";
+  const std::string quads = "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 2 3 7 6\n4 1 2 6 5\n4 0 4 7 3\n";
+  const std::string ply = dir.file("quads.ply");
+  write_bytes(ply,
+              "ply\nformat ascii 1.0\ncomment cube\nelement vertex 8\nproperty double x\n"
+              "property double y\nproperty double z\nelement face 6\n"
+              "property list uchar int vertex_indices\nend_header\n" +
+                  cube_vertices + quads);
+  const std::string off = dir.file("quads.off");
+  std::string coff_vertices;
+  for (std::istringstream s(cube_vertices); s;) {  // COFF: a colour after each position
+    std::string line;
+    if (std::getline(s, line)) coff_vertices += line + " 255 0 0 255\n";
+  }
+  write_bytes(off, "COFF\n# comment\n8 6 12\n" + coff_vertices + quads);
+  for (const std::string& path : {ply, off}) {
+    INFO(path);
+    const Mesh m = load_mesh(path);
+    CHECK(m.triangles.size() == 12);
+    CHECK(analyse_topology(m).closed_manifold());
+    CHECK(signed_volume(m) == Approx(1.0));
+  }
+  // Big-endian binary with float32 positions, an extra property and uint16 strip indices: the
+  // tetrahedron as one strip 2 0 1 3 2 0 (triangles 201, 103 flipped, 132, 320 flipped).
+  std::string be =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 4\nproperty float x\n"
+      "property uchar flag\nproperty float y\nproperty float z\n"
+      "element tristrips 1\nproperty list int ushort vertex_indices\nend_header\n";
+  auto put_be = [&be](const void* data, std::size_t size) {
+    const char* b = static_cast<const char*>(data);
+    for (std::size_t i = size; i-- > 0;) be.push_back(b[i]);
+  };
+  for (const Vec3& p : tet) {
+    const float x = static_cast<float>(p.x()), y = static_cast<float>(p.y()),
+                z = static_cast<float>(p.z());
+    put_be(&x, 4);
+    be.push_back('\x07');
+    put_be(&y, 4);
+    put_be(&z, 4);
+  }
+  const std::int32_t strip_length = 6;
+  put_be(&strip_length, 4);
+  for (std::uint16_t v : {2, 0, 1, 3, 2, 0}) put_be(&v, 2);
+  const std::string strips = dir.file("strips.ply");
+  write_bytes(strips, be);
+  const Mesh m = load_mesh(strips, no_weld());
+  CHECK(m.vertices == tet);
+  CHECK(m.triangles.size() == 4);
+  CHECK(analyse_topology(m).closed_manifold());
+  CHECK(std::abs(signed_volume(m)) == Approx(1.0 / 6.0));
 }
 
 TEST_CASE("save errors leave no file behind", "[io][errors]") {
