@@ -75,9 +75,9 @@
 
   <link name="upper_arm">
     <inertial>
-      <origin xyz="0 0 0.09376" rpy="0 0 0"/>
-      <mass value="0.8954"/>
-      <inertia ixx="0.008199" ixy="0" ixz="0" iyy="0.008284" iyz="0" izz="0.0003676"/>
+      <origin xyz="0 0 0.09358" rpy="0 0 0"/>
+      <mass value="0.938"/>
+      <inertia ixx="0.008472" ixy="0" ixz="0" iyy="0.008577" iyz="0" izz="0.000397"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -16,6 +16,15 @@ difference() {
     ycyl(32, 48, 3);
     translate([0, 0, L]) ycyl(27, 40, 3);
     translate([0, 0, 10]) linear_extrude(L - 20) rrect(44, 36, 6);
+    // tapered transitions from each boss into the beam (cast-in fillets)
+    hull() {
+      ycyl(32, 36, 3);
+      translate([0, 0, 56]) linear_extrude(1) rrect(44, 36, 6);
+    }
+    hull() {
+      translate([0, 0, L]) ycyl(27, 36, 3);
+      translate([0, 0, L - 50]) linear_extrude(1) rrect(44, 36, 6);
+    }
   }
   ybore(10, 48, 1.5);
   translate([0, 0, L]) ybore(8, 40, 1.5);
