@@ -345,7 +345,9 @@ DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relat
   const double floor_gap = 1e-9 * box.diagonal();
   // Rounding in the distance computations is far below this; adding it keeps `upper` an upper
   // bound of the exact value, not just of the computed one.
-  const double rounding = 1e-13 * box.diagonal();
+  // Coordinates far from the origin carry absolute rounding errors of their own magnitude.
+  const double magnitude = box.min.cwiseAbs().cwiseMax(box.max.cwiseAbs()).maxCoeff();
+  const double rounding = 1e-12 * (box.diagonal() + magnitude);
 
   Refiner refiner(bvh);
   std::vector<Sample> vertex(from.vertices.size());
