@@ -118,10 +118,14 @@ void drop_unreferenced(Mesh& mesh) {
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string text;
-  if (in) text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) throw Error(path, std::string("cannot read: ") + std::strerror(errno));
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw Error(path, std::string("cannot open: ") + std::strerror(errno));
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw Error(path, "cannot read: unknown size");
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(text.data(), size))
+    throw Error(path, std::string("cannot read: ") + std::strerror(errno));
   return text;
 }
 
@@ -147,18 +151,20 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
   if (!fs::exists(path, ec)) throw Error(path, "no such file");
   if (!fs::is_regular_file(path, ec)) throw Error(path, "not a regular file");
 
-  // OBJ, OFF and PLY are read exactly in double (io_native.cpp); only OBJ files with polygons
-  // or free-form geometry go to assimp. Malformed OFF and PLY never reach assimp, whose PLY
-  // reader hangs on some of them.
+  // STL, OBJ, OFF and PLY are read by io_native.cpp (exact doubles; malformed files never reach
+  // assimp, whose PLY reader hangs on some); only OBJ files with polygons or free-form geometry
+  // go to assimp.
   const std::string ext = lower_extension(path);
   Mesh mesh;
   bool native = false;
-  if (ext == ".obj" || ext == ".off" || ext == ".ply") {
+  if (ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl") {
     const std::string text = read_file(path);
     if (ext == ".obj") {
       native = detail::read_obj(path, text, mesh);
     } else {
-      (ext == ".off" ? detail::read_off : detail::read_ply)(path, text, mesh);
+      (ext == ".off"   ? detail::read_off
+       : ext == ".ply" ? detail::read_ply
+                       : detail::read_stl)(path, text, mesh);
       native = true;
     }
   }

@@ -90,6 +90,23 @@ void check_indices(const std::string& path, const char* format, const Mesh& mesh
                               " out of range (" + std::to_string(n) + " vertices)");
 }
 
+bool little_endian_host() {
+  const std::uint16_t probe = 1;
+  unsigned char first;
+  std::memcpy(&first, &probe, 1);
+  return first == 1;
+}
+
+template <typename T>
+T load_le(const char* p) {
+  char b[sizeof(T)];
+  std::memcpy(b, p, sizeof(T));
+  if (!little_endian_host()) std::reverse(b, b + sizeof(T));
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return v;
+}
+
 // Polygon (c0, c1, ..., cn-1) as the fan (c0, ci, ci+1): exact for convex polygons, which is
 // what OFF and PLY writers produce; points and segments give nothing.
 void add_fan(const std::vector<int>& corners, Mesh& mesh) {
@@ -181,6 +198,71 @@ void read_off(const std::string& path, std::string_view text, Mesh& mesh) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// STL
+
+void read_stl(const std::string& path, std::string_view text, Mesh& mesh) {
+  // Binary or ASCII is decided by the size (84 + 50 n bytes), never by the first bytes: binary
+  // files whose 80-byte header starts with "solid" are common.
+  const std::uint32_t n = text.size() >= 84 ? load_le<std::uint32_t>(text.data() + 80) : 0;
+  const std::uint64_t binary_size = 84 + 50 * static_cast<std::uint64_t>(n);
+  std::size_t first = 0;
+  while (first < text.size() && (space(text[first]) || text[first] == '\n')) ++first;
+  const bool ascii_magic = text.substr(first, 5) == "solid";
+  if (text.size() >= 84 &&
+      (text.size() == binary_size || (!ascii_magic && text.size() > binary_size))) {
+    // Trailing bytes after the triangles (seen in the wild) are ignored.
+    mesh.vertices.reserve(3 * static_cast<std::size_t>(n));
+    for (std::uint32_t t = 0; t < n; ++t) {
+      const char* record = text.data() + 84 + 50 * static_cast<std::size_t>(t);
+      const int base = static_cast<int>(mesh.vertices.size());
+      for (int k = 0; k < 3; ++k) {
+        const char* xyz = record + 12 + 12 * k;  // after the normal
+        mesh.vertices.emplace_back(load_le<float>(xyz), load_le<float>(xyz + 4),
+                                   load_le<float>(xyz + 8));
+      }
+      mesh.triangles.push_back({base, base + 1, base + 2});
+    }
+    return;
+  }
+  if (!ascii_magic) {
+    if (text.size() >= 84 && text.size() < binary_size)
+      throw Error(path, "truncated binary STL (" + std::to_string(n) + " triangles announced, " +
+                            std::to_string(text.size()) + " bytes)");
+    throw Error(path, "not an STL file (neither 84 + 50 n bytes nor ASCII 'solid')");
+  }
+  // ASCII: the vertices of each facet's loop; loops with more than three form a fan.
+  Lines lines(text, '\0');
+  std::string_view line, keyword, t;
+  std::vector<int> loop;
+  bool in_facet = false;
+  while (lines.next(line)) {
+    Tokens tokens(line);
+    tokens.next(keyword);
+    if (keyword == "facet") {
+      if (in_facet) throw Error(path, "malformed ASCII STL: facet inside a facet" + lines.where());
+      in_facet = true;
+      loop.clear();
+    } else if (keyword == "vertex") {
+      Vec3 p;
+      if (!in_facet || !parse_point(tokens, p))
+        throw Error(path, "malformed ASCII STL vertex" + lines.where());
+      loop.push_back(static_cast<int>(mesh.vertices.size()));
+      mesh.vertices.push_back(p);
+    } else if (keyword == "endfacet") {
+      if (!in_facet)
+        throw Error(path, "malformed ASCII STL: endfacet outside a facet" + lines.where());
+      in_facet = false;
+      add_fan(loop, mesh);
+    } else if (keyword != "solid" && keyword != "endsolid" && keyword != "outer" &&
+               keyword != "endloop") {
+      throw Error(path,
+                  "malformed ASCII STL: unexpected '" + std::string(keyword) + "'" + lines.where());
+    }
+  }
+  if (in_facet) throw Error(path, "malformed ASCII STL: truncated facet");
+}
+
+// ---------------------------------------------------------------------------------------------
 // PLY
 
 namespace {
@@ -245,10 +327,7 @@ class PlyBody {
     unsigned char b[8];
     std::memcpy(b, body_.data() + pos_, size);
     pos_ += size;
-    const std::uint16_t probe = 1;
-    unsigned char host_little;
-    std::memcpy(&host_little, &probe, 1);
-    if ((format_ == 1) != (host_little == 1)) std::reverse(b, b + size);
+    if ((format_ == 1) != little_endian_host()) std::reverse(b, b + size);
     switch (type) {
       case PlyType::i8:
         value = static_cast<signed char>(b[0]);

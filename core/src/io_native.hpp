@@ -1,9 +1,10 @@
-// safehull's own readers for OBJ, OFF and PLY (internal to io.cpp).
+// safehull's own readers for STL, OBJ, OFF and PLY (internal to io.cpp).
 //
 // assimp keeps coordinates as float: a double-precision file (safehull's own output among them)
 // would come back moved by up to half a float ulp, and an enclosing mesh could then cut its
-// input. These readers parse doubles, correctly rounded. They also keep malformed OFF and PLY
-// files away from assimp, whose PLY reader loops forever on a header without end_header.
+// input. These readers parse doubles, correctly rounded. They also keep malformed STL, OFF and
+// PLY files away from assimp, whose PLY reader loops forever on a header without end_header and
+// whose STL reader leaks memory on a truncated ASCII file.
 #pragma once
 
 #include <string>
@@ -27,5 +28,10 @@ void read_off(const std::string& path, std::string_view text, Mesh& mesh);
 /// faces ("vertex_indices" or "vertex_index", polygons split into fans) or triangle strips.
 /// Throws Error naming `path` when the file is malformed.
 void read_ply(const std::string& path, std::string_view text, Mesh& mesh);
+
+/// STL, binary (float32, told apart by its size of 84 + 50 n bytes, whatever its header says)
+/// or ASCII (several solids allowed). Throws Error naming `path` when the file is neither, is
+/// truncated or malformed.
+void read_stl(const std::string& path, std::string_view text, Mesh& mesh);
 
 }  // namespace safehull::detail

@@ -110,32 +110,45 @@ std::vector<int> exact_representatives(const std::vector<Vec3>& vertices) {
 // within `tolerance`, and only survivors are ever joined. Chains therefore cannot drift: every
 // vertex moves by at most `tolerance`, whatever the density of the mesh (union-find would let
 // a chain of near neighbours collapse an arbitrarily long run of vertices into one point).
+//
+// Survivors sit in a hash grid of cells 2 * tolerance wide, so the ball of radius `tolerance`
+// around a point meets at most two cells per axis (the point's own and the one on its nearer
+// side): 8 lookups instead of 27. Each cell is a singly linked list of survivors (no per-cell
+// allocation); candidates are checked by their true distance.
 std::vector<int> tolerant_representatives(const std::vector<Vec3>& vertices, double tolerance) {
-  std::vector<int> rep(vertices.size());
-  std::unordered_map<CellKey, std::vector<int>, CellHash> grid;
-  grid.reserve(vertices.size());
-  const double tol2 = tolerance * tolerance;
-  for (std::size_t i = 0; i < vertices.size(); ++i) {
+  const std::size_t n = vertices.size();
+  std::vector<int> rep(n), next(n, -1);
+  std::unordered_map<CellKey, int, CellHash> head;
+  head.reserve(n);
+  const double cell = 2.0 * tolerance, tol2 = tolerance * tolerance;
+  for (std::size_t i = 0; i < n; ++i) {
     const Vec3& p = vertices[i];
     rep[i] = static_cast<int>(i);
     if (!finite(p)) continue;
-    const CellKey key{cell_coordinate(p.x(), tolerance), cell_coordinate(p.y(), tolerance),
-                      cell_coordinate(p.z(), tolerance)};
+    std::int64_t own[3], side[3];
+    for (int k = 0; k < 3; ++k) {
+      own[k] = cell_coordinate(p[k], cell);
+      const double frac = p[k] / cell - std::floor(p[k] / cell);
+      side[k] = frac < 0.5 ? -1 : 1;
+    }
     int best = -1;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          auto it = grid.find(CellKey{key.x + dx, key.y + dy, key.z + dz});
-          if (it == grid.end()) continue;
-          for (int s : it->second) {
-            if (best >= 0 && s >= best) break;  // cells hold survivors in increasing order
-            if ((vertices[s] - p).squaredNorm() <= tol2) best = s;
-          }
-        }
-    if (best >= 0)
+    for (int m = 0; m < 8; ++m) {
+      const CellKey key{own[0] + ((m & 1) ? side[0] : 0), own[1] + ((m & 2) ? side[1] : 0),
+                        own[2] + ((m & 4) ? side[2] : 0)};
+      auto it = head.find(key);
+      if (it == head.end()) continue;
+      for (int s = it->second; s >= 0; s = next[s])
+        if ((best < 0 || s < best) && (vertices[s] - p).squaredNorm() <= tol2) best = s;
+    }
+    if (best >= 0) {
       rep[i] = best;
-    else
-      grid[key].push_back(static_cast<int>(i));
+    } else {
+      auto inserted = head.emplace(CellKey{own[0], own[1], own[2]}, static_cast<int>(i));
+      if (!inserted.second) {
+        next[i] = inserted.first->second;
+        inserted.first->second = static_cast<int>(i);
+      }
+    }
   }
   return rep;
 }

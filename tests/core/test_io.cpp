@@ -224,6 +224,9 @@ TEST_CASE("binary STL with a 'solid' or 'COLOR=' header, and ASCII STL", "[io][s
     CHECK(analyse_topology(m).closed_manifold());
     CHECK(signed_volume(m) == Approx(1.0 / 6.0));
   }
+  const std::string trailing = dir.file("trailing.stl");  // padding after the triangles
+  write_bytes(trailing, binary_stl("exported", tris) + std::string(7, '\0'));
+  CHECK(load_mesh(trailing).triangles.size() == 4);
   std::string ascii = "solid one\n";
   for (const auto& t : tris) {
     ascii += " facet normal 0 0 0\n  outer loop\n";
@@ -519,7 +522,7 @@ TEST_CASE("load errors name the file", "[io][errors]") {
   expect_error(degenerate, "degenerate");
   const std::string garbage = dir.file("garbage.stl");
   write_bytes(garbage, "this is not a mesh\n");
-  expect_error(garbage, "cannot read");
+  expect_error(garbage, "not an STL");
   const std::string root = test::shared_path("meshes/assimp_testmodels/models/invalid");
   if (root.empty()) return;
   expect_error(root + "/empty.ply", "empty");
@@ -542,6 +545,13 @@ TEST_CASE("malformed OFF and PLY files are errors, never hangs", "[io][errors]")
        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
        "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
        "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"},
+      {"truncated_binary.stl",
+       std::string(80, 'x') + std::string("\x02\0\0\0", 4) + std::string(60, '\0')},
+      {"truncated_ascii.stl", "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"},
+      {"bad_ascii.stl", "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n"},
+      {"nan_ascii.stl",
+       "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+       "vertex nan 1 0\nendloop\nendfacet\nendsolid a\n"},
       {"no_header.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
       {"short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n"},
       {"huge.off", "OFF\n999999999999 1 0\n0 0 0\n"},
