@@ -7,6 +7,7 @@
 #include "safehull/bounding_mesh.hpp"
 #include "safehull/error.hpp"
 #include "safehull/io.hpp"
+#include "safehull/repair.hpp"
 
 namespace safehull {
 namespace {
@@ -50,16 +51,68 @@ int run_mesh(int argc, char** argv) {
   if (args.has("--epsilon"))
     options.epsilon = cli::parse_length("--epsilon", args.get("--epsilon"), diag);
 
-  BoundingMeshResult result;
+  options.float_vertices = ends_with_stl(output);
+  // Real-world input first becomes closed manifold parts that contain it; each part is bounded
+  // on its own and the parts are written together (their union contains the input).
+  RepairOptions repair_options;
+  repair_options.weld_tolerance = load.weld_tolerance;
+  if (args.has("--epsilon")) repair_options.wrapper_distance = 0.5 * options.epsilon;
+  RepairResult repaired;
   try {
-    result = bounding_mesh(mesh, options);
+    repaired = make_closed(mesh, repair_options);
   } catch (const Error& e) {
     throw Error(input, e.problem());
   }
+  if (options.side == Side::inner && repaired.report.components_wrapped > 0)
+    throw Error(input, "an inner bounding mesh needs a closed input, but " +
+                           std::to_string(repaired.report.components_wrapped) +
+                           " component(s) are open or broken (an open surface has no inside)");
+  std::size_t part_vertices = 0;
+  for (const Mesh& part : repaired.parts) part_vertices += part.vertices.size();
+
+  BoundingMeshResult result;
+  result.input_vertices = mesh.vertices.size();
+  result.distance_bound = 0.0;
+  result.stop_reason = "target";
+  for (const Mesh& part : repaired.parts) {
+    BoundingMeshOptions part_options = options;
+    // A vertex budget is shared in proportion to the parts' sizes.
+    if (options.target_vertices > 0)
+      part_options.target_vertices =
+          std::max<std::size_t>(4, options.target_vertices * part.vertices.size() /
+                                       std::max<std::size_t>(part_vertices, 1));
+    BoundingMeshResult r;
+    try {
+      r = bounding_mesh(part, part_options);
+    } catch (const Error& e) {
+      throw Error(input, e.problem());
+    }
+    const int offset = int(result.mesh.vertices.size());
+    result.mesh.vertices.insert(result.mesh.vertices.end(), r.mesh.vertices.begin(),
+                                r.mesh.vertices.end());
+    for (Triangle t : r.mesh.triangles)
+      result.mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    result.contractions += r.contractions;
+    result.max_cost_distance = std::max(result.max_cost_distance, r.max_cost_distance);
+    result.distance_bound = std::max(result.distance_bound, r.distance_bound);
+    result.rejected_infeasible += r.rejected_infeasible;
+    result.rejected_topology += r.rejected_topology;
+    result.rejected_geometry += r.rejected_geometry;
+    result.seconds += r.seconds;
+    if (r.stop_reason != "target") result.stop_reason = r.stop_reason;
+  }
   double rounding = 0.0;
-  if (ends_with_stl(output)) rounding = round_to_float(result.mesh, options.side);
+  if (ends_with_stl(output)) {
+    try {
+      rounding = round_to_float(result.mesh, options.side);
+    } catch (const Error& e) {
+      throw Error(output, e.problem());
+    }
+  }
   save_mesh(output, result.mesh);
-  const double bound = result.distance_bound + rounding;
+  // A result point is within the bounding mesh's bound of its part, whose surface lies within the
+  // repair's extra distance of the input.
+  const double bound = result.distance_bound + repaired.report.extra_distance + rounding;
 
   if (args.flag("--json")) {
     cli::Json j;
@@ -82,6 +135,22 @@ int run_mesh(int argc, char** argv) {
         .value("rejected_topology", result.rejected_topology)
         .value("rejected_geometry", result.rejected_geometry)
         .value("seconds", result.seconds)
+        .begin_object("repair")
+        .value("vertices_welded", repaired.report.vertices_welded)
+        .value("degenerate_removed", repaired.report.degenerate_removed)
+        .value("duplicates_removed", repaired.report.duplicates_removed)
+        .value("unreferenced_removed", repaired.report.unreferenced_removed)
+        .value("components", repaired.report.components)
+        .value("components_closed", repaired.report.components_closed)
+        .value("components_wrapped", repaired.report.components_wrapped)
+        .value("orientation_flips", repaired.report.orientation_flips)
+        .value("nonmanifold_splits", repaired.report.nonmanifold_splits)
+        .value("cavities", repaired.report.cavities)
+        .value("nested_dropped", repaired.report.nested_dropped)
+        .value("parts", repaired.parts.size())
+        .value("extra_distance", repaired.report.extra_distance)
+        .value("seconds", repaired.report.seconds)
+        .end_object()
         .end_object();
     std::fputs(j.str().c_str(), stdout);
   } else if (!args.flag("--quiet")) {

@@ -144,6 +144,9 @@ void Simplifier::build() {
   // coordinate, for every coordinate magnitude.
   const double magnitude = std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
   margin_ = 1e-10 * diagonal_ + 1e-13 * magnitude;
+  // Float32 placement: the clearance must also absorb rounding a coordinate (half an ulp each).
+  if (options_.float_vertices)
+    margin_ = std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
   tolerance_ = 1e-9 * diagonal_;
 
   position_ = input_.vertices;
@@ -309,7 +312,7 @@ Candidate Simplifier::evaluate(int edge) {
   // pull towards the edge midpoint picks the one nearest the edge and makes the problem strictly
   // convex, changing the cost by a negligible amount.
   Eigen::Matrix3d G = q.A();
-  const double mu = 1e-9 * std::max(G.trace(), 1e-300);
+  const double mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
   const Vec3 mid = 0.5 * (position_[u] + position_[w]) - origin_;
   G.diagonal().array() += mu;
   const Vec3 g = q.b() + mu * mid;
@@ -317,6 +320,11 @@ Candidate Simplifier::evaluate(int edge) {
   Candidate cand;
   cand.feasible = m.feasible && m.x.allFinite();
   cand.x = m.x + origin_;
+  if (options_.float_vertices)
+    for (int i = 0; i < 3; ++i) {
+      volatile float f = static_cast<float>(cand.x[i]);  // volatile: see float_rounding.cpp
+      cand.x[i] = static_cast<double>(f);
+    }
   cand.cost = std::max(0.0, q(m.x));
   return cand;
 }

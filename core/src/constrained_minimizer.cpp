@@ -75,7 +75,7 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       for (int j = 0; j < k; ++j)
         if (r[j] > 0 && u[j] / r[j] < t2) t2 = u[j] / r[j], l = j;
       const double zc = z.dot(cp);
-      if (zc <= 1e-12 * cp_norm) {
+      if (k == 3 || zc <= 1e-12 * cp_norm) {
         // cp depends on the active normals: only a multiplier can give way, else no point
         // satisfies them all.
         if (l < 0) return {false, x};

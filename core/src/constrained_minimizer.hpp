@@ -7,6 +7,11 @@
 
 namespace safehull::detail {
 
+/// Weight of the pull towards the edge midpoint, relative to the quadric's trace. It makes
+/// rank-deficient quadrics strictly convex; much smaller values leave the dual active-set steps
+/// ill-conditioned in flat directions (cond(G) ~ 1 / weight).
+constexpr double kMidpointPull = 1e-6;
+
 /// The half-space c.x >= e.
 struct HalfSpace {
   Eigen::Vector3d c;

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <vector>
 
+#include "constrained_minimizer.hpp"
 #include "safehull/bounding_mesh.hpp"
 #include "safehull/error.hpp"
 
@@ -17,8 +18,14 @@ double round_to_float(Mesh& mesh, Side side) {
   const double magnitude = std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
   // One float ulp at the largest coordinate: the scale of every step below.
   const double ulp = std::max(magnitude, 1e-30) * std::ldexp(1.0, -23);
+  // Through a volatile: GCC 12 at -O2 folded the float round trip away inside Eigen expressions.
   auto to_float = [](const Vec3& p) {
-    return Vec3(double(float(p.x())), double(float(p.y())), double(float(p.z())));
+    Vec3 r;
+    for (int i = 0; i < 3; ++i) {
+      volatile float f = static_cast<float>(p[i]);
+      r[i] = static_cast<double>(f);
+    }
+    return r;
   };
   double largest = 0.0;
   for (std::size_t v = 0; v < nv; ++v) {
@@ -28,8 +35,17 @@ double round_to_float(Mesh& mesh, Side side) {
       continue;
     }
     // Moving v to x adds the tetrahedra (x, T) over its triangles: all must have the required
-    // orientation, tested with a margin above the test's own rounding error.
-    Vec3 normal = Vec3::Zero();
+    // orientation. Move along the direction d that is most outward for every plane (min |d| with
+    // n.d >= 1 for all unit normals n) far enough that rounding cannot undo it.
+    std::vector<detail::HalfSpace> cone;
+    for (int t : fans[v]) {
+      const Triangle& tr = mesh.triangles[t];
+      Vec3 n = (mesh.vertices[tr[1]] - mesh.vertices[tr[0]])
+                   .cross(mesh.vertices[tr[2]] - mesh.vertices[tr[0]]);
+      if (n.norm() > 0) cone.push_back({sign * n.normalized(), 1.0});
+    }
+    const detail::MinimizerResult dir =
+        detail::minimize_constrained(Eigen::Matrix3d::Identity(), Vec3::Zero(), cone);
     auto acceptable = [&](const Vec3& x) {
       for (int t : fans[v]) {
         const Triangle& tr = mesh.triangles[t];
@@ -44,16 +60,10 @@ double round_to_float(Mesh& mesh, Side side) {
       }
       return true;
     };
-    for (int t : fans[v]) {
-      const Triangle& tr = mesh.triangles[t];
-      normal += (mesh.vertices[tr[1]] - mesh.vertices[tr[0]])
-                    .cross(mesh.vertices[tr[2]] - mesh.vertices[tr[0]]);
-    }
-    normal = sign * normal.normalized();
     Vec3 x = to_float(old);
     bool done = x == old;
-    for (int step = 0; !done && step < 60; ++step) {
-      x = to_float(old + normal * (ulp * std::ldexp(1.0, step / 2)));
+    for (int step = 0; !done && dir.feasible && step < 16; ++step) {
+      x = to_float(old + dir.x * (ulp * std::ldexp(1.0, step)));
       done = acceptable(x);
     }
     if (!done)

@@ -51,12 +51,22 @@ bool segment_meets_triangle_2d(const Vector2d& p, const Vector2d& q, const Vecto
   };
   if (inside(p) || inside(q)) return true;
   const double pq = (q - p).norm();
+  if (!(pq > 0)) return false;  // a point: inside() said all
   for (int i = 0; i < 3; ++i) {
     const Vector2d& a = t[i];
     const Vector2d& b = t[(i + 1) % 3];
     const double ab = (b - a).norm();
     const double s1 = cross2(p, q, a), s2 = cross2(p, q, b);
     const double s3 = cross2(a, b, p), s4 = cross2(a, b, q);
+    if (std::abs(s1) <= tol * pq && std::abs(s2) <= tol * pq) {
+      // Collinear (grid lines of a flat region): they meet only if the intervals overlap.
+      const Vector2d dir = (q - p) / pq;
+      const double p1 = dir.dot(q - p), a0 = dir.dot(a - p), a1 = dir.dot(b - p);
+      if (std::max(std::min(0.0, p1), std::min(a0, a1)) <=
+          std::min(std::max(0.0, p1), std::max(a0, a1)) + tol)
+        return true;
+      continue;
+    }
     const bool cross_pq =
         (s1 <= tol * pq && s2 >= -tol * pq) || (s1 >= -tol * pq && s2 <= tol * pq);
     const bool cross_ab =

@@ -31,6 +31,9 @@ struct BoundingMeshOptions {
   double target_ratio = 0.0;
   /// Stop before a contraction whose cost exceeds epsilon^2 (mesh units; infinity: no limit).
   double epsilon = std::numeric_limits<double>::infinity();
+  /// Place every new vertex on a float32 coordinate, with a clearance that survives the rounding,
+  /// so the result can be written as STL without leaving the promise (see round_to_float).
+  bool float_vertices = false;
   /// Compute a certified upper bound of the one-sided distance result -> input after simplifying.
   bool certify_distance = true;
 };
@@ -55,10 +58,12 @@ struct BoundingMeshResult {
 /// mesh is not closed and manifold (run make_closed first for real-world input).
 BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options);
 
-/// Round every coordinate to float32 (for STL) without giving up the promise: each vertex moves,
-/// one at a time, to a float-representable point on the required side of the planes of all its
-/// triangles (a contraction of a zero-length edge, so the same argument holds). Returns the
-/// largest displacement, to be added to the distance bound. `mesh` must be closed and manifold.
+/// Round every coordinate to float32 (for STL) without giving up the promise: each vertex that is
+/// not a float already moves, one at a time, to a float point strictly on the required side of the
+/// planes of all its triangles (a contraction of a zero-length edge, so the same argument holds).
+/// Returns the largest displacement, to be added to the distance bound. Throws Error when a vertex
+/// has no such point nearby (a saddle): write OBJ, OFF or PLY then. Simplify with
+/// `float_vertices` so that only input vertices can need it.
 double round_to_float(Mesh& mesh, Side side);
 
 }  // namespace safehull
