@@ -1,0 +1,72 @@
+// Bounding mesh against meshoptimizer's meshopt_simplify on the same in-memory input and target
+// (file I/O excluded), with contractions per second and peak memory per input triangle.
+//   ./build/bin/bench_bounding_mesh [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+#include <meshoptimizer.h>
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/io.hpp"
+
+using namespace safehull;
+
+static std::string data_path(const std::string& relative) {
+  const char* env = std::getenv("SAFEHULL_SHARED_DATA");
+  return std::string(env && *env ? env : SAFEHULL_SHARED_DATA_DEFAULT) + "/" + relative;
+}
+
+static const Mesh& bumpy(int level) {
+  static Mesh meshes[2];
+  Mesh& m = meshes[level - 6];
+  if (m.triangles.empty())
+    m = load_mesh(data_path("meshes/bumpy/bumpy_s" + std::to_string(level) + ".off"));
+  return m;
+}
+
+static void BM_bounding_mesh(benchmark::State& state) {
+  const Mesh& m = bumpy(int(state.range(0)));
+  BoundingMeshOptions o;
+  o.target_vertices = 1000;
+  o.certify_distance = false;
+  BoundingMeshResult r;
+  for (auto _ : state) {
+    r = bounding_mesh(m, o);
+    benchmark::DoNotOptimize(r.mesh.vertices.data());
+  }
+  state.counters["contractions_per_s"] =
+      benchmark::Counter(double(r.contractions) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["output_vertices"] = double(r.mesh.vertices.size());
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  state.counters["peak_bytes_per_triangle"] =
+      1024.0 * double(usage.ru_maxrss) / double(m.triangles.size());
+}
+
+static void BM_meshopt_simplify(benchmark::State& state) {
+  const Mesh& m = bumpy(int(state.range(0)));
+  std::vector<float> positions;
+  for (const Vec3& v : m.vertices)
+    positions.insert(positions.end(), {float(v.x()), float(v.y()), float(v.z())});
+  std::vector<unsigned> indices;
+  for (const Triangle& t : m.triangles)
+    indices.insert(indices.end(), {unsigned(t[0]), unsigned(t[1]), unsigned(t[2])});
+  std::vector<unsigned> out(indices.size());
+  // meshopt targets an index count: 1,000 vertices of a closed mesh are about 2,000 triangles.
+  const std::size_t target_indices = 3 * 2 * 1000;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    n = meshopt_simplify(out.data(), indices.data(), indices.size(), positions.data(),
+                         m.vertices.size(), sizeof(float) * 3, target_indices, 1.0f, 0, nullptr);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["output_triangles"] = double(n / 3);
+}
+
+BENCHMARK(BM_bounding_mesh)->Arg(6)->Arg(7)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_meshopt_simplify)->Arg(6)->Arg(7)->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();
