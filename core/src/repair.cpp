@@ -22,7 +22,9 @@
 //     holds none of that part's cavities, is dropped: its triangles are inside the container.
 //     Everything else is kept as its own part: overlaps between parts are harmless, the union
 //     contains every part.
-//  5. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
+//  5. Components that are closed but for holes whose caps (fans from the loop centroid) stay
+//     within the wrapper budget of the input are capped and pass through as closed ones.
+//  6. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
 //     coordinates, go to the voxel wrapper (wrap_voxels.cpp), which contains them.
 #include <algorithm>
 #include <chrono>
@@ -191,6 +193,57 @@ bool shells_touch(const Mesh& s, const Mesh& t, double tol, double& work) {
     }
   }
   return false;
+}
+
+// Caps each boundary loop of a component that is closed but for holes with a fan from the
+// loop's centroid c, oriented like the component. A cap triangle (c, a, b) lies within
+// max(|c - a|, |c - b|) of its loop edge ab (distance to a segment is convex and zero at a and
+// b), so the caps add at most the largest centroid-to-vertex distance, which must stay within
+// `budget`. Fails (the component goes to the wrapper) for larger loops and for vertices where
+// boundary loops meet.
+bool cap_holes(const std::vector<std::array<int, 2>>& edges, double budget,
+               std::vector<Vec3>& positions, std::vector<Triangle>& caps, double& extra) {
+  std::vector<std::array<int, 2>> sorted = edges;  // by start vertex
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t i = 1; i < sorted.size(); ++i)
+    if (sorted[i][0] == sorted[i - 1][0]) return false;
+  auto next_of = [&](int v) -> long {
+    const auto it = std::lower_bound(sorted.begin(), sorted.end(), std::array<int, 2>{v, -1});
+    return (it != sorted.end() && (*it)[0] == v) ? long(it - sorted.begin()) : -1;
+  };
+  std::vector<char> done(sorted.size(), 0);
+  std::vector<std::vector<int>> loops;
+  for (std::size_t s = 0; s < sorted.size(); ++s) {
+    if (done[s]) continue;
+    std::vector<int> loop;
+    long cur = long(s);
+    do {
+      if (done[cur]) return false;
+      done[cur] = 1;
+      loop.push_back(sorted[cur][0]);
+      cur = next_of(sorted[cur][1]);
+      if (cur < 0) return false;
+    } while (cur != long(s));
+    loops.push_back(std::move(loop));
+  }
+  for (const auto& loop : loops) {
+    Vec3 c = Vec3::Zero();
+    for (int v : loop) c += positions[v];
+    c /= double(loop.size());
+    double r = 0.0;
+    for (int v : loop) r = std::max(r, (positions[v] - c).norm());
+    if (!(r <= budget)) return false;
+    extra = std::max(extra, r * (1.0 + 1e-12));
+  }
+  for (const auto& loop : loops) {
+    Vec3 c = Vec3::Zero();
+    for (int v : loop) c += positions[v];
+    const int ci = int(positions.size());
+    positions.push_back(c / double(loop.size()));
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      caps.push_back({loop[(i + 1) % loop.size()], loop[i], ci});
+  }
+  return true;
 }
 
 struct Shell {
@@ -407,7 +460,8 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     comp[t] = comp_of_root[r];
   }
   report.components = std::size_t(ncomp);
-  std::vector<char> flip(kt, 0), seen(kt, 0), open(ncomp, 0);
+  std::vector<char> flip(kt, 0), seen(kt, 0), open(ncomp, 0);  // open: 1 holes, 2 broken
+  std::vector<std::vector<std::array<int, 2>>> boundary(ncomp);
   for (int s = 0; s < kt; ++s) {  // BFS from each component's first triangle
     if (seen[s]) continue;
     std::vector<int> queue{s};
@@ -421,14 +475,22 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
           flip[u] = want;
           queue.push_back(u);
         } else if (flip[u] != want) {
-          open[comp[t]] = 1;  // non-orientable
+          open[comp[t]] = 2;  // non-orientable
         }
       }
     }
   }
   for (const auto& g : groups) {
     const std::size_t count = g.second - g.first;
-    if (count == 1) open[comp[he[g.first].tri]] = 1;
+    if (count == 1) {  // a boundary edge, in the direction its oriented triangle runs it
+      const HalfEdge& e = he[g.first];
+      const int c = comp[e.tri];
+      open[c] = std::max<char>(open[c], 1);
+      if (e.forward != bool(flip[e.tri]))
+        boundary[c].push_back({e.lo, e.hi});
+      else
+        boundary[c].push_back({e.hi, e.lo});
+    }
     if (count < 3) continue;
     // A non-manifold edge: within each component it must still have exactly two triangles,
     // used in opposite directions.
@@ -444,16 +506,37 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
       ++counts[j];
     }
     for (std::size_t j = 0; j < tally.size(); ++j)
-      if (counts[j] != 2 || tally[j].second != 0) open[tally[j].first] = 1;
+      if (counts[j] != 2 || tally[j].second != 0) open[tally[j].first] = 2;
+  }
+
+  // ---- Components closed but for small holes get caps.
+  std::vector<Vec3> positions = input.vertices;
+  const double budget = options.wrapper_distance > 0.0 ? options.wrapper_distance : 0.005 * diag;
+  for (int c = 0; c < ncomp; ++c) {
+    if (open[c] != 1) continue;
+    std::vector<Triangle> caps;
+    double cap_extra = 0.0;
+    const std::size_t before = positions.size();
+    if (!cap_holes(boundary[c], budget - w.max_shift, positions, caps, cap_extra)) continue;
+    open[c] = 0;
+    ++report.components_capped;
+    report.holes_capped += positions.size() - before;
+    report.extra_distance = std::max(report.extra_distance, cap_extra + w.max_shift);
+    for (const Triangle& t : caps) {
+      tri.push_back(t);
+      comp.push_back(c);
+      flip.push_back(0);
+      source.push_back(-1);
+    }
   }
 
   // ---- Closed components become shells; vertices split per fan.
   std::vector<std::vector<int>> members(ncomp);
-  for (int t = 0; t < kt; ++t) members[comp[t]].push_back(t);
+  for (int t = 0; t < int(tri.size()); ++t) members[comp[t]].push_back(t);
   std::vector<Shell> shells;
   std::vector<char> inward;
   std::vector<int> wrap_comps;
-  std::vector<int> copies(nv, 0);
+  std::vector<int> copies(positions.size(), 0);
   for (int c = 0; c < ncomp; ++c) {
     if (open[c]) {
       wrap_comps.push_back(c);
@@ -485,7 +568,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
       if (corner_vertex[start] >= 0) continue;
       const int v = local[start / 3][start % 3];
       const int id = int(shell.mesh.vertices.size());
-      shell.mesh.vertices.push_back(input.vertices[v]);
+      shell.mesh.vertices.push_back(positions[v]);
       if (copies[v]++ > 0) ++report.nonmanifold_splits;
       int cur = start;
       do {
@@ -528,8 +611,9 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     loose.push_back({input.vertices[t[0]], input.vertices[t[1]], input.vertices[t[2]]});
   };
   for (int c : wrap_comps)
-    for (int t : members[c]) add_input(source[t]);
-  std::vector<char> vertex_used(nv, 0);
+    for (int t : members[c])
+      if (source[t] >= 0) add_input(source[t]);
+  std::vector<char> vertex_used(positions.size(), 0);
   for (const Triangle& t : tri)
     for (int v : t) vertex_used[v] = 1;
   for (int i : degenerate) {
@@ -548,9 +632,8 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     else
       add_input(i);
   }
-  report.extra_distance = w.max_shift;
+  report.extra_distance = std::max(report.extra_distance, w.max_shift);
   if (!loose.empty()) {
-    const double budget = options.wrapper_distance > 0.0 ? options.wrapper_distance : 0.005 * diag;
     detail::VoxelWrap wrap = detail::wrap_with_voxels(loose, budget);
     report.wrapped_triangles = loose.size();
     report.voxel_size = wrap.voxel_size;

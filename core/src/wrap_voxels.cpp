@@ -82,32 +82,37 @@ bool triangle_box_overlap(const Vec3 (&v)[3], const Vec3& e) {
   return true;
 }
 
-// For each 2x2x2 configuration (bit i|j<<1|k<<2 = cell at offset (i,j,k)), the cell to fill to
-// remove a critical configuration, or -1 when there is none.
-std::array<std::int8_t, 256> build_fix_table() {
-  std::array<std::int8_t, 256> table{};
+// For each 2x2x2 configuration (bit i|j<<1|k<<2 = cell at offset (i,j,k)), the cells any one of
+// which removes a critical configuration when filled (a bit mask), or 0 when there is none.
+std::array<std::uint8_t, 256> build_fix_table() {
+  std::array<std::uint8_t, 256> table{};
   for (int c = 0; c < 256; ++c) {
     auto f = [c](int o) { return (c >> o) & 1; };
-    int fill = -1;
-    for (int ax = 0; ax < 3 && fill < 0; ++ax) {
+    int fill = 0;
+    for (int ax = 0; ax < 3 && !fill; ++ax) {
       const int b0 = 1 << ((ax + 1) % 3), b1 = 1 << ((ax + 2) % 3);
-      for (int s = 0; s < 2 && fill < 0; ++s) {
+      for (int s = 0; s < 2 && !fill; ++s) {
         const int a = s << ax;  // the square's corner with both other bits clear
         const int d = a ^ b0 ^ b1;
-        if (f(a) && f(d) && !f(a ^ b0) && !f(a ^ b1)) fill = std::min(a ^ b0, a ^ b1);
-        if (!f(a) && !f(d) && f(a ^ b0) && f(a ^ b1)) fill = std::min(a, d);
+        if (f(a) && f(d) && !f(a ^ b0) && !f(a ^ b1)) fill = 1 << (a ^ b0) | 1 << (a ^ b1);
+        if (!f(a) && !f(d) && f(a ^ b0) && f(a ^ b1)) fill = 1 << a | 1 << d;
       }
     }
-    for (int a = 0; a < 4 && fill < 0; ++a) {
+    for (int a = 0; a < 4 && !fill; ++a) {
       const int b = a ^ 7;
       if (f(a) != f(b)) continue;
       bool others_differ = true;
       for (int o = 0; o < 8; ++o)
         if (o != a && o != b && f(o) == f(a)) others_differ = false;
       if (!others_differ) continue;
-      fill = f(a) ? (a ^ 1) : a;  // connect the two filled corners, or fill one empty corner
+      // Grow either filled corner toward the other, or fill either empty corner.
+      if (f(a)) {
+        for (int k = 1; k < 8; k <<= 1) fill |= 1 << (a ^ k) | 1 << (b ^ k);
+      } else {
+        fill = 1 << a | 1 << b;
+      }
     }
-    table[c] = static_cast<std::int8_t>(fill);
+    table[c] = static_cast<std::uint8_t>(fill);
   }
   return table;
 }
@@ -181,11 +186,40 @@ std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& t
   return marked;
 }
 
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+// A bound for a whole cell: the distance to one triangle is convex, so over the cube it peaks at
+// a corner; any triangle that marked a neighbouring cell gives a valid bound.
+double cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
+                  const std::vector<int>& marker, const std::vector<std::array<Vec3, 3>>& triangles,
+                  std::size_t id, double fallback, double margin) {
+  long i[3];
+  g.unindex(id, i[0], i[1], i[2]);
+  double best = fallback;
+  for (long dz = -1; dz <= 1; ++dz)
+    for (long dy = -1; dy <= 1; ++dy)
+      for (long dx = -1; dx <= 1; ++dx) {
+        const std::size_t nid = g.index(i[0] + dx, i[1] + dy, i[2] + dz);
+        const auto it = std::lower_bound(marked.begin(), marked.end(), nid);
+        if (it == marked.end() || *it != nid) continue;
+        const auto& t = triangles[marker[std::size_t(it - marked.begin())]];
+        double worst = 0.0;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
+                            g.coord(2, i[2] + (k >> 2)));
+          worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
+        }
+        best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
+      }
+  return best;
+}
+
 // Fills cells until no 2x2x2 block is critical; returns the added cells with their face-distance
 // level to the nearest marked cell (an upper bound).
-std::vector<std::pair<std::size_t, int>> make_well_composed(Grid& g,
-                                                            const std::vector<std::size_t>& seeds) {
-  static const std::array<std::int8_t, 256> fix = build_fix_table();
+std::vector<std::pair<std::size_t, int>> make_well_composed(
+    Grid& g, const std::vector<std::size_t>& seeds, const std::vector<int>& marker,
+    const std::vector<std::array<Vec3, 3>>& triangles, double margin) {
+  static const std::array<std::uint8_t, 256> fix = build_fix_table();
   std::unordered_map<std::size_t, int> level;
   std::vector<std::pair<std::size_t, int>> added;
   std::vector<std::size_t> work = seeds, next;
@@ -208,11 +242,20 @@ std::vector<std::pair<std::size_t, int>> make_well_composed(Grid& g,
                                                 ((o >> 2) & 1) * step[2]);
             config |= g.filled(cid) << o;
           }
-          const int o = fix[config];
-          if (o < 0) break;
-          const std::size_t cid =
-              base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
-                                              ((o >> 2) & 1) * step[2]);
+          const int options = fix[config];
+          if (!options) break;
+          // Of the cells that would do, fill the one nearest the input: it costs the least
+          // distance if it ends up on the surface.
+          std::size_t cid = 0;
+          double cheapest = INFINITY;
+          for (int o = 0; o < 8; ++o) {
+            if (!((options >> o) & 1)) continue;
+            const std::size_t cand =
+                base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
+                                                ((o >> 2) & 1) * step[2]);
+            const double cost = cell_bound(g, seeds, marker, triangles, cand, INFINITY, margin);
+            if (cost < cheapest || cheapest == INFINITY) cheapest = cost, cid = cand;
+          }
           int best = 1 << 20;
           for (int a = 0; a < 3; ++a)
             for (int s = -1; s <= 1; s += 2) {
@@ -283,15 +326,16 @@ double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, cons
   return std::min({segment(a, b), segment(b, c), segment(c, a)});
 }
 
-// A tighter bound for an added cell: the distance to one triangle is convex, so over the cube it
-// peaks at a corner; any triangle that marked a cell nearby gives a valid bound.
-double added_cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
+// A tighter bound for a face of an added cell: the distance to one triangle is convex, so over a
+// square it peaks at a corner, and any triangle that marked a cell nearby gives a valid bound.
+// The face is split into 2x2 squares, each bounded by its best triangle.
+double added_face_bound(const Grid& g, const std::vector<std::size_t>& marked,
                         const std::vector<int>& marker,
-                        const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id,
-                        double fallback, double margin) {
+                        const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id, int axis,
+                        int up, double fallback, double margin) {
   long i[3];
   g.unindex(id, i[0], i[1], i[2]);
-  double best = fallback;
+  std::vector<int> near;
   for (long dz = -2; dz <= 2; ++dz)
     for (long dy = -2; dy <= 2; ++dy)
       for (long dx = -2; dx <= 2; ++dx) {
@@ -299,17 +343,33 @@ double added_cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
         if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
         const std::size_t nid = g.index(x, y, z);
         const auto it = std::lower_bound(marked.begin(), marked.end(), nid);
-        if (it == marked.end() || *it != nid) continue;
-        const auto& t = triangles[marker[std::size_t(it - marked.begin())]];
+        if (it != marked.end() && *it == nid)
+          near.push_back(marker[std::size_t(it - marked.begin())]);
+      }
+  if (near.empty()) return fallback;
+  const int b = (axis + 1) % 3, c = (axis + 2) % 3;
+  auto point = [&](int su, int sv) {  // su, sv in 0..2: half-cell steps across the face
+    Vec3 p;
+    p[axis] = g.coord(axis, i[axis] + up);
+    p[b] = su == 1 ? 0.5 * (g.coord(b, i[b]) + g.coord(b, i[b] + 1)) : g.coord(b, i[b] + su / 2);
+    p[c] = sv == 1 ? 0.5 * (g.coord(c, i[c]) + g.coord(c, i[c] + 1)) : g.coord(c, i[c] + sv / 2);
+    return p;
+  };
+  double face = 0.0;
+  for (int qu = 0; qu < 2; ++qu)
+    for (int qv = 0; qv < 2; ++qv) {
+      double best = fallback;
+      for (int t : near) {
+        const auto& tr = triangles[t];
         double worst = 0.0;
-        for (int k = 0; k < 8; ++k) {
-          const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
-                            g.coord(2, i[2] + (k >> 2)));
-          worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
-        }
+        for (int k = 0; k < 4; ++k)
+          worst = std::max(worst, point_triangle_distance(point(qu + (k & 1), qv + (k >> 1)), tr[0],
+                                                          tr[1], tr[2]));
         best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
       }
-  return best;
+      face = std::max(face, best);
+    }
+  return face;
 }
 
 // One boundary face: the cell side on plane `level` of axis `axis` at in-plane cell (u, v) along
@@ -337,21 +397,21 @@ std::vector<Face> boundary_faces(const Grid& g, const std::vector<std::size_t>& 
   const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
   std::vector<Face> faces;
   bound = 0.0;
-  auto faces_of = [&](std::size_t id, double cell_bound) {
+  auto faces_of = [&](std::size_t id, double cell_bound, int level) {
     long i[3];
     g.unindex(id, i[0], i[1], i[2]);
     for (int a = 0; a < 3; ++a)
       for (int s = 0; s < 2; ++s) {
         const std::size_t nid = s ? id + std::size_t(step[a]) : id - std::size_t(step[a]);
         if (g.cell[nid] != kOutside) continue;
-        bound = std::max(bound, cell_bound);
+        bound = std::max(bound, level == 0 ? cell_bound
+                                           : added_face_bound(g, marked, marker, triangles, id, a,
+                                                              s, cell_bound, margin));
         faces.push_back({a, s, i[a] + s, i[(a + 2) % 3], i[(a + 1) % 3]});
       }
   };
-  for (std::size_t id : marked) faces_of(id, std::sqrt(3.0) * hs);
-  for (const auto& a : added)
-    faces_of(a.first, added_cell_bound(g, marked, marker, triangles, a.first,
-                                       (std::sqrt(6.0) + (a.second - 1)) * hs, margin));
+  for (std::size_t id : marked) faces_of(id, std::sqrt(3.0) * hs, 0);
+  for (const auto& a : added) faces_of(a.first, (std::sqrt(6.0) + (a.second - 1)) * hs, a.second);
   std::sort(faces.begin(), faces.end());
   return faces;
 }
@@ -511,7 +571,7 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
     g.cell.assign(static_cast<std::size_t>(g.n[0] * g.n[1] * g.n[2]), kEmpty);
     std::vector<int> marker;
     const std::vector<std::size_t> marked = mark(g, triangles, margin, marker);
-    const auto added = make_well_composed(g, marked);
+    const auto added = make_well_composed(g, marked, marker, triangles, margin);
     flood_outside(g);
     double bound = 0.0;
     const std::vector<Face> faces =

@@ -1,7 +1,8 @@
 // Real-world input: make any triangle soup into closed, oriented, manifold pieces that contain it.
 //
 // Closed components pass through (after welding, removal of duplicate and degenerate triangles,
-// splitting at non-manifold edges and vertices, and consistent outward orientation); inward
+// splitting at non-manifold edges and vertices, and consistent outward orientation), and so do
+// components whose holes are small enough to cap within the wrapper's distance budget; inward
 // shells proven to lie inside a closed shell stay with it as cavities; parts proven to lie inside
 // another part are dropped. Whatever stays open or broken is replaced by a voxel wrapper that
 // contains it. See repair.cpp and wrap_voxels.cpp for the containment arguments.
@@ -32,6 +33,8 @@ struct RepairReport {
   std::size_t components = 0;            ///< joined across edges with exactly two triangles
   std::size_t components_closed = 0;     ///< passed through (after repair) as closed manifolds
   std::size_t components_wrapped = 0;    ///< replaced by a conservative closed wrapper
+  std::size_t components_capped = 0;     ///< closed by capping holes within the wrapper budget
+  std::size_t holes_capped = 0;          ///< boundary loops closed by a fan from their centroid
   std::size_t orientation_flips = 0;     ///< triangles reversed
   std::size_t nonmanifold_splits = 0;    ///< non-manifold edges cut plus vertex copies made
   std::size_t cavities = 0;              ///< inward shells kept inside their outer shell's part
