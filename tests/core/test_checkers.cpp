@@ -179,8 +179,18 @@ TEST_CASE("hierarchical winding number equals the exact sum, also for open meshe
     if (open.vertices[t[0]].z() + open.vertices[t[1]].z() + open.vertices[t[2]].z() > 0)
       kept.push_back(t);
   open.triangles = kept;
+  // A triangle soup: every triangle with its own three vertices, as STL files come.
+  Mesh soup;
+  {
+    const Mesh src = torus(1.0, 0.4, 30, 12);
+    for (const Triangle& t : src.triangles) {
+      const int n = static_cast<int>(soup.vertices.size());
+      for (int i : t) soup.vertices.push_back(src.vertices[i]);
+      soup.triangles.push_back({n, n + 1, n + 2});
+    }
+  }
   std::vector<Mesh> meshes = {open, torus(1.0, 0.3, 80, 40), hollow_box(2.0, 1.2, 12),
-                              fork_shape(0.5, 0.3, 4)};
+                              fork_shape(0.5, 0.3, 4), soup};
   for (const Mesh& m : meshes) {
     Random random(7);
     Box b;

@@ -158,6 +158,27 @@ WindingNumber::WindingNumber(const Mesh& mesh) : tree_(std::make_unique<Tree>())
   tree_->vertices = mesh.vertices;
   tree_->triangles = mesh.triangles;
   if (mesh.triangles.empty()) return;
+  // Triangle soups (unwelded STL) have no shared edges, so no boundary would ever cancel: give
+  // exactly equal positions one index. The geometry, and so every winding number, is unchanged.
+  {
+    std::vector<int> order(mesh.vertices.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    auto less = [&](int a, int b) {
+      const Vec3 &p = mesh.vertices[a], &q = mesh.vertices[b];
+      if (p.x() != q.x()) return p.x() < q.x();
+      if (p.y() != q.y()) return p.y() < q.y();
+      if (p.z() != q.z()) return p.z() < q.z();
+      return a < b;
+    };
+    std::sort(order.begin(), order.end(), less);
+    std::vector<int> canonical(mesh.vertices.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+      canonical[order[i]] = (i > 0 && mesh.vertices[order[i]] == mesh.vertices[order[i - 1]])
+                                ? canonical[order[i - 1]]
+                                : order[i];
+    for (Triangle& t : tree_->triangles)
+      for (int& i : t) i = canonical[i];
+  }
   std::vector<Vec3> centroids;
   centroids.reserve(mesh.triangles.size());
   for (const Triangle& t : mesh.triangles)
