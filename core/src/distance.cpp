@@ -180,21 +180,24 @@ class Bvh {
   int build(std::vector<int>& order, int first, int last, const std::vector<Vec3>& centroid) {
     const int node = static_cast<int>(nodes_.size());
     nodes_.emplace_back();
-    Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
-    Vec3 clo = lo, chi = hi;
-    for (int i = first; i < last; ++i) {
-      const int t = order[i];
-      lo = lo.cwiseMin(a_[t]).cwiseMin(b_[t]).cwiseMin(c_[t]);
-      hi = hi.cwiseMax(a_[t]).cwiseMax(b_[t]).cwiseMax(c_[t]);
-      clo = clo.cwiseMin(centroid[t]);
-      chi = chi.cwiseMax(centroid[t]);
-    }
-    nodes_[node].lo = lo;
-    nodes_[node].hi = hi;
     if (last - first <= kLeaf) {
+      Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
+      for (int i = first; i < last; ++i) {
+        const int t = order[i];
+        lo = lo.cwiseMin(a_[t]).cwiseMin(b_[t]).cwiseMin(c_[t]);
+        hi = hi.cwiseMax(a_[t]).cwiseMax(b_[t]).cwiseMax(c_[t]);
+      }
+      nodes_[node].lo = lo;
+      nodes_[node].hi = hi;
       nodes_[node].first = first;
       nodes_[node].count = last - first;
       return node;
+    }
+    // Inner boxes are the union of their children's, computed after the recursion.
+    Vec3 clo = Vec3::Constant(kInf), chi = Vec3::Constant(-kInf);
+    for (int i = first; i < last; ++i) {
+      clo = clo.cwiseMin(centroid[order[i]]);
+      chi = chi.cwiseMax(centroid[order[i]]);
     }
     int axis = 0;
     (chi - clo).maxCoeff(&axis);
@@ -204,8 +207,10 @@ class Bvh {
                        const double cx = centroid[x][axis], cy = centroid[y][axis];
                        return cx != cy ? cx < cy : x < y;
                      });
-    build(order, first, mid, centroid);
+    const int left = build(order, first, mid, centroid);
     const int right = build(order, mid, last, centroid);
+    nodes_[node].lo = nodes_[left].lo.cwiseMin(nodes_[right].lo);
+    nodes_[node].hi = nodes_[left].hi.cwiseMax(nodes_[right].hi);
     nodes_[node].first = right;
     nodes_[node].count = 0;
     return node;
