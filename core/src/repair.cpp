@@ -255,7 +255,7 @@ struct Shell {
 
 // Work (solid angles plus triangle pairs) allowed for nesting proofs: a proof not attempted
 // only keeps a part that could have been dropped, or flips a cavity into a solid.
-constexpr double kNestingWork = 3e7;
+constexpr double kNestingWork = 5e7;
 
 bool inside_solid(const std::vector<const Mesh*>& solid, const Mesh& m, double& work) {
   for (const Vec3& p : m.vertices) {
@@ -282,7 +282,9 @@ void attach_cavities(std::vector<Shell>& shells, std::vector<char>& inward, doub
     bool placed = false;
     for (int p : outer_by_volume) {
       Shell& out = shells[p];
-      if (out.volume <= -cav.volume || work > kNestingWork) continue;
+      const double cost = double(cav.mesh.triangles.size() + cav.mesh.vertices.size()) *
+                          double(out.mesh.triangles.size());
+      if (out.volume <= -cav.volume || work + cost > kNestingWork) continue;
       if ((cav.lo.array() <= out.lo.array()).any() || (cav.hi.array() >= out.hi.array()).any())
         continue;
       if (!inside_solid({&out.mesh}, cav.mesh, work)) continue;
@@ -328,7 +330,11 @@ std::vector<Mesh> assemble_parts(const std::vector<Shell>& shells, const std::ve
     const Shell& c = shells[order[a]];
     for (std::size_t b = 0; b < a && !dropped[order[a]]; ++b) {
       const Shell& p = shells[order[b]];
-      if (dropped[order[b]] || work > kNestingWork) continue;
+      double cost = 0.0;
+      for (const Mesh* m : members(order[a]))
+        for (const Mesh* q : members(order[b]))
+          cost += double(m->triangles.size() + m->vertices.size()) * double(q->triangles.size());
+      if (dropped[order[b]] || work + cost > kNestingWork) continue;
       if ((c.lo.array() <= p.lo.array()).any() || (c.hi.array() >= p.hi.array()).any()) continue;
       const auto solid = members(order[b]);
       bool ok = true;

@@ -179,6 +179,25 @@ TEST_CASE("repair: an open box is wrapped within the distance budget", "[repair]
   require_promise(open, rc);
 }
 
+TEST_CASE("repair: a small hole is capped within the budget, a large one wrapped", "[repair]") {
+  Mesh holed = icosphere(3);
+  holed.triangles.erase(holed.triangles.begin() + 7);
+  RepairOptions loose;
+  loose.wrapper_distance = 0.2;
+  const RepairResult r = make_closed(holed, loose);
+  CHECK(r.report.components_capped == 1);
+  CHECK(r.report.holes_capped == 1);
+  CHECK(r.report.components_wrapped == 0);
+  REQUIRE(r.parts.size() == 1);
+  CHECK(r.parts[0].triangles.size() == holed.triangles.size() + 3);
+  CHECK(r.report.extra_distance <= 0.2);
+  require_promise(holed, r);
+  const RepairResult tight = make_closed(holed);  // 0.5% of the diagonal: too small a cap
+  CHECK(tight.report.components_capped == 0);
+  CHECK(tight.report.components_wrapped == 1);
+  require_promise(holed, tight);
+}
+
 TEST_CASE("repair: overlapping cubes stay two closed parts", "[repair]") {
   const Mesh a = box(Vec3(1, 1, 1), 2);
   const Mesh both = merged(a, translated(a, Vec3(0.5, 0.3, 0.2)));
@@ -342,7 +361,7 @@ TEST_CASE("repair: output is deterministic", "[repair]") {
   require_promise(open, a);
 }
 
-TEST_CASE("repair: a 45k-triangle open multi-component mesh", "[repair]") {
+TEST_CASE("repair: a 45k-triangle open multi-component mesh", "[repair][slow]") {
   // Ten overlapping open spheres (a cap cut off each): 47k triangles, ten open components.
   Mesh soup;
   for (int i = 0; i < 10; ++i) {
@@ -365,7 +384,7 @@ TEST_CASE("repair: a 45k-triangle open multi-component mesh", "[repair]") {
   require_promise(soup, r);
 }
 
-TEST_CASE("repair: every mesh in the shared data", "[repair][shared]") {
+TEST_CASE("repair: every mesh in the shared data", "[repair][shared][slow]") {
   const std::string root = shared_data();
   if (root.empty()) {
     WARN("shared data absent: skipped");
