@@ -1,5 +1,10 @@
 // Bounding convex decomposition: Mamou–Ghorbel dual-graph segmentation of a closed mesh into
 // convex hulls whose union contains the input.
+//
+// The dual graph of the (bounding) mesh is clustered by dual-edge collapses, cheapest first;
+// each cluster becomes the convex hull of its vertices, reduced to a vertex cap by growing it
+// only (never by dropping vertices). Containment is then verified and repaired: every triangle
+// of `original` and of `input` lies in one hull, and interior samples of the solid are covered.
 #pragma once
 
 #include <cstddef>
@@ -16,23 +21,38 @@ struct ConvexHull {
 };
 
 struct DecomposeOptions {
-  std::size_t max_hulls = 16;          ///< stop merging at this cluster count
+  std::size_t max_hulls = 16;          ///< hard cap on the hull count
   std::size_t max_hull_vertices = 32;  ///< each hull reduced conservatively to at most this many
-  /// Stop merging when the cheapest merge has concavity above this (mesh units); <= 0 picks 2% of
-  /// the diagonal.
+  /// Below the hull cap, merging goes on while the cheapest merge has concavity at most this
+  /// (mesh units): nearly convex parts become one hull. <= 0 picks 2% of the diagonal.
   double concavity = 0.0;
+  /// alpha in cost = concavity / diagonal + alpha * aspect ratio (perimeter^2 / (4 pi area)).
+  double aspect_weight = 1e-4;
+  /// Interior coverage samples: grid cells along the longest box side (0 disables the check).
+  int interior_resolution = 24;
 };
 
 struct DecomposeResult {
   std::vector<ConvexHull> hulls;
-  double max_bulge = 0.0;      ///< largest distance of a hull point beyond the input (mesh units)
-  double volume_ratio = 0.0;   ///< total hull volume / input volume
+  /// Largest distance of a hull point beyond `input` (mesh units), measured at each hull's
+  /// vertices, edge midpoints and face centroids.
+  double max_bulge = 0.0;
+  double volume_ratio = 0.0;  ///< total hull volume (overlaps counted twice) / input volume
   double seconds = 0.0;
+  std::size_t clusters = 0;            ///< clusters of the segmentation (= hulls)
+  std::size_t interior_samples = 0;    ///< grid samples inside the input
+  std::size_t interior_uncovered = 0;  ///< of those, not in any cluster hull before repair
+  std::size_t original_repairs = 0;    ///< original triangles not in one hull before repair
 };
 
-/// `input` must be closed and manifold (the bounding mesh); `original` is what must be contained
-/// (defaults to `input` when empty): every original triangle ends up inside the union of the hulls.
+/// `input` must be closed (every edge shared by two triangles) and consistently oriented (the
+/// bounding mesh); `original` is what must be contained (defaults to `input` when empty): every
+/// original triangle ends up inside one hull. Throws Error for open or malformed input.
 DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
                           const Mesh& original = Mesh{});
+
+/// Largest distance beyond the closed mesh `closed` of the hulls' vertices, edge midpoints and
+/// face centroids (0 when all lie inside).
+double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed);
 
 }  // namespace safehull

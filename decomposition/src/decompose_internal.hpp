@@ -1,0 +1,49 @@
+// Internal stages of the decomposition, shared between its translation units.
+#pragma once
+
+#include <vector>
+
+#include "hull3d.hpp"
+#include "safehull/mesh.hpp"
+
+namespace safehull::detail {
+
+struct SegmentOptions {
+  std::size_t max_clusters = 16;
+  std::size_t max_hull_vertices = 32;  ///< below the cap, no merge whose hull has more
+  double concavity = 0.0;              ///< absolute; merging below the cluster cap stops above it
+  double aspect_weight = 1e-3;         ///< alpha of cost = concavity / diagonal + alpha * aspect
+  double size_weight = 0.02;           ///< beta of + beta * area / total area (balance)
+  double virtual_distance = 0.0;       ///< components closer than this get virtual dual edges
+};
+
+/// Mamou–Ghorbel dual-graph clustering. Returns the clusters as ascending triangle lists, in
+/// ascending order of their first triangle.
+std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options);
+
+/// A convex polytope during reduction and repair: its vertices and outward triangles.
+struct Polytope {
+  std::vector<Vec3> vertices;
+  std::vector<Triangle> faces;
+};
+
+/// Hull of `points` with positive volume: a flat or collinear set is thickened by `thickness`
+/// along the directions it lacks (outward on both sides, so it still contains the points).
+Polytope solid_hull(const std::vector<Vec3>& points, double thickness);
+
+/// Conservative reduction to at most `max_vertices` vertices: outward edge collapses whose new
+/// vertex lies on or outside every plane around the edge (the new hull contains the old one),
+/// chosen by the least distance beyond the starting hull; a bounding box or tetrahedron when no
+/// collapse is possible. The result contains the input polytope up to rounding (repair with
+/// grow_to_contain).
+Polytope reduce_vertices(const Polytope& hull, std::size_t max_vertices);
+
+/// Scale `hull` about its vertex centroid just enough that every point lies within `tol` inside
+/// every face plane computed from the returned vertices. Returns the scale factor applied - 1.
+double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double tol);
+
+/// Largest n.p - d over the face planes: <= 0 inside, the distance beyond the hull when a face is
+/// nearest.
+double plane_excess(const std::vector<Plane>& planes, const Vec3& p);
+
+}  // namespace safehull::detail

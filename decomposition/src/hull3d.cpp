@@ -1,0 +1,278 @@
+// Quickhull (Barber, Dobkin, Huhdanpaa 1996) with outside sets, in double precision.
+#include "hull3d.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace safehull::detail {
+
+namespace {
+
+struct Face {
+  int v[3] = {0, 0, 0};
+  int nb[3] = {0, 0, 0};  // neighbour across edge v[i] -> v[(i + 1) % 3]
+  Vec3 n;
+  double d = 0.0;
+  std::vector<int> outside;
+  int stamp = -1;
+  bool alive = true;
+};
+
+bool set_plane(Face& f, const std::vector<Vec3>& p) {
+  const Vec3 n = (p[f.v[1]] - p[f.v[0]]).cross(p[f.v[2]] - p[f.v[0]]);
+  const double len = n.norm();
+  if (!(len > 0.0)) return false;
+  f.n = n / len;
+  // The offset from the centroid is more accurate than from one corner.
+  f.d = f.n.dot((p[f.v[0]] + p[f.v[1]] + p[f.v[2]]) / 3.0);
+  return true;
+}
+
+double height(const Face& f, const Vec3& q) {
+  return f.n.dot(q) - f.d;
+}
+
+}  // namespace
+
+double hull_epsilon(const std::vector<Vec3>& points) {
+  if (points.empty()) return 0.0;
+  Vec3 lo = points[0], hi = points[0];
+  for (const Vec3& q : points) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const double extent =
+      std::max((hi - lo).maxCoeff(), std::max(hi.cwiseAbs().maxCoeff(), lo.cwiseAbs().maxCoeff()));
+  return 1e-11 * extent;
+}
+
+std::vector<Plane> face_planes(const std::vector<Vec3>& points,
+                               const std::vector<Triangle>& faces) {
+  std::vector<Plane> planes;
+  planes.reserve(faces.size());
+  for (const Triangle& t : faces) {
+    Vec3 n = (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]);
+    const double len = n.norm();
+    n = len > 0.0 ? Vec3(n / len) : Vec3(0, 0, 0);
+    planes.push_back({n, n.dot((points[t[0]] + points[t[1]] + points[t[2]]) / 3.0)});
+  }
+  return planes;
+}
+
+Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
+  Hull3 out;
+  const int count = static_cast<int>(p.size());
+  if (count == 0) return out;
+
+  // Initial simplex from the extreme points: farthest pair, then farthest from its line, then
+  // farthest from that plane. Each step failing the eps test reveals the dimension.
+  int ext[6] = {0, 0, 0, 0, 0, 0};
+  for (int i = 1; i < count; ++i)
+    for (int a = 0; a < 3; ++a) {
+      if (p[i][a] < p[ext[2 * a]][a]) ext[2 * a] = i;
+      if (p[i][a] > p[ext[2 * a + 1]][a]) ext[2 * a + 1] = i;
+    }
+  int i0 = ext[0], i1 = ext[1];
+  double best = -1.0;
+  for (int a = 0; a < 6; ++a)
+    for (int b = a + 1; b < 6; ++b) {
+      const double dd = (p[ext[a]] - p[ext[b]]).squaredNorm();
+      if (dd > best) best = dd, i0 = ext[a], i1 = ext[b];
+    }
+  if (std::sqrt(best) <= eps) {
+    out.dimension = 0;
+    out.vertices = {0};
+    return out;
+  }
+  const Vec3 axis = (p[i1] - p[i0]).normalized();
+  int i2 = -1;
+  best = eps;
+  for (int i = 0; i < count; ++i) {
+    const Vec3 r = p[i] - p[i0];
+    const double dist = (r - axis * axis.dot(r)).norm();
+    if (dist > best) best = dist, i2 = i;
+  }
+  if (i2 < 0) {
+    out.dimension = 1;
+    out.vertices = {std::min(i0, i1), std::max(i0, i1)};
+    return out;
+  }
+  const Vec3 normal = (p[i1] - p[i0]).cross(p[i2] - p[i0]).normalized();
+  int i3 = -1;
+  best = eps;
+  for (int i = 0; i < count; ++i) {
+    const double dist = std::abs(normal.dot(p[i] - p[i0]));
+    if (dist > best) best = dist, i3 = i;
+  }
+  if (i3 < 0) {
+    // Flat: the vertices are the 2D hull's, found by a monotone chain in the plane.
+    out.dimension = 2;
+    const Vec3 u = axis, w = normal.cross(axis);
+    std::vector<int> order(count);
+    for (int i = 0; i < count; ++i) order[i] = i;
+    auto uv = [&](int i) { return std::pair<double, double>(u.dot(p[i]), w.dot(p[i])); };
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      auto pa = uv(a), pb = uv(b);
+      return pa != pb ? pa < pb : a < b;
+    });
+    auto cross = [&](int o, int a, int b) {
+      auto po = uv(o), pa = uv(a), pb = uv(b);
+      return (pa.first - po.first) * (pb.second - po.second) -
+             (pa.second - po.second) * (pb.first - po.first);
+    };
+    std::vector<int> chain;
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::size_t base = chain.size();
+      for (int k = 0; k < count; ++k) {
+        const int i = pass == 0 ? order[k] : order[count - 1 - k];
+        while (chain.size() >= base + 2 &&
+               cross(chain[chain.size() - 2], chain.back(), i) <= eps * eps)
+          chain.pop_back();
+        chain.push_back(i);
+      }
+      chain.pop_back();
+    }
+    std::sort(chain.begin(), chain.end());
+    chain.erase(std::unique(chain.begin(), chain.end()), chain.end());
+    out.vertices = chain;
+    return out;
+  }
+
+  std::vector<Face> faces;
+  faces.reserve(64);
+  int a = i0, b = i1, c = i2, d = i3;
+  if (normal.dot(p[d] - p[a]) > 0.0) std::swap(b, c);  // d below plane (a, b, c)
+  const int tet[4][3] = {{a, b, c}, {a, d, b}, {b, d, c}, {c, d, a}};
+  for (const auto& t : tet) {
+    Face f;
+    f.v[0] = t[0], f.v[1] = t[1], f.v[2] = t[2];
+    set_plane(f, p);
+    faces.push_back(f);
+  }
+  for (int f = 0; f < 4; ++f)
+    for (int e = 0; e < 3; ++e) {
+      const int u = faces[f].v[e], w = faces[f].v[(e + 1) % 3];
+      for (int g = 0; g < 4; ++g)
+        for (int k = 0; k < 3; ++k)
+          if (faces[g].v[k] == w && faces[g].v[(k + 1) % 3] == u) faces[f].nb[e] = g;
+    }
+  for (int i = 0; i < count; ++i) {
+    if (i == a || i == b || i == c || i == d) continue;
+    int owner = -1;
+    double h = eps;
+    for (int f = 0; f < 4; ++f) {
+      const double hf = height(faces[f], p[i]);
+      if (hf > h) h = hf, owner = f;
+    }
+    if (owner >= 0) faces[owner].outside.push_back(i);
+  }
+
+  std::vector<int> stack, visible;
+  std::vector<std::pair<int, int>> horizon;  // (face, edge)
+  int stamp = 0;
+  for (std::size_t fi = 0; fi < faces.size(); ++fi) {
+    while (faces[fi].alive && !faces[fi].outside.empty()) {
+      // The farthest outside point keeps the intermediate hulls well shaped.
+      int eye = -1;
+      double h = -1.0;
+      std::size_t eye_slot = 0;
+      for (std::size_t k = 0; k < faces[fi].outside.size(); ++k) {
+        const double hk = height(faces[fi], p[faces[fi].outside[k]]);
+        if (hk > h) h = hk, eye = faces[fi].outside[k], eye_slot = k;
+      }
+      ++stamp;
+      visible.clear();
+      horizon.clear();
+      stack.assign(1, static_cast<int>(fi));
+      faces[fi].stamp = stamp;
+      while (!stack.empty()) {
+        const int g = stack.back();
+        stack.pop_back();
+        visible.push_back(g);
+        for (int e = 0; e < 3; ++e) {
+          const int nb = faces[g].nb[e];
+          if (faces[nb].stamp == stamp) continue;
+          if (height(faces[nb], p[eye]) > eps) {
+            faces[nb].stamp = stamp;
+            stack.push_back(nb);
+          } else {
+            horizon.emplace_back(g, e);
+          }
+        }
+      }
+      // The horizon must be one simple loop; near-degenerate configurations can break that in
+      // floating point. Such an eye is within rounding of the hull: drop it (callers verify).
+      bool simple = true;
+      for (std::size_t x = 0; x < horizon.size() && simple; ++x)
+        for (std::size_t y = x + 1; y < horizon.size(); ++y)
+          if (faces[horizon[x].first].v[horizon[x].second] ==
+              faces[horizon[y].first].v[horizon[y].second]) {
+            simple = false;
+            break;
+          }
+      if (!simple || horizon.size() < 3) {
+        faces[fi].outside.erase(faces[fi].outside.begin() + static_cast<long>(eye_slot));
+        for (int g : visible) faces[g].stamp = -1;
+        continue;
+      }
+      const int first_new = static_cast<int>(faces.size());
+      bool ok = true;
+      for (const auto& [g, e] : horizon) {
+        Face f;
+        f.v[0] = faces[g].v[e];
+        f.v[1] = faces[g].v[(e + 1) % 3];
+        f.v[2] = eye;
+        f.nb[0] = faces[g].nb[e];
+        ok = set_plane(f, p) && ok;
+        faces.push_back(f);
+      }
+      if (!ok) {
+        faces.resize(static_cast<std::size_t>(first_new));
+        faces[fi].outside.erase(faces[fi].outside.begin() + static_cast<long>(eye_slot));
+        for (int g : visible) faces[g].stamp = -1;
+        continue;
+      }
+      const int made = static_cast<int>(horizon.size());
+      for (int k = 0; k < made; ++k) {
+        Face& f = faces[first_new + k];
+        Face& outer = faces[f.nb[0]];
+        for (int e = 0; e < 3; ++e)
+          if (outer.v[e] == f.v[1] && outer.v[(e + 1) % 3] == f.v[0]) outer.nb[e] = first_new + k;
+        for (int m = 0; m < made; ++m) {
+          const Face& o = faces[first_new + m];
+          if (o.v[0] == f.v[1]) f.nb[1] = first_new + m;
+          if (o.v[1] == f.v[0]) f.nb[2] = first_new + m;
+        }
+      }
+      std::vector<int> pending;
+      for (int g : visible) {
+        faces[g].alive = false;
+        for (int q : faces[g].outside)
+          if (q != eye) pending.push_back(q);
+        std::vector<int>().swap(faces[g].outside);
+      }
+      for (int q : pending) {
+        int owner = -1;
+        double hq = eps;
+        for (int k = 0; k < made; ++k) {
+          const double hk = height(faces[first_new + k], p[q]);
+          if (hk > hq) hq = hk, owner = first_new + k;
+        }
+        if (owner >= 0) faces[owner].outside.push_back(q);
+      }
+    }
+  }
+
+  out.dimension = 3;
+  std::vector<char> used(count, 0);
+  for (const Face& f : faces) {
+    if (!f.alive) continue;
+    out.faces.push_back({f.v[0], f.v[1], f.v[2]});
+    for (int k = 0; k < 3; ++k) used[f.v[k]] = 1;
+  }
+  for (int i = 0; i < count; ++i)
+    if (used[i]) out.vertices.push_back(i);
+  return out;
+}
+
+}  // namespace safehull::detail

@@ -1,0 +1,35 @@
+// A small quickhull for the point sets of the segmentation and the hull reduction.
+//
+// Qhull's set-up cost (tens of microseconds a call) dominates for the thousands of tiny clusters
+// the merge loop evaluates; this one is a few microseconds for ten points and copes with flat,
+// collinear and repeated points by reporting the dimension instead of failing.
+#pragma once
+
+#include <vector>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull::detail {
+
+struct Hull3 {
+  int dimension = -1;           ///< 3 for a solid; 0..2 for a point, segment or flat set; -1 empty
+  std::vector<int> vertices;    ///< indices of the hull vertices into the input, ascending
+  std::vector<Triangle> faces;  ///< indices into the input, counter-clockwise from outside (dim 3)
+};
+
+/// Convex hull of `points`. A point within `eps` (absolute) of the current hull is treated as
+/// inside, so a returned hull may miss input points by up to about `eps`: callers that need
+/// exact containment check it afterwards (see grow_to_contain in decompose_internal.hpp).
+Hull3 convex_hull(const std::vector<Vec3>& points, double eps);
+
+/// Relative tolerance used with convex_hull: eps = hull_epsilon(points).
+double hull_epsilon(const std::vector<Vec3>& points);
+
+/// Face planes n.x <= d of a dimension-3 hull (unit outward normals), one per face.
+struct Plane {
+  Vec3 n;
+  double d;
+};
+std::vector<Plane> face_planes(const std::vector<Vec3>& points, const std::vector<Triangle>& faces);
+
+}  // namespace safehull::detail

@@ -1,2 +1,0 @@
-// Placeholder translation unit until the decomposition lands.
-namespace safehull {}

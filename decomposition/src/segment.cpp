@@ -1,0 +1,449 @@
+// Mamou–Ghorbel approximate convex segmentation (ICIP 2009) on the dual graph of a closed mesh.
+//
+// Nodes are clusters of triangles, edges join clusters that share a mesh edge (or, virtually,
+// nearby components). The cheapest dual edge is collapsed first; costs of the edges around a
+// merged cluster are re-evaluated and pushed again, stale entries are skipped on pop (lazy queue).
+// cost(S) = C(S) / D + alpha * E(S) + beta * A(S) / A(mesh):
+//  - C(S), concavity: for every vertex of S the distance, along its area-weighted normal, from
+//    the vertex to the boundary of the convex hull of S (0 for hull vertices and flat clusters);
+//  - E(S) = P(S)^2 / (4 pi A(S)), with A the true surface area (not twice it, a defect of the
+//    public code) and P the length of the cluster's boundary edges;
+//  - the size term keeps clusters balanced where concavity is flat (a sphere would otherwise
+//    become one cluster that grows around its last small neighbours, and one hull capped at K
+//    vertices bulges far more than K-vertex hulls of balanced caps).
+// The hull of a merged cluster is that of the two cached hull vertex sets, never of all vertices.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <queue>
+
+#include "decompose_internal.hpp"
+#include "solid.hpp"
+
+namespace safehull::detail {
+
+namespace {
+
+struct Cluster {
+  std::vector<int> triangles;
+  std::vector<int> vertices;                       // ascending mesh vertex ids
+  std::vector<int> hull;                           // ascending mesh vertex ids of the hull vertices
+  std::vector<std::pair<int, int>> boundary;       // (triangle, edge) on the cluster's boundary
+  std::vector<std::pair<int, double>> neighbours;  // (cluster, shared boundary length)
+  double area = 0.0;
+  double perimeter = 0.0;
+  double concavity = 0.0;
+  double bulge = 0.0;
+  std::vector<std::uint64_t> faces;  // ascending keys of the hull's faces (mesh vertex ids)
+  unsigned version = 0;
+  bool alive = true;
+};
+
+struct Candidate {
+  double cost;  // exact, or a lower bound while `bound`
+  double concavity;
+  int a, b;
+  unsigned va, vb;
+  std::size_t hull_vertices;
+  bool bound;
+  bool operator<(const Candidate& o) const {  // std::priority_queue pops the largest
+    if (cost != o.cost) return cost > o.cost;
+    if (a != o.a) return a > o.a;
+    return b > o.b;
+  }
+};
+
+class Segmenter {
+ public:
+  Segmenter(const Mesh& mesh, const SegmentOptions& options)
+      : mesh_(mesh), options_(options), outside_(mesh) {
+    diagonal_ = std::max(diagonal(mesh), 1e-300);
+    mark_.assign(mesh.vertices.size(), 0u);
+    small_face2_ = 0.25 * options.concavity * options.concavity;
+  }
+
+  std::vector<std::vector<int>> run();
+
+ private:
+  void build_graph();
+  void add_virtual_edges(const std::vector<int>& component, int components);
+  void connect(int a, int b, double shared);
+  // Hull vertex ids of A u B and the concavity of A u B; returns false for an empty union.
+  double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr);
+  double aspect(const Cluster& a, const Cluster& b, double shared) const;
+  Candidate evaluate(int a, int b, double shared);
+  Candidate bound(int a, int b, double shared) const;
+  void merge(int a, int b);
+
+  const Mesh& mesh_;
+  SegmentOptions options_;
+  OutsideBound outside_;
+  double diagonal_ = 1.0;
+  double total_area_ = 1.0;
+  double small_face2_ = 0.0;
+  std::vector<Vec3> normals_;
+  std::vector<Vec3> face_normals_;
+  std::vector<int> across_;  // triangle across edge k of t: across_[3 t + k], -1 if none
+  std::vector<int> owner_;   // cluster of each triangle
+  std::vector<Cluster> clusters_;
+  std::priority_queue<Candidate> queue_;
+  std::vector<unsigned> mark_;
+  unsigned stamp_ = 0;
+  std::vector<Vec3> scratch_points_;
+  std::vector<int> scratch_ids_;
+  std::vector<int> scratch_hull_;
+};
+
+void Segmenter::connect(int a, int b, double shared) {
+  for (int side = 0; side < 2; ++side) {
+    auto& list = clusters_[side == 0 ? a : b].neighbours;
+    const int other = side == 0 ? b : a;
+    auto it =
+        std::find_if(list.begin(), list.end(), [&](const auto& e) { return e.first == other; });
+    if (it == list.end())
+      list.emplace_back(other, shared);
+    else
+      it->second += shared;
+  }
+}
+
+void Segmenter::build_graph() {
+  const auto& V = mesh_.vertices;
+  const auto& T = mesh_.triangles;
+  const int n = static_cast<int>(T.size());
+  normals_.assign(V.size(), Vec3::Zero());
+  clusters_.resize(T.size());
+  face_normals_.resize(T.size());
+  across_.assign(3 * T.size(), -1);
+  owner_.resize(T.size());
+  std::iota(owner_.begin(), owner_.end(), 0);
+  std::vector<std::pair<std::uint64_t, int>> edges;
+  edges.reserve(3 * T.size());
+  for (int t = 0; t < n; ++t) {
+    const Vec3 cross = (V[T[t][1]] - V[T[t][0]]).cross(V[T[t][2]] - V[T[t][0]]);
+    for (int k = 0; k < 3; ++k) normals_[T[t][k]] += cross;  // area-weighted
+    face_normals_[t] = cross.norm() > 0.0 ? Vec3(cross.normalized()) : Vec3::Zero();
+    Cluster& c = clusters_[t];
+    c.triangles = {t};
+    c.vertices = {T[t][0], T[t][1], T[t][2]};
+    std::sort(c.vertices.begin(), c.vertices.end());
+    c.vertices.erase(std::unique(c.vertices.begin(), c.vertices.end()), c.vertices.end());
+    c.hull = c.vertices;
+    c.boundary = {{t, 0}, {t, 1}, {t, 2}};
+    c.area = 0.5 * cross.norm();
+    for (int k = 0; k < 3; ++k) {
+      const int u = T[t][k], w = T[t][(k + 1) % 3];
+      c.perimeter += (V[u] - V[w]).norm();
+      const auto lo = static_cast<std::uint64_t>(std::min(u, w));
+      const auto hi = static_cast<std::uint64_t>(std::max(u, w));
+      edges.emplace_back((lo << 32) | hi, 3 * t + k);
+    }
+  }
+  total_area_ = 0.0;
+  for (const Cluster& c : clusters_) total_area_ += c.area;
+  total_area_ = std::max(total_area_, 1e-300);
+  for (Vec3& nv : normals_) {
+    const double len = nv.norm();
+    nv = len > 0.0 ? Vec3(nv / len) : Vec3::Zero();
+  }
+  std::sort(edges.begin(), edges.end());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+    const int u = static_cast<int>(edges[i].first >> 32);
+    const int w = static_cast<int>(edges[i].first & 0xffffffffu);
+    const double length = (V[u] - V[w]).norm();
+    // Two triangles per edge on a closed manifold; a fan (non-manifold edge) is chained.
+    if (j == i + 2) {
+      across_[edges[i].second] = edges[i + 1].second / 3;
+      across_[edges[i + 1].second] = edges[i].second / 3;
+    }
+    for (std::size_t k = i + 1; k < j; ++k) {
+      const int a = edges[k - 1].second / 3, b = edges[k].second / 3;
+      if (a == b) continue;
+      connect(a, b, length);
+      parent[find(a)] = find(b);
+    }
+    i = j;
+  }
+  std::vector<int> component(n);
+  std::vector<int> label(n, -1);
+  int components = 0;
+  for (int t = 0; t < n; ++t) {
+    const int r = find(t);
+    if (label[r] < 0) label[r] = components++;
+    component[t] = label[r];
+  }
+  if (components > 1) add_virtual_edges(component, components);
+}
+
+// Components joined by virtual dual edges: every pair closer than virtual_distance, plus a
+// minimum spanning tree over box gaps so that any cluster count can be reached.
+void Segmenter::add_virtual_edges(const std::vector<int>& component, int components) {
+  const auto& V = mesh_.vertices;
+  const auto& T = mesh_.triangles;
+  std::vector<Box> boxes(components);
+  std::vector<bool> seen(components, false);
+  std::vector<Vec3> centroid(T.size());
+  for (std::size_t t = 0; t < T.size(); ++t) {
+    centroid[t] = (V[T[t][0]] + V[T[t][1]] + V[T[t][2]]) / 3.0;
+    Box& b = boxes[component[t]];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& q = V[T[t][k]];
+      if (!seen[component[t]]) b.min = b.max = q, seen[component[t]] = true;
+      b.min = b.min.cwiseMin(q);
+      b.max = b.max.cwiseMax(q);
+    }
+  }
+  auto gap = [&](int a, int b) {
+    const Vec3 d = (boxes[a].min - boxes[b].max).cwiseMax(boxes[b].min - boxes[a].max);
+    return d.cwiseMax(0.0).norm();
+  };
+  std::vector<std::tuple<double, int, int>> pairs;
+  for (int a = 0; a < components; ++a)
+    for (int b = a + 1; b < components; ++b) pairs.emplace_back(gap(a, b), a, b);
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<int> parent(components);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto nearest_triangle = [&](int comp, const Box& target) {
+    int best = -1;
+    double best_d = 0.0;
+    for (std::size_t t = 0; t < T.size(); ++t) {
+      if (component[t] != comp) continue;
+      const Vec3 d = (target.min - centroid[t]).cwiseMax(centroid[t] - target.max).cwiseMax(0.0);
+      const double dd = d.squaredNorm();
+      if (best < 0 || dd < best_d) best = static_cast<int>(t), best_d = dd;
+    }
+    return best;
+  };
+  for (const auto& [g, a, b] : pairs) {
+    const bool joins = find(a) != find(b);
+    if (!joins && g > options_.virtual_distance) continue;
+    parent[find(a)] = find(b);
+    connect(nearest_triangle(a, boxes[b]), nearest_triangle(b, boxes[a]), 0.0);
+  }
+}
+
+// Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
+// the hull beyond the input at points of its faces: normal rays see nothing where a hull bridges
+// a gap beside a flat cluster (a fork's top face) or fills a hole (a band around a torus).
+double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster* store) {
+  const Cluster& a = clusters_[ia];
+  const Cluster& b = clusters_[ib];
+  const auto& V = mesh_.vertices;
+  scratch_ids_.clear();
+  std::set_union(a.hull.begin(), a.hull.end(), b.hull.begin(), b.hull.end(),
+                 std::back_inserter(scratch_ids_));
+  scratch_points_.clear();
+  for (int v : scratch_ids_) scratch_points_.push_back(V[v]);
+  Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+  if (hull_out) {
+    hull_out->clear();
+    for (int i : hull.vertices) hull_out->push_back(scratch_ids_[i]);
+  }
+  if (hull.dimension < 2) return 0.0;
+  if (hull.dimension == 2) {
+    // Flat: thicken a little along the plane so that the in-plane rays have walls to hit.
+    const Vec3 n = face_normals_[a.triangles[0]];
+    const double e = 1e-9 * diagonal_;
+    const std::size_t m = scratch_points_.size();
+    for (std::size_t i = 0; i < m; ++i) {
+      scratch_points_.push_back(scratch_points_[i] + e * n);
+      scratch_points_[i] -= e * n;
+    }
+    hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+    if (hull.dimension < 3) return 0.0;
+    for (int& i : hull.vertices) i = i % static_cast<int>(m);
+  }
+  const std::vector<Plane> planes = face_planes(scratch_points_, hull.faces);
+  auto ray = [&](const Vec3& p, const Vec3& dir) {
+    double t = std::numeric_limits<double>::infinity();
+    for (const Plane& pl : planes) {
+      const double along = pl.n.dot(dir);
+      if (along > 1e-12) t = std::min(t, (pl.d - pl.n.dot(p)) / along);
+    }
+    return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
+  };
+  ++stamp_;
+  for (int i : hull.vertices) mark_[scratch_ids_[i]] = stamp_;
+  double worst = 0.0;
+  for (const Cluster* c : {&a, &b})
+    for (int v : c->vertices) {
+      if (mark_[v] == stamp_) continue;
+      mark_[v] = stamp_;
+      worst = std::max(worst, ray(V[v], normals_[v]));
+    }
+  // Bulge, as an upper bound of the distance (OutsideBound). hull(A u B) contains both hulls, so
+  // its bulge is at least theirs; only its new faces need samples.
+  double bulge = std::max(a.bulge, b.bulge);
+  std::vector<std::uint64_t> keys;
+  const int m = static_cast<int>(scratch_ids_.size());
+  for (const Triangle& f : hull.faces) {
+    std::array<std::uint64_t, 3> id;
+    for (int k = 0; k < 3; ++k) id[k] = static_cast<std::uint64_t>(scratch_ids_[f[k] % m]);
+    std::sort(id.begin(), id.end());
+    const std::uint64_t key = (id[0] * 0x9e3779b97f4a7c15ull) ^ (id[1] * 0xc2b2ae3d27d4eb4full) ^
+                              (id[2] * 0x165667b19e3779f9ull);
+    if (store) keys.push_back(key);
+    if (std::binary_search(a.faces.begin(), a.faces.end(), key) ||
+        std::binary_search(b.faces.begin(), b.faces.end(), key))
+      continue;
+    const Vec3& p0 = scratch_points_[f[0]];
+    const Vec3& p1 = scratch_points_[f[1]];
+    const Vec3& p2 = scratch_points_[f[2]];
+    // Every point of a face lies within its longest edge of a vertex, which is on the surface:
+    // small faces cannot bulge past half the threshold and are not sampled.
+    const double edge2 =
+        std::max({(p1 - p0).squaredNorm(), (p2 - p1).squaredNorm(), (p0 - p2).squaredNorm()});
+    if (edge2 <= small_face2_) continue;
+    const Vec3 c = (p0 + p1 + p2) / 3.0;
+    for (const Vec3& q : {c, Vec3((c + p0) / 2), Vec3((c + p1) / 2), Vec3((c + p2) / 2)})
+      bulge = std::max(bulge, outside_(q));
+  }
+  if (store) {
+    std::sort(keys.begin(), keys.end());
+    store->faces = std::move(keys);
+    store->bulge = bulge;
+  }
+  worst = std::max(worst, bulge);
+  return worst;
+}
+
+double Segmenter::aspect(const Cluster& A, const Cluster& B, double shared) const {
+  const double area = A.area + B.area;
+  const double perimeter = std::max(0.0, A.perimeter + B.perimeter - 2.0 * shared);
+  return area > 0.0 ? perimeter * perimeter / (4.0 * M_PI * area) : 1e6;
+}
+
+Candidate Segmenter::evaluate(int a, int b, double shared) {
+  const Cluster& A = clusters_[a];
+  const Cluster& B = clusters_[b];
+  const double c = concavity(a, b, &scratch_hull_);
+  const double cost = c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
+                      options_.size_weight * (A.area + B.area) / total_area_;
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, scratch_hull_.size(), false};
+}
+
+// The hull of A u B contains both hulls, so a ray from a point of A leaves it no earlier than
+// it leaves hull(A): C(A u B) >= max(C(A), C(B)). With the exact aspect term this bounds the
+// cost from below, and an edge is evaluated only when its bound reaches the top of the queue.
+Candidate Segmenter::bound(int a, int b, double shared) const {
+  const Cluster& A = clusters_[a];
+  const Cluster& B = clusters_[b];
+  const double c = std::max(A.concavity, B.concavity);
+  const double cost = c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
+                      options_.size_weight * (A.area + B.area) / total_area_;
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, 0, true};
+}
+
+void Segmenter::merge(int a, int b) {
+  Cluster& A = clusters_[a];
+  Cluster& B = clusters_[b];
+  double shared = 0.0;
+  for (const auto& [o, s] : A.neighbours)
+    if (o == b) shared = s;
+  std::vector<int> hull;
+  Cluster merged;
+  A.concavity = concavity(a, b, &hull, &merged);
+  A.faces = std::move(merged.faces);
+  A.bulge = merged.bulge;
+  for (int t : B.triangles) owner_[t] = a;
+  std::vector<std::pair<int, int>> boundary;
+  for (const Cluster* c : {&A, &B})
+    for (const auto& [t, k] : c->boundary) {
+      const int o = across_[3 * t + k];
+      if (o < 0 || owner_[o] != a) boundary.emplace_back(t, k);
+    }
+  A.boundary = std::move(boundary);
+  A.hull = std::move(hull);
+  std::vector<int> vertices;
+  std::set_union(A.vertices.begin(), A.vertices.end(), B.vertices.begin(), B.vertices.end(),
+                 std::back_inserter(vertices));
+  A.vertices = std::move(vertices);
+  A.triangles.insert(A.triangles.end(), B.triangles.begin(), B.triangles.end());
+  A.area += B.area;
+  A.perimeter = std::max(0.0, A.perimeter + B.perimeter - 2.0 * shared);
+  A.neighbours.erase(std::remove_if(A.neighbours.begin(), A.neighbours.end(),
+                                    [&](const auto& e) { return e.first == b; }),
+                     A.neighbours.end());
+  for (const auto& [o, s] : B.neighbours) {
+    if (o == a) continue;
+    auto& list = clusters_[o].neighbours;
+    list.erase(
+        std::remove_if(list.begin(), list.end(), [&](const auto& e) { return e.first == b; }),
+        list.end());
+    connect(a, o, s);
+  }
+  B = Cluster{};
+  B.alive = false;
+  ++A.version;
+}
+
+std::vector<std::vector<int>> Segmenter::run() {
+  build_graph();
+  const int n = static_cast<int>(clusters_.size());
+  auto push = [&](Candidate c) {
+    c.va = clusters_[c.a].version;
+    c.vb = clusters_[c.b].version;
+    queue_.push(c);
+  };
+  for (int a = 0; a < n; ++a)
+    for (const auto& [b, s] : clusters_[a].neighbours)
+      if (a < b) push(bound(a, b, s));
+  std::size_t count = clusters_.size();
+  while (!queue_.empty() && count > 1) {
+    const Candidate top = queue_.top();
+    queue_.pop();
+    const Cluster& A = clusters_[top.a];
+    const Cluster& B = clusters_[top.b];
+    if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) continue;
+    if (top.bound) {
+      double shared = 0.0;
+      for (const auto& [o, s] : A.neighbours)
+        if (o == top.b) shared = s;
+      push(evaluate(top.a, top.b, shared));
+      continue;
+    }
+    // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
+    // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
+    if (count <= options_.max_clusters &&
+        (top.concavity > options_.concavity || top.hull_vertices > options_.max_hull_vertices))
+      break;
+    // Survivor: the larger cluster (fewer moves), ties to the lower index.
+    int keep = top.a, gone = top.b;
+    if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
+    merge(keep, gone);
+    --count;
+    for (const auto& [o, s] : clusters_[keep].neighbours) push(bound(keep, o, s));
+  }
+  std::vector<std::vector<int>> out;
+  for (Cluster& c : clusters_) {
+    if (!c.alive) continue;
+    std::sort(c.triangles.begin(), c.triangles.end());
+    out.push_back(std::move(c.triangles));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options) {
+  if (mesh.triangles.empty()) return {};
+  Segmenter s(mesh, options);
+  return s.run();
+}
+
+}  // namespace safehull::detail

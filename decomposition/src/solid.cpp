@@ -1,0 +1,185 @@
+#include "solid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace safehull::detail {
+
+VerticalRays::VerticalRays(const Mesh& mesh) : mesh_(mesh) {
+  const Box box = bounding_box(mesh);
+  lo_ = box.min;
+  const Vec3 size = box.size();
+  const double n = std::max<double>(1.0, std::sqrt(static_cast<double>(mesh.triangles.size())));
+  cell_ = std::max({size.x(), size.y(), 1e-300}) / n;
+  nx_ = std::max(1, static_cast<int>(std::ceil(size.x() / cell_)));
+  ny_ = std::max(1, static_cast<int>(std::ceil(size.y() / cell_)));
+  bins_.resize(static_cast<std::size_t>(nx_) * ny_);
+  for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
+    const Triangle& tri = mesh.triangles[t];
+    Vec3 a = mesh.vertices[tri[0]], b = a;
+    for (int k = 1; k < 3; ++k) {
+      a = a.cwiseMin(mesh.vertices[tri[k]]);
+      b = b.cwiseMax(mesh.vertices[tri[k]]);
+    }
+    const int x0 = std::clamp(static_cast<int>((a.x() - lo_.x()) / cell_), 0, nx_ - 1);
+    const int x1 = std::clamp(static_cast<int>((b.x() - lo_.x()) / cell_), 0, nx_ - 1);
+    const int y0 = std::clamp(static_cast<int>((a.y() - lo_.y()) / cell_), 0, ny_ - 1);
+    const int y1 = std::clamp(static_cast<int>((b.y() - lo_.y()) / cell_), 0, ny_ - 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) bins_[static_cast<std::size_t>(y) * nx_ + x].push_back(t);
+  }
+}
+
+const std::vector<int>& VerticalRays::cell(double x, double y) const {
+  const double fx = (x - lo_.x()) / cell_, fy = (y - lo_.y()) / cell_;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx <= nx_ && fy <= ny_)) return empty_;
+  const int ix = std::min(static_cast<int>(fx), nx_ - 1);
+  const int iy = std::min(static_cast<int>(fy), ny_ - 1);
+  return bins_[static_cast<std::size_t>(iy) * nx_ + ix];
+}
+
+std::vector<int> VerticalRays::column(double x, double y, const std::vector<double>& zs) const {
+  // Crossings of the vertical line through (x, y): height and sign of the surface's z-facing.
+  std::vector<std::pair<double, int>> hits;
+  for (int t : cell(x, y)) {
+    const Triangle& tri = mesh_.triangles[t];
+    const Vec3& a = mesh_.vertices[tri[0]];
+    const Vec3& b = mesh_.vertices[tri[1]];
+    const Vec3& c = mesh_.vertices[tri[2]];
+    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+    if (d == 0.0) continue;
+    const double u = ((b.x() - x) * (c.y() - y) - (b.y() - y) * (c.x() - x)) / d;
+    const double v = ((c.x() - x) * (a.y() - y) - (c.y() - y) * (a.x() - x)) / d;
+    const double w = 1.0 - u - v;
+    if (u < 0.0 || v < 0.0 || w < 0.0) continue;
+    hits.emplace_back(u * a.z() + v * b.z() + w * c.z(), d > 0.0 ? 1 : -1);
+  }
+  std::sort(hits.begin(), hits.end());
+  std::vector<int> out(zs.size(), 0);
+  for (std::size_t i = 0; i < zs.size(); ++i) {
+    int w = 0;
+    for (const auto& [z, s] : hits)
+      if (z > zs[i]) w += s;
+    out[i] = w;
+  }
+  return out;
+}
+
+double VerticalRays::vertical_gap(const Vec3& p) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (int t : cell(p.x(), p.y())) {
+    const Triangle& tri = mesh_.triangles[t];
+    const Vec3& a = mesh_.vertices[tri[0]];
+    const Vec3& b = mesh_.vertices[tri[1]];
+    const Vec3& c = mesh_.vertices[tri[2]];
+    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+    if (d == 0.0) continue;
+    const double u = ((b.x() - p.x()) * (c.y() - p.y()) - (b.y() - p.y()) * (c.x() - p.x())) / d;
+    const double v = ((c.x() - p.x()) * (a.y() - p.y()) - (c.y() - p.y()) * (a.x() - p.x())) / d;
+    const double w = 1.0 - u - v;
+    if (u < 0.0 || v < 0.0 || w < 0.0) continue;
+    best = std::min(best, std::abs(u * a.z() + v * b.z() + w * c.z() - p.z()));
+  }
+  return best;
+}
+
+OutsideBound::OutsideBound(const Mesh& mesh) {
+  // Cyclic coordinate permutations keep the orientation, so each copy is still outward.
+  for (int k = 0; k < 2; ++k) {
+    permuted_[k].triangles = mesh.triangles;
+    for (const Vec3& v : mesh.vertices)
+      permuted_[k].vertices.push_back(k == 0 ? Vec3(v.y(), v.z(), v.x())
+                                             : Vec3(v.z(), v.x(), v.y()));
+  }
+  rays_.emplace_back(mesh);
+  rays_.emplace_back(permuted_[0]);
+  rays_.emplace_back(permuted_[1]);
+  fallback_ = diagonal(mesh);
+}
+
+double OutsideBound::operator()(const Vec3& p) const {
+  if (rays_[0].winding(p) >= 1) return 0.0;
+  double best = rays_[0].vertical_gap(p);
+  best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
+  best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
+  return std::isfinite(best) ? best : fallback_;
+}
+
+int VerticalRays::winding(const Vec3& p) const {
+  int w = 0;
+  for (int t : cell(p.x(), p.y())) {
+    const Triangle& tri = mesh_.triangles[t];
+    const Vec3& a = mesh_.vertices[tri[0]];
+    const Vec3& b = mesh_.vertices[tri[1]];
+    const Vec3& c = mesh_.vertices[tri[2]];
+    if (std::max({a.z(), b.z(), c.z()}) <= p.z()) continue;
+    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+    if (d == 0.0) continue;
+    const double u = ((b.x() - p.x()) * (c.y() - p.y()) - (b.y() - p.y()) * (c.x() - p.x())) / d;
+    const double v = ((c.x() - p.x()) * (a.y() - p.y()) - (c.y() - p.y()) * (a.x() - p.x())) / d;
+    const double r = 1.0 - u - v;
+    if (u < 0.0 || v < 0.0 || r < 0.0) continue;
+    if (u * a.z() + v * b.z() + r * c.z() > p.z()) w += d > 0.0 ? 1 : -1;
+  }
+  return w;
+}
+
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  // Closest point by Voronoi regions (Ericson, Real-Time Collision Detection 5.1.5).
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return ap.norm();
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return bp.norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+    const double s = d1 / (d1 - d3);
+    return (p - (a + s * ab)).norm();
+  }
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return cp.norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+    const double s = d2 / (d2 - d6);
+    return (p - (a + s * ac)).norm();
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+    const double s = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return (p - (b + s * (c - b))).norm();
+  }
+  const double denom = va + vb + vc;
+  if (!(std::abs(denom) > 0.0)) {  // degenerate triangle: nearest of its edges
+    const double e[3] = {(p - a).norm(), (p - b).norm(), (p - c).norm()};
+    return *std::min_element(e, e + 3);
+  }
+  const double v = vb / denom, w = vc / denom;
+  return (p - (a + v * ab + w * ac)).norm();
+}
+
+double max_distance_outside(const Mesh& closed, const VerticalRays& rays,
+                            const std::vector<Vec3>& points) {
+  double worst = 0.0;
+  const auto& V = closed.vertices;
+  for (const Vec3& p : points) {
+    if (rays.winding(p) >= 1) continue;
+    // Triangles under p give a quick upper bound; only a point that could beat the current
+    // maximum is measured against every triangle (with early exit).
+    double d = std::numeric_limits<double>::infinity();
+    for (int t : rays.cell(p.x(), p.y())) {
+      const Triangle& tri = closed.triangles[t];
+      d = std::min(d, point_triangle_distance(p, V[tri[0]], V[tri[1]], V[tri[2]]));
+    }
+    if (d <= worst) continue;
+    for (const Triangle& tri : closed.triangles) {
+      d = std::min(d, point_triangle_distance(p, V[tri[0]], V[tri[1]], V[tri[2]]));
+      if (d <= worst) break;
+    }
+    worst = std::max(worst, d);
+  }
+  return worst;
+}
+
+}  // namespace safehull::detail

@@ -1,0 +1,55 @@
+// Inside tests and distances against a closed mesh, for coverage and bulge measurement.
+#pragma once
+
+#include <vector>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull::detail {
+
+/// Winding number along vertical rays: triangles binned by their xy footprint; the winding number
+/// of p is the signed count of crossings above p (+1 where the surface faces up). Exact for a
+/// closed mesh unless the ray meets an edge or vertex exactly, which the callers' generic sample
+/// positions avoid.
+class VerticalRays {
+ public:
+  explicit VerticalRays(const Mesh& mesh);
+  int winding(const Vec3& p) const;
+  /// Winding numbers of points sharing one column (x, y), for z values in `zs`.
+  std::vector<int> column(double x, double y, const std::vector<double>& zs) const;
+  /// Triangles whose footprint may contain (x, y).
+  const std::vector<int>& cell(double x, double y) const;
+  /// Distance along the vertical through p to the nearest crossing (infinity if none).
+  double vertical_gap(const Vec3& p) const;
+
+ private:
+  const Mesh& mesh_;
+  Vec3 lo_;
+  double cell_ = 1.0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::vector<int>> bins_;
+  std::vector<int> empty_;
+};
+
+/// A cheap upper bound of how far a point lies outside a closed mesh: 0 inside (winding number
+/// along z), else the distance to the nearest surface crossing along the x, y and z lines
+/// through the point (each a path to the surface, so no shorter than the true distance).
+class OutsideBound {
+ public:
+  explicit OutsideBound(const Mesh& mesh);
+  double operator()(const Vec3& p) const;
+
+ private:
+  Mesh permuted_[2];
+  std::vector<VerticalRays> rays_;
+  double fallback_ = 0.0;
+};
+
+/// Distance from p to triangle (a, b, c).
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+/// Largest distance to `closed` over the points that lie outside it (winding number < 1).
+double max_distance_outside(const Mesh& closed, const VerticalRays& rays,
+                            const std::vector<Vec3>& points);
+
+}  // namespace safehull::detail
