@@ -27,6 +27,7 @@
 //  6. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
 //     coordinates, go to the voxel wrapper (wrap_voxels.cpp), which contains them.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -407,20 +408,22 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     else
       candidates.push_back(int(i));
   }
-  auto sorted_key = [&](int i) {
+  // Sorted vertex sets, with the input index last so that the first copy comes first.
+  std::vector<std::pair<Triangle, int>> keyed;
+  keyed.reserve(candidates.size());
+  for (int i : candidates) {
     Triangle k = welded[i];
     std::sort(k.begin(), k.end());
-    return k;
-  };
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [&](int a, int b) { return sorted_key(a) < sorted_key(b); });
+    keyed.emplace_back(k, i);
+  }
+  std::sort(keyed.begin(), keyed.end());
   std::vector<int> source;  // input triangle of each kept triangle
-  for (std::size_t i = 0; i < candidates.size(); ++i) {
-    if (i > 0 && sorted_key(candidates[i]) == sorted_key(candidates[i - 1])) {
+  for (std::size_t i = 0; i < keyed.size(); ++i) {
+    if (i > 0 && keyed[i].first == keyed[i - 1].first) {
       ++report.duplicates_removed;
       continue;
     }
-    source.push_back(candidates[i]);
+    source.push_back(keyed[i].second);
   }
   std::sort(source.begin(), source.end());
   const int kt = int(source.size());
@@ -444,7 +447,9 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     i = j;
   }
 
-  std::vector<std::vector<std::pair<int, bool>>> nb(kt);  // neighbour, same direction
+  // Neighbours across two-triangle edges (at most three), and whether they run it the same way.
+  std::vector<std::array<std::pair<int, bool>, 3>> nb(kt);
+  std::vector<std::uint8_t> nb_count(kt, 0);
   std::vector<int> parent(kt);
   std::iota(parent.begin(), parent.end(), 0);
   for (const auto& g : groups) {
@@ -452,8 +457,8 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     if (count >= 3) ++report.nonmanifold_splits;
     if (count != 2) continue;
     const HalfEdge &a = he[g.first], &b = he[g.first + 1];
-    nb[a.tri].emplace_back(b.tri, a.forward == b.forward);
-    nb[b.tri].emplace_back(a.tri, a.forward == b.forward);
+    nb[a.tri][nb_count[a.tri]++] = {b.tri, a.forward == b.forward};
+    nb[b.tri][nb_count[b.tri]++] = {a.tri, a.forward == b.forward};
     const int ra = find_root(parent, a.tri), rb = find_root(parent, b.tri);
     parent[std::max(ra, rb)] = std::min(ra, rb);
   }
@@ -474,7 +479,8 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     seen[s] = 1;
     for (std::size_t h = 0; h < queue.size(); ++h) {
       const int t = queue[h];
-      for (const auto& [u, same] : nb[t]) {
+      for (int k = 0; k < nb_count[t]; ++k) {
+        const auto [u, same] = nb[t][k];
         const char want = char(flip[t] ^ char(same));
         if (!seen[u]) {
           seen[u] = 1;
