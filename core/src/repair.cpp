@@ -21,7 +21,10 @@
 //     A part whose shells all lie strictly inside another part's solid (same proof), and that
 //     holds none of that part's cavities, is dropped: its triangles are inside the container.
 //     Everything else is kept as its own part: overlaps between parts are harmless, the union
-//     contains every part.
+//     contains every part. Why the proof suffices: a connected surface whose vertices are all
+//     strictly inside a solid and which nowhere touches its boundary lies inside it entirely.
+//     Proofs are attempted only within a fixed work budget; one not attempted keeps the part
+//     (or flips the shell), which is conservative.
 //  5. Components that are closed but for holes whose caps (fans from the loop centroid) stay
 //     within the wrapper budget of the input are capped and pass through as closed ones.
 //  6. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
