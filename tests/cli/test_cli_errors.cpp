@@ -1,0 +1,134 @@
+// End to end: `safehull mesh` on bad input files and bad output paths fails with exit code 1,
+// a one-line message naming the file, and no output file; usage errors exit with 2.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "safehull/io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string binary() {
+  const char* env = std::getenv("SAFEHULL_BINARY");
+  return env && *env ? env : SAFEHULL_BINARY;
+}
+
+struct Run {
+  int code = -1;
+  std::string err;
+};
+
+// Runs `safehull ARGS` (ARGS already quoted), capturing stderr.
+Run run(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string command = "'" + binary() + "' " + args + " >/dev/null 2>'" + err.string() + "'";
+  const int status = std::system(command.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err);
+  r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  fs::remove(err);
+  return r;
+}
+
+std::string quote(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "safehull-test-cli-XXXXXX").string();
+    REQUIRE(::mkdtemp(pattern.data()) != nullptr);
+    path = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+const char* cube_obj =
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
+    "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\n"
+    "f 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
+
+}  // namespace
+
+TEST_CASE("safehull mesh: bad input files fail cleanly, naming the file", "[cli][errors]") {
+  if (!fs::exists(binary())) {
+    WARN("skipped: no safehull binary at " << binary());
+    return;
+  }
+  TempDir dir;
+  const fs::path out = dir.path / "out.obj";
+  struct Case {
+    std::string name, contents, words;
+  };
+  const Case cases[] = {
+      {"empty.ply", "", "empty"},
+      {"nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "non-finite"},
+      {"lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n", "no triangles"},
+      {"truncated.ply", "ply\nformat ascii 1.0\nelement vertex 8\n", "end_header"},
+      {"garbage.stl", "not a mesh at all\n", "not an STL"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.name);
+    const fs::path input = dir.path / c.name;
+    write(input, c.contents);
+    const Run r = run("mesh " + quote(input) + " " + quote(out) + " --ratio 0.5", dir.path);
+    CHECK(r.code == 1);
+    CHECK(r.err.find(input.string()) != std::string::npos);
+    CHECK(r.err.find(c.words) != std::string::npos);
+    CHECK(r.err.find("error") != std::string::npos);
+    CHECK_FALSE(fs::exists(out));
+  }
+  const fs::path missing = dir.path / "missing.stl";
+  const Run r = run("mesh " + quote(missing) + " " + quote(out) + " --ratio 0.5", dir.path);
+  CHECK(r.code == 1);
+  CHECK(r.err.find(missing.string()) != std::string::npos);
+  CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("safehull mesh: bad output paths fail cleanly and leave nothing", "[cli][errors]") {
+  if (!fs::exists(binary())) {
+    WARN("skipped: no safehull binary at " << binary());
+    return;
+  }
+  TempDir dir;
+  const fs::path input = dir.path / "cube with space.obj";
+  write(input, cube_obj);
+  for (const fs::path& out : {dir.path / "out.xyz", dir.path / "no" / "dir" / "out.stl"}) {
+    INFO(out.string());
+    const Run r = run("mesh " + quote(input) + " " + quote(out) + " --ratio 0.5", dir.path);
+    CHECK(r.code == 1);
+    CHECK(r.err.find(out.string()) != std::string::npos);
+    CHECK_FALSE(fs::exists(out));
+  }
+  // Only the input is left in the folder: no temporary files.
+  CHECK(std::distance(fs::directory_iterator(dir.path), {}) == 1);
+
+  // Usage errors: exit code 2.
+  CHECK(run("mesh", dir.path).code == 2);
+  CHECK(run("mesh " + quote(input), dir.path).code == 2);
+
+  // And the same input with a good output path works and encloses the cube.
+  const fs::path good = dir.path / "good.stl";
+  CHECK(run("mesh " + quote(input) + " " + quote(good) + " --ratio 0.5", dir.path).code == 0);
+  REQUIRE(fs::exists(good));
+  const safehull::Box box = safehull::bounding_box(safehull::load_mesh(good.string()));
+  CHECK((box.min.array() <= 0.0).all());
+  CHECK((box.max.array() >= 1.0).all());
+}
