@@ -126,14 +126,28 @@ Mesh load_sources(const std::vector<Source>& sources) {
 void run_jobs(std::vector<Job>& jobs, const ConvertOptions& options) {
   unsigned threads = options.jobs ? options.jobs : std::thread::hardware_concurrency();
   threads = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(jobs.size())));
+  // Largest files first (longest processing time first): the big mesh of a robot does not start
+  // last on an otherwise idle machine. Results stay in job order, so the output does not change.
+  std::vector<std::size_t> order(jobs.size());
+  std::vector<std::uintmax_t> bytes(jobs.size(), 0);
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    order[i] = i;
+    for (const Source& s : jobs[i].sources) {
+      std::error_code ec;
+      const std::uintmax_t size = fs::file_size(s.path, ec);
+      if (!ec) bytes[i] += size;
+    }
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return bytes[a] > bytes[b]; });
   std::atomic<std::size_t> next{0};
   std::size_t done = 0;
   std::mutex lock;
   auto work = [&]() {
     for (;;) {
-      const std::size_t i = next++;
-      if (i >= jobs.size()) return;
-      Job& job = jobs[i];
+      const std::size_t n = next++;
+      if (n >= jobs.size()) return;
+      Job& job = jobs[order[n]];
       try {
         const auto t0 = std::chrono::steady_clock::now();
         job.result = urdf_pipeline::process(load_sources(job.sources), options, job.name);
@@ -410,6 +424,7 @@ ConversionReport convert_urdf(const std::string& input_urdf, const std::string& 
     lr.hulls += job.files.size();
     for (const Mesh& m : job.result.outputs) lr.vertices += m.vertices.size();
     lr.distance_bound = std::max(lr.distance_bound, job.result.distance_bound);
+    lr.diagonal = std::max(lr.diagonal, job.result.diagonal);
     if (!job_reported[u.job]) {
       lr.seconds += job.result.seconds;
       lr.shared = false;

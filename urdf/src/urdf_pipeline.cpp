@@ -25,6 +25,7 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   result.input_vertices = original.vertices.size();
   if (original.triangles.empty()) throw Error(name, "mesh holds no triangles");
   const double diag = diagonal(original);
+  result.diagonal = diag;
   if (!(diag > 0)) throw Error(name, "mesh is degenerate (zero-size bounding box)");
   const double epsilon = options.epsilon_relative ? options.epsilon * diag : options.epsilon;
   if (!(epsilon > 0)) throw Error(name, "epsilon must be positive");

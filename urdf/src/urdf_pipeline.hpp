@@ -11,6 +11,7 @@ namespace safehull::urdf_pipeline {
 struct Result {
   std::vector<Mesh> outputs;  ///< hulls (mode hulls) or one bounding mesh (mode mesh)
   double distance_bound = 0.0;
+  double diagonal = 0.0;
   std::size_t input_triangles = 0, input_vertices = 0;
   double seconds = 0.0;
 };
