@@ -1,0 +1,164 @@
+// safehull decompose: the bounding convex decomposition of one mesh file.
+//
+// The input is made closed (make_closed), bounded one-sidedly (bounding_mesh), and that closed
+// bounding mesh is segmented into hulls; the hulls are then made to contain every triangle of
+// the input as loaded, so the promise holds against the file, not only against its repair.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "cli.hpp"
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/decompose.hpp"
+#include "safehull/error.hpp"
+#include "safehull/io.hpp"
+#include "safehull/repair.hpp"
+
+namespace safehull {
+namespace {
+
+void append(Mesh& to, const Mesh& part) {
+  const int offset = static_cast<int>(to.vertices.size());
+  to.vertices.insert(to.vertices.end(), part.vertices.begin(), part.vertices.end());
+  for (const Triangle& t : part.triangles)
+    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+}
+
+// One OBJ object per hull; %.17g round-trips every double, so the file holds the hulls exactly.
+std::string obj_text(const std::vector<ConvexHull>& hulls, std::size_t first) {
+  std::string out = "# safehull decompose: convex hulls, faces counter-clockwise from outside\n";
+  char line[160];
+  std::size_t base = 1;
+  for (std::size_t i = 0; i < hulls.size(); ++i) {
+    std::snprintf(line, sizeof line, "o hull_%zu\n", first + i);
+    out += line;
+    for (const Vec3& v : hulls[i].mesh.vertices) {
+      std::snprintf(line, sizeof line, "v %.17g %.17g %.17g\n", v.x(), v.y(), v.z());
+      out += line;
+    }
+    for (const Triangle& t : hulls[i].mesh.triangles) {
+      std::snprintf(line, sizeof line, "f %zu %zu %zu\n", base + t[0], base + t[1], base + t[2]);
+      out += line;
+    }
+    base += hulls[i].mesh.vertices.size();
+  }
+  return out;
+}
+
+int run_decompose(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
+  cli::Args args(argc, argv, {"--max-hulls", "--max-hull-vertices", "--concavity", "--epsilon"},
+                 {"--split", "--json", "--quiet"});
+  if (args.positional().size() != 2) throw cli::UsageError{"expected INPUT and OUTPUT"};
+  const std::string input = args.positional()[0], output = args.positional()[1];
+  DecomposeOptions options;
+  const long hulls = args.get_int("--max-hulls", 16);
+  const long verts = args.get_int("--max-hull-vertices", 32);
+  if (hulls < 1) throw cli::UsageError{"--max-hulls must be at least 1"};
+  if (verts < 4) throw cli::UsageError{"--max-hull-vertices must be at least 4"};
+  options.max_hulls = static_cast<std::size_t>(hulls);
+  options.max_hull_vertices = static_cast<std::size_t>(verts);
+
+  const Mesh mesh = load_mesh(input);
+  const double diag = diagonal(mesh);
+  if (args.has("--concavity"))
+    options.concavity = cli::parse_length("--concavity", args.get("--concavity"), diag);
+  // Robot links: the bounding mesh strays at most 0.5% of the diagonal and keeps at most 3000
+  // vertices, so that the segmentation stays well under a second.
+  const double epsilon = args.has("--epsilon")
+                             ? cli::parse_length("--epsilon", args.get("--epsilon"), diag)
+                             : 0.005 * diag;
+  if (!(epsilon > 0.0)) throw cli::UsageError{"--epsilon must be positive"};
+
+  RepairOptions repair_options;
+  repair_options.wrapper_distance = 0.5 * epsilon;
+  RepairResult repaired;
+  Mesh closed, bounding;
+  double bound = 0.0;
+  try {
+    repaired = make_closed(mesh, repair_options);
+    std::size_t total = 0;
+    for (const Mesh& part : repaired.parts) total += part.vertices.size();
+    for (const Mesh& part : repaired.parts) {
+      append(closed, part);
+      BoundingMeshOptions bm;
+      bm.epsilon = epsilon;
+      bm.target_vertices =
+          std::max<std::size_t>(8, 3000 * part.vertices.size() / std::max<std::size_t>(total, 1));
+      const BoundingMeshResult r = bounding_mesh(part, bm);
+      append(bounding, r.mesh);
+      bound = std::max(bound, r.distance_bound);
+    }
+  } catch (const Error& e) {
+    throw Error(input, e.problem());
+  }
+  DecomposeResult result;
+  try {
+    result = decompose(bounding, options, mesh);
+  } catch (const Error& e) {
+    throw Error(input, e.problem());
+  }
+  // The bulge against the input made closed: how far the hulls reach beyond the part itself.
+  const double bulge = hull_bulge(result.hulls, closed);
+
+  if (args.flag("--split")) {
+    std::error_code ec;
+    std::filesystem::create_directories(output, ec);
+    if (ec) throw Error(output, "cannot create the folder: " + ec.message());
+    for (std::size_t i = 0; i < result.hulls.size(); ++i)
+      write_file_atomic(
+          (std::filesystem::path(output) / ("hull_" + std::to_string(i) + ".obj")).string(),
+          obj_text({result.hulls[i]}, i));
+  } else {
+    write_file_atomic(output, obj_text(result.hulls, 0));
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::size_t total_vertices = 0;
+  for (const ConvexHull& h : result.hulls) total_vertices += h.mesh.vertices.size();
+
+  if (args.flag("--json")) {
+    cli::Json j;
+    j.begin_object()
+        .value("input", input)
+        .value("output", output)
+        .value("input_triangles", mesh.triangles.size())
+        .value("bounding_mesh_triangles", bounding.triangles.size())
+        .value("diagonal", diag)
+        .value("hulls", result.hulls.size())
+        .value("vertices", total_vertices);
+    j.begin_array("vertices_per_hull");
+    for (const ConvexHull& h : result.hulls) j.value("", h.mesh.vertices.size());
+    j.end_array()
+        .value("max_bulge", bulge)
+        .value("max_bulge_percent", 100.0 * bulge / diag)
+        .value("bounding_mesh_bound", bound)
+        .value("volume_ratio", result.volume_ratio)
+        .value("interior_samples", result.interior_samples)
+        .value("original_repairs", result.original_repairs)
+        .value("components_wrapped", repaired.report.components_wrapped)
+        .value("decompose_seconds", result.seconds)
+        .value("seconds", seconds)
+        .end_object();
+    std::fputs(j.str().c_str(), stdout);
+    std::fputc('\n', stdout);
+  } else if (!args.flag("--quiet")) {
+    std::printf(
+        "%s: %zu hulls, %zu vertices, bulge %.3f%% of the diagonal, volume ratio %.3f, "
+        "%.3f s\n",
+        output.c_str(), result.hulls.size(), total_vertices, 100.0 * bulge / diag,
+        result.volume_ratio, seconds);
+  }
+  return 0;
+}
+
+}  // namespace
+
+SAFEHULL_COMMAND(registered_decompose, "decompose",
+                 "INPUT OUTPUT [--max-hulls N] [--max-hull-vertices K] [--concavity D[%]] "
+                 "[--epsilon D[%]] [--split] [--json] [--quiet]",
+                 "bounding convex decomposition: convex hulls whose union contains the input",
+                 run_decompose);
+
+}  // namespace safehull
