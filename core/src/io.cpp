@@ -1,5 +1,6 @@
-// Mesh files in and out. Loading goes through assimp (every format a robot description ships);
-// saving writes the four formats safehull emits itself, byte-for-byte deterministic.
+// Mesh files in and out. STL, OBJ, OFF and PLY are read by io_native.cpp in double precision,
+// every other format (DAE, glTF, ...) through assimp; saving writes the four formats safehull
+// emits itself, byte-for-byte deterministic.
 #include "safehull/io.hpp"
 
 #include <fcntl.h>
@@ -17,7 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -52,6 +53,11 @@ static Matrix4 to_eigen(const aiMatrix4x4& m) {
 static void append_instance(const std::string& path, const aiMesh& in, const Matrix4& transform,
                             Mesh& out) {
   if (in.mNumFaces > 0 && !in.mVertices) throw Error(path, "mesh without vertex positions");
+  // Instancing can multiply a small file into a huge mesh; indices are int.
+  if (in.mNumVertices >
+          static_cast<unsigned>(std::numeric_limits<int>::max()) - out.vertices.size() ||
+      out.triangles.size() > 100000000)
+    throw Error(path, "too many vertices (instanced geometry)");
   std::vector<int> index(in.mNumVertices, -1);
   for (unsigned f = 0; f < in.mNumFaces; ++f) {
     const aiFace& face = in.mFaces[f];

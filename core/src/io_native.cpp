@@ -211,6 +211,8 @@ void read_stl(const std::string& path, std::string_view text, Mesh& mesh) {
   if (text.size() >= 84 &&
       (text.size() == binary_size || (!ascii_magic && text.size() > binary_size))) {
     // Trailing bytes after the triangles (seen in the wild) are ignored.
+    if (n > static_cast<std::uint32_t>(std::numeric_limits<int>::max() / 3))
+      throw Error(path, "too many triangles");
     mesh.vertices.reserve(3 * static_cast<std::size_t>(n));
     for (std::uint32_t t = 0; t < n; ++t) {
       const char* record = text.data() + 84 + 50 * static_cast<std::size_t>(t);
