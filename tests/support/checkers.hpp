@@ -26,8 +26,11 @@ double winding_number(const Mesh& mesh, const Vec3& p);
 /// The same winding number through a hierarchy (Jacobson et al. 2013): for a box of triangles
 /// not containing p, their solid angle equals that of their boundary loops closed by a fan from
 /// the box centre (the two surfaces bound a region inside the box, which p is outside of). This is
-/// an identity, not an approximation: results agree with winding_number to rounding. Build once
-/// (O(n log n)), query from any thread.
+/// an identity, not an approximation: results agree with winding_number to rounding. When every
+/// edge cancels (a closed mesh, after merging exactly equal positions), the winding number is the
+/// signed count of a ray's crossings, found through the same tree; rays passing within 1e-9
+/// (barycentric) of an edge or vertex, along a plane, or starting on the surface are retried in
+/// other directions, then left to the exact sum. Build once (O(n log n)), query from any thread.
 class WindingNumber {
  public:
   explicit WindingNumber(const Mesh& mesh);

@@ -40,6 +40,8 @@ struct WindingNumber::Tree {
   std::vector<Triangle> triangles;  // in tree order
   std::vector<Node> nodes;
   std::vector<std::array<int, 2>> fan;  // directed boundary edges of the nodes that keep one
+  bool closed = false;  // every edge cancels: the winding number is a signed crossing count
+  double scale = 0.0;   // bounding-box diagonal
 
   static constexpr int kLeaf = 8;
 
@@ -129,7 +131,70 @@ struct WindingNumber::Tree {
     return boundary;
   }
 
+  // Signed crossings of the ray p + t d (t > 0) with the triangles: +1 leaving through a front
+  // side, -1 entering. For a closed mesh this is the winding number, exactly, when the ray is in
+  // general position; false when a hit is too near an edge, a vertex, p itself or the ray runs
+  // along a triangle's plane (then another direction is tried).
+  bool crossings(const Vec3& p, const Vec3& d, double& w) const {
+    const Vec3 inv = d.cwiseInverse();
+    const double margin = 1e-9, near = 1e-10 * scale;
+    int count = 0;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top) {
+      const Node& n = nodes[stack[--top]];
+      // Slab test against [lo, hi] for t in [0, inf).
+      const Vec3 t0 = (n.lo - p).cwiseProduct(inv), t1 = (n.hi - p).cwiseProduct(inv);
+      const double enter = t0.cwiseMin(t1).maxCoeff(), leave = t0.cwiseMax(t1).minCoeff();
+      if (!(leave >= std::max(enter, 0.0) - near)) continue;
+      if (n.left >= 0) {
+        stack[top++] = n.left;
+        stack[top++] = n.right;
+        continue;
+      }
+      for (int t = n.begin; t < n.end; ++t) {
+        const Vec3& a = vertices[triangles[t][0]];
+        const Vec3 e1 = vertices[triangles[t][1]] - a, e2 = vertices[triangles[t][2]] - a;
+        const Vec3 q = d.cross(e2);
+        const double det = e1.dot(q);
+        const Vec3 s = p - a;
+        if (std::abs(det) <= 1e-12 * e1.norm() * e2.norm()) {
+          // Parallel to the plane: harmless unless the ray runs inside it.
+          const Vec3 nrm = e1.cross(e2);
+          const double len = nrm.norm();
+          if (len == 0 || std::abs(s.dot(nrm)) <= near * len) return false;
+          continue;
+        }
+        const double u = s.dot(q) / det;
+        if (u < -margin || u > 1 + margin) continue;
+        const Vec3 r = s.cross(e1);
+        const double v = d.dot(r) / det, tt = e2.dot(r) / det;
+        if (v < -margin || u + v > 1 + margin || tt < -near) continue;
+        if (u < margin || v < margin || u + v > 1 - margin || tt < near) return false;
+        count += det > 0 ? -1 : 1;  // det = -d . (e1 x e2): positive when entering
+      }
+    }
+    w = count;
+    return true;
+  }
+
   double query(const Vec3& p) const {
+    if (closed) {
+      // Fixed directions with no simple relation to axes or to each other.
+      static const double dirs[3][3] = {
+          {0.5773502691896258, 0.6154797086703873, 0.5366563145999495},
+          {-0.3826834323650898, 0.8660254037844386, -0.3217505543966422},
+          {0.7071067811865476, -0.2588190451025208, -0.6580370064762462}};
+      for (const auto& dir : dirs) {
+        double w = 0.0;
+        if (crossings(p, Vec3(dir[0], dir[1], dir[2]).normalized(), w)) return w;
+      }
+    }
+    return exact_query(p);
+  }
+
+  double exact_query(const Vec3& p) const {
     double sum = 0.0;
     int stack[128];
     int top = 0;
@@ -186,7 +251,8 @@ WindingNumber::WindingNumber(const Mesh& mesh) : tree_(std::make_unique<Tree>())
   tree_->nodes.emplace_back();
   tree_->nodes[0].begin = 0;
   tree_->nodes[0].end = static_cast<int>(mesh.triangles.size());
-  tree_->build(0, centroids);
+  tree_->closed = tree_->build(0, centroids).empty();
+  tree_->scale = (tree_->nodes[0].hi - tree_->nodes[0].lo).norm();
 }
 
 WindingNumber::~WindingNumber() = default;
