@@ -189,8 +189,9 @@ TEST_CASE("hierarchical winding number equals the exact sum, also for open meshe
       soup.triangles.push_back({n, n + 1, n + 2});
     }
   }
-  std::vector<Mesh> meshes = {open, torus(1.0, 0.3, 80, 40), hollow_box(2.0, 1.2, 12),
-                              fork_shape(0.5, 0.3, 4), soup};
+  std::vector<Mesh> meshes = {
+      open, torus(1.0, 0.3, 80, 40), hollow_box(2.0, 1.2, 12), fork_shape(0.5, 0.3, 4),
+      soup, uv_sphere(600, 5, 1.0)};  // slivers: rays near their edges
   for (const Mesh& m : meshes) {
     Random random(7);
     Box b;

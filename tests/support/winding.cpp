@@ -154,25 +154,39 @@ struct WindingNumber::Tree {
         continue;
       }
       for (int t = n.begin; t < n.end; ++t) {
-        const Vec3& a = vertices[triangles[t][0]];
-        const Vec3 e1 = vertices[triangles[t][1]] - a, e2 = vertices[triangles[t][2]] - a;
-        const Vec3 q = d.cross(e2);
-        const double det = e1.dot(q);
-        const Vec3 s = p - a;
-        if (std::abs(det) <= 1e-12 * e1.norm() * e2.norm()) {
-          // Parallel to the plane: harmless unless the ray runs inside it.
-          const Vec3 nrm = e1.cross(e2);
-          const double len = nrm.norm();
-          if (len == 0 || std::abs(s.dot(nrm)) <= near * len) return false;
+        const Triangle& tri = triangles[t];
+        // Edge functions d . ((u - p) x (v - p)), evaluated per edge with its endpoints in index
+        // order and negated for the other direction: the two triangles of an edge see exactly
+        // opposite values, so a ray can never slip between them or hit both (watertight).
+        bool ambiguous = false, pos = false, neg = false;
+        for (int k = 0; k < 3; ++k) {
+          const int i = tri[k], j = tri[(k + 1) % 3];
+          const Vec3 u = vertices[std::min(i, j)] - p, v = vertices[std::max(i, j)] - p;
+          const double value = d.dot(u.cross(v));
+          const double f = i < j ? value : -value;
+          if (std::abs(value) <= margin * u.norm() * v.norm())
+            ambiguous = true;
+          else
+            (f > 0 ? pos : neg) = true;
+        }
+        if (pos && neg) continue;  // the ray's line clearly misses the triangle
+        const Vec3& a = vertices[tri[0]];
+        const Vec3 nrm = (vertices[tri[1]] - a).cross(vertices[tri[2]] - a);
+        const double len = nrm.norm(), dn = d.dot(nrm);
+        if (len == 0) {
+          if (ambiguous) return false;
           continue;
         }
-        const double u = s.dot(q) / det;
-        if (u < -margin || u > 1 + margin) continue;
-        const Vec3 r = s.cross(e1);
-        const double v = d.dot(r) / det, tt = e2.dot(r) / det;
-        if (v < -margin || u + v > 1 + margin || tt < -near) continue;
-        if (u < margin || v < margin || u + v > 1 - margin || tt < near) return false;
-        count += det > 0 ? -1 : 1;  // det = -d . (e1 x e2): positive when entering
+        const double height = nrm.dot(a - p);  // t * (d . n) at the plane
+        if (std::abs(dn) <= 1e-12 * len) {
+          // Parallel to the plane: harmless unless the ray runs inside it.
+          if (std::abs(height) <= near * len) return false;
+          continue;
+        }
+        const double tt = height / dn;
+        if (tt < -near) continue;  // behind p
+        if (ambiguous || tt < near) return false;
+        count += dn > 0 ? 1 : -1;  // leaving through the front side
       }
     }
     w = count;
