@@ -310,7 +310,7 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     if (edge2 <= small_face2_) continue;
     const Vec3 c = (p0 + p1 + p2) / 3.0;
     for (const Vec3& q : {c, Vec3((c + p0) / 2), Vec3((c + p1) / 2), Vec3((c + p2) / 2)})
-      bulge = std::max(bulge, outside_(q));
+      bulge = std::max(bulge, outside_(q, bulge));
   }
   if (store) {
     std::sort(keys.begin(), keys.end());

@@ -97,10 +97,12 @@ OutsideBound::OutsideBound(const Mesh& mesh) {
   fallback_ = diagonal(mesh);
 }
 
-double OutsideBound::operator()(const Vec3& p) const {
+double OutsideBound::operator()(const Vec3& p, double floor) const {
   if (rays_[0].winding(p) >= 1) return 0.0;
   double best = rays_[0].vertical_gap(p);
+  if (best <= floor) return best;
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
+  if (best <= floor) return best;
   best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
   return std::isfinite(best) ? best : fallback_;
 }

@@ -37,7 +37,9 @@ class VerticalRays {
 class OutsideBound {
  public:
   explicit OutsideBound(const Mesh& mesh);
-  double operator()(const Vec3& p) const;
+  /// `floor`: the caller only needs the bound when it exceeds this; smaller values may be
+  /// returned as any number <= floor (the remaining axes are then skipped).
+  double operator()(const Vec3& p, double floor = 0.0) const;
 
  private:
   Mesh permuted_[2];
