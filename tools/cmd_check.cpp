@@ -49,7 +49,10 @@ std::string to_json(const CheckReport& r, bool times) {
   if (times)
     j.value("t_original", r.t_original)
         .value("t_converted", r.t_converted)
-        .value("speedup", r.speedup);
+        .value("speedup", r.speedup)
+        .value("pair_t_original", r.pair_t_original)
+        .value("pair_t_converted", r.pair_t_converted)
+        .value("pair_speedup", r.pair_speedup);
   j.begin_array("links");
   for (const LinkCheck& l : r.links) {
     j.begin_object()
@@ -62,6 +65,8 @@ std::string to_json(const CheckReport& r, bool times) {
         .value("violations", l.violations)
         .value("contact_violations", l.contact_violations)
         .value("distance_violations", l.distance_violations)
+        .value("pairs", l.pairs)
+        .value("pair_violations", l.pair_violations)
         .value("worst_violation", l.worst_violation)
         .value("query_errors", l.query_errors)
         .value("max_lost", l.max_lost)
@@ -70,7 +75,10 @@ std::string to_json(const CheckReport& r, bool times) {
     if (times)
       j.value("t_original", l.t_original)
           .value("t_converted", l.t_converted)
-          .value("speedup", l.speedup);
+          .value("speedup", l.speedup)
+          .value("pair_t_original", l.pair_t_original)
+          .value("pair_t_converted", l.pair_t_converted)
+          .value("pair_speedup", l.pair_speedup);
     geometry_json(j, "original_geometry", l.original);
     geometry_json(j, "converted_geometry", l.converted);
     j.begin_array("notes");
@@ -88,7 +96,7 @@ void print_table(const CheckReport& r, bool times) {
   for (const LinkCheck& l : r.links) bounds = bounds || l.has_bound;
   std::printf("%-24s %7s %5s %10s %10s", "link", "probes", "viol", "max lost", "mean lost");
   if (bounds) std::printf(" %10s", "bound");
-  if (times) std::printf(" %9s %9s %8s", "t_orig us", "t_conv us", "speed-up");
+  if (times) std::printf(" %9s %9s %8s %8s", "t_orig us", "t_conv us", "speed-up", "pair x");
   std::printf("  geometry (original -> converted)\n");
   for (const LinkCheck& l : r.links) {
     std::string name = l.name.size() > 24 ? l.name.substr(0, 21) + "..." : l.name;
@@ -104,6 +112,10 @@ void print_table(const CheckReport& r, bool times) {
                     l.speedup);
       else
         std::printf(" %9s %9s %8s", "-", "-", "-");
+      if (l.pairs)
+        std::printf(" %7.1fx", l.pair_speedup);
+      else
+        std::printf(" %8s", "-");
     }
     if (l.status == "ok" || l.status == "violation")
       std::printf("  %zu mesh/%zu prim -> %zu convex/%zu bvh/%zu prim%s\n",
@@ -120,10 +132,10 @@ void print_table(const CheckReport& r, bool times) {
 }
 
 int run_check(int argc, char** argv) {
-  cli::Args args(
-      argc, argv,
-      {"--reference", "--probes", "--package-path", "--seed", "--bound-report", "--jobs"},
-      {"--json", "--quiet", "--no-times"});
+  cli::Args args(argc, argv,
+                 {"--reference", "--probes", "--pairs", "--package-path", "--seed",
+                  "--bound-report", "--jobs"},
+                 {"--json", "--quiet", "--no-times"});
   if (args.positional().size() != 2)
     throw cli::UsageError{"expected ORIGINAL.urdf and CONVERTED.urdf"};
   CheckOptions options;
@@ -137,6 +149,9 @@ int run_check(int argc, char** argv) {
   long probes = args.get_int("--probes", long(options.probes));
   if (probes < 1 || probes > 100000000) throw cli::UsageError{"--probes must be a positive count"};
   options.probes = std::size_t(probes);
+  long pairs = args.get_int("--pairs", long(options.pairs));
+  if (pairs < 0 || pairs > 100000000) throw cli::UsageError{"--pairs must be a count"};
+  options.pairs = std::size_t(pairs);
   long seed = args.get_int("--seed", long(options.seed));
   options.seed = std::uint64_t(seed);
   long jobs = args.get_int("--jobs", 0);
@@ -167,7 +182,12 @@ int run_check(int argc, char** argv) {
     std::printf("%s: %zu links, %zu probes, %zu violations, largest distance lost %s m",
                 report.ok() ? "ok" : "FAILED", report.links.size(), report.probes,
                 report.violations, metres(report.max_lost).c_str());
-    if (times && report.speedup > 0) std::printf(", converted %.1fx faster", report.speedup);
+    if (times && report.speedup > 0)
+      std::printf(", probe queries %.1fx faster (%s -> %s us)", report.speedup,
+                  micro(report.t_original).c_str(), micro(report.t_converted).c_str());
+    if (times && report.pair_speedup > 0)
+      std::printf(", link-link queries %.1fx faster (%s -> %s us)", report.pair_speedup,
+                  micro(report.pair_t_original).c_str(), micro(report.pair_t_converted).c_str());
     if (report.query_errors) std::printf(", %zu FCL query errors", report.query_errors);
     if (report.links_over_bound)
       std::printf(", %zu links over their bound", report.links_over_bound);

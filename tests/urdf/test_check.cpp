@@ -170,8 +170,10 @@ TEST_CASE("check: a shrunk or shifted hull is caught", "[check]") {
     CHECK(l.status == "violation");
     CHECK(l.contact_violations > 0);
     CHECK(l.distance_violations > 0);
-    // Nothing can be farther from the shrunk box than shrink * sqrt(3) beyond the original.
-    CHECK(l.worst_violation <= shrink * std::sqrt(3.0) + 1e-12);
+    // Nothing is farther from the shrunk box than shrink * sqrt(3) beyond the original; two
+    // shrunk copies (the link-link pairs) are at most twice that farther apart.
+    CHECK(l.pair_violations > 0);
+    CHECK(l.worst_violation <= 2 * shrink * std::sqrt(3.0) + 1e-12);
     CHECK(l.worst_violation > 0);
   }
   SECTION("shifted") {
@@ -324,7 +326,7 @@ TEST_CASE("check: --reference visual measures against the visual meshes", "[chec
   o.reference = CheckReference::visual;
   CheckReport r = check_robot(original, conv, o);
   CHECK(link_of(r, "a").violations > 0);
-  CHECK(link_of(r, "a").worst_violation <= 0.009 * std::sqrt(3.0) + 1e-12);
+  CHECK(link_of(r, "a").worst_violation <= 2 * 0.009 * std::sqrt(3.0) + 1e-12);  // pairs: 2x
 }
 
 TEST_CASE("check: bounds from a conversion report", "[check]") {

@@ -56,6 +56,16 @@ std::uint64_t fnv1a(const std::string& s) {
   return h;
 }
 
+// Shoemake: a uniformly random rotation from three uniform numbers.
+Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
+  double u1 = uniform(rng), u2 = uniform(rng), u3 = uniform(rng);
+  const double two_pi = 6.283185307179586;
+  Eigen::Quaterniond q(
+      std::sqrt(u1) * std::cos(two_pi * u3), std::sqrt(1 - u1) * std::sin(two_pi * u2),
+      std::sqrt(1 - u1) * std::cos(two_pi * u2), std::sqrt(u1) * std::sin(two_pi * u3));
+  return q.normalized().toRotationMatrix();
+}
+
 // Sizes log-uniform over [min_probe, max_probe] x diagonal; half the probes anywhere in the grown
 // box, half straddling the surface (inside, touching, just clear) where a shrunk hull shows.
 Probe make_probe(std::mt19937_64& rng, const LinkGeometry& reference, const Box& region,
@@ -69,13 +79,7 @@ Probe make_probe(std::mt19937_64& rng, const LinkGeometry& reference, const Box&
   } else {
     p.radius = 0.5 * s;
   }
-  // Shoemake: a uniformly random rotation from three uniform numbers.
-  double u1 = uniform(rng), u2 = uniform(rng), u3 = uniform(rng);
-  const double two_pi = 6.283185307179586;
-  Eigen::Quaterniond q(
-      std::sqrt(u1) * std::cos(two_pi * u3), std::sqrt(1 - u1) * std::sin(two_pi * u2),
-      std::sqrt(1 - u1) * std::cos(two_pi * u2), std::sqrt(u1) * std::sin(two_pi * u3));
-  p.pose.linear() = q.normalized().toRotationMatrix();
+  p.pose.linear() = random_rotation(rng);
   if (uniform(rng) < 0.5) {
     Vec3 u(uniform(rng), uniform(rng), uniform(rng));
     p.pose.translation() = region.min + u.cwiseProduct(region.size());
@@ -96,8 +100,16 @@ bool inside_solid(const Element& e, const Vec3& link_point) {
   return std::abs(e.solid->winding_number(p)) >= 0.5;
 }
 
+// Gap between two boxes (0 when they overlap): a lower bound of the distance of what they hold.
+double box_gap(const Box& a, const Vec3& lo, const Vec3& hi) {
+  Vec3 gap = (lo - a.max).cwiseMax(a.min - hi).cwiseMax(Vec3::Zero());
+  return gap.norm();
+}
+
 // Solid distance from the probe to a link's geometry. Spheres are queried as their centre (a
-// zero-radius FCL sphere) minus the radius: exact, where GJK on a sphere is not.
+// zero-radius FCL sphere) minus the radius: exact, where GJK on a sphere is not. Elements are
+// visited nearest box first and skipped when their box is no nearer than the best distance so
+// far, as a planner's broad phase would: the result is the same, the hull sets pay less.
 Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_tolerance,
                  bool inside_tests = true) {
   Outcome out;
@@ -108,12 +120,24 @@ Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_to
   const fcl::CollisionGeometry<double>* shape =
       probe.box ? static_cast<const fcl::CollisionGeometry<double>*>(&box) : &point;
   using clock = std::chrono::steady_clock;
-  for (const Element& e : geometry.elements) {
+  auto start = clock::now();
+
+  Vec3 centre = probe.pose.translation();
+  Vec3 extent = probe.pose.linear().cwiseAbs() * probe.half;
+  Vec3 lo = centre - extent, hi = centre + extent;
+  std::vector<std::pair<double, std::size_t>> order;
+  order.reserve(geometry.elements.size());
+  for (std::size_t k = 0; k < geometry.elements.size(); ++k)
+    order.emplace_back(box_gap(geometry.elements[k].box, lo, hi) - probe.radius, k);
+  std::sort(order.begin(), order.end());
+
+  for (const auto& [bound, k] : order) {
+    if (bound >= out.distance) break;
+    const Element& e = geometry.elements[k];
     double d = 0;
-    auto start = clock::now();
     try {
       bool hit = false;
-      if (probe.box) {
+      if (probe.box && bound <= 0) {
         fcl::CollisionRequest<double> request(1, false, 1, false, true, fcl::GST_LIBCCD);
         fcl::CollisionResult<double> result;
         hit = fcl::collide(e.geometry.get(), e.pose, shape, probe.pose, request, result) > 0;
@@ -128,7 +152,6 @@ Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_to
           return out;
         }
       }
-      out.seconds += std::chrono::duration<double>(clock::now() - start).count();
       d = hit ? 0.0 : std::max(d - probe.radius, 0.0);
     } catch (const std::exception&) {
       out.error = true;  // libccd can throw on degenerate pairs: counted, never fatal
@@ -141,15 +164,75 @@ Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_to
     }
     out.distance = std::min(out.distance, d);
   }
+  out.seconds = std::chrono::duration<double>(clock::now() - start).count();
   // Clear of every surface: inside a closed mesh then means the probe lies wholly within it.
   if (!inside_tests) return out;
   for (const Element& e : geometry.elements)
-    if (inside_solid(e, probe.pose.translation())) {
+    if (inside_solid(e, centre)) {
       out.touched = true;
       out.distance = 0;
       return out;
     }
   return out;
+}
+
+Box transformed(const Box& b, const Eigen::Isometry3d& t) {
+  Box out{t * b.min, t * b.min};
+  for (int k = 1; k < 8; ++k) {
+    Vec3 c((k & 1) ? b.max.x() : b.min.x(), (k & 2) ? b.max.y() : b.min.y(),
+           (k & 4) ? b.max.z() : b.min.z());
+    out.min = out.min.cwiseMin(t * c);
+    out.max = out.max.cwiseMax(t * c);
+  }
+  return out;
+}
+
+// Distance between the link and a copy of itself placed at `pose`, the query a planner makes
+// between two links: every element pair, nearest boxes first, as in evaluate(). 0 on contact.
+double pair_distance(const LinkGeometry& g, const Eigen::Isometry3d& pose, double gjk_tolerance,
+                     double& seconds, bool& error) {
+  auto start = std::chrono::steady_clock::now();
+  std::vector<std::pair<double, std::pair<std::size_t, std::size_t>>> order;
+  std::vector<Box> moved;
+  for (const Element& e : g.elements) moved.push_back(transformed(e.box, pose));
+  for (std::size_t a = 0; a < g.elements.size(); ++a)
+    for (std::size_t b = 0; b < g.elements.size(); ++b)
+      order.push_back({box_gap(g.elements[a].box, moved[b].min, moved[b].max), {a, b}});
+  std::sort(order.begin(), order.end());
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [bound, ab] : order) {
+    if (bound >= best) break;
+    const Element& ea = g.elements[ab.first];
+    const Element& eb = g.elements[ab.second];
+    try {
+      // Contact first: BVH-BVH distance on overlapping meshes explores every overlapping pair
+      // of boxes, and a planner asks "in collision?" before "how far?".
+      if (bound <= 0) {
+        fcl::CollisionRequest<double> request(1, false, 1, false, true, fcl::GST_LIBCCD);
+        fcl::CollisionResult<double> result;
+        if (fcl::collide(ea.geometry.get(), ea.pose, eb.geometry.get(), pose * eb.pose, request,
+                         result) > 0) {
+          best = 0;
+          break;
+        }
+      }
+      fcl::DistanceRequest<double> request(false, false, 0.0, 0.0, gjk_tolerance, fcl::GST_LIBCCD);
+      fcl::DistanceResult<double> result;
+      double d = fcl::distance(ea.geometry.get(), ea.pose, eb.geometry.get(), pose * eb.pose,
+                               request, result);
+      if (!std::isfinite(d) || d >= std::numeric_limits<double>::max() * 0.5) {
+        error = true;
+        return 0;
+      }
+      best = std::min(best, std::max(d, 0.0));
+    } catch (const std::exception&) {
+      error = true;
+      return 0;
+    }
+    if (best <= 0) break;
+  }
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return best;
 }
 
 struct LinkWork {
@@ -241,7 +324,42 @@ LinkCheck check_link(const LinkWork& work, const CheckOptions& options) {
       t_converted += std::min(c.seconds, c2.seconds);
     }
   }
-  lc.violations = lc.contact_violations + lc.distance_violations;
+  // Link against link: a copy at a random pose near the original, timed both ways. The
+  // converted pair can only be nearer than the original pair if it holds the original.
+  std::mt19937_64 pair_rng(mix(options.seed ^ fnv1a(lc.name) ^ 0x7061697273ull));
+  double pair_original = 0, pair_converted = 0;
+  for (std::size_t i = 0; i < options.pairs; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = random_rotation(pair_rng);
+    Vec3 centre = 0.5 * (reference.box.min + reference.box.max);
+    Vec3 direction = random_rotation(pair_rng).col(0);
+    double reach = diag * (0.6 + 0.8 * uniform(pair_rng));
+    pose.translation() = centre + reach * direction - pose.linear() * centre;
+    bool error = false;
+    double to1 = 0, to2 = 0, tc1 = 0, tc2 = 0;
+    double o = pair_distance(reference, pose, gjk_tolerance, to1, error);
+    double c = pair_distance(converted, pose, gjk_tolerance, tc1, error);
+    pair_distance(converted, pose, gjk_tolerance, tc2, error);
+    pair_distance(reference, pose, gjk_tolerance, to2, error);
+    if (error) {
+      ++lc.query_errors;
+      continue;
+    }
+    if (!(o > 0) || !(c > 0)) continue;
+    ++lc.pairs;
+    if (c - o > tolerance) {
+      ++lc.pair_violations;
+      lc.worst_violation = std::max(lc.worst_violation, c - o);
+    }
+    pair_original += std::min(to1, to2);
+    pair_converted += std::min(tc1, tc2);
+  }
+  if (lc.pairs) {
+    lc.pair_t_original = pair_original / double(lc.pairs);
+    lc.pair_t_converted = pair_converted / double(lc.pairs);
+    lc.pair_speedup = pair_converted > 0 ? pair_original / pair_converted : 0;
+  }
+  lc.violations = lc.contact_violations + lc.distance_violations + lc.pair_violations;
   if (lc.violations) lc.status = "violation";
   if (lc.separated) {
     lc.mean_lost = sum_lost / double(lc.separated);
@@ -310,8 +428,8 @@ CheckReport check_robot(const std::string& original_urdf, const std::string& con
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
 
-  double t_original = 0, t_converted = 0;
-  std::size_t separated = 0;
+  double t_original = 0, t_converted = 0, pair_original = 0, pair_converted = 0;
+  std::size_t separated = 0, pairs = 0;
   for (LinkCheck& lc : results) {
     for (const auto& [name, bound] : bounds)
       if (name == lc.name) {
@@ -327,11 +445,19 @@ CheckReport check_robot(const std::string& original_urdf, const std::string& con
     t_original += lc.t_original * double(lc.separated);
     t_converted += lc.t_converted * double(lc.separated);
     separated += lc.separated;
+    pair_original += lc.pair_t_original * double(lc.pairs);
+    pair_converted += lc.pair_t_converted * double(lc.pairs);
+    pairs += lc.pairs;
   }
   if (separated) {
     report.t_original = t_original / double(separated);
     report.t_converted = t_converted / double(separated);
     report.speedup = t_converted > 0 ? t_original / t_converted : 0;
+  }
+  if (pairs) {
+    report.pair_t_original = pair_original / double(pairs);
+    report.pair_t_converted = pair_converted / double(pairs);
+    report.pair_speedup = pair_converted > 0 ? pair_original / pair_converted : 0;
   }
   report.links = std::move(results);
   return report;

@@ -48,6 +48,7 @@ struct Element {
   std::shared_ptr<fcl::CollisionGeometry<double>> geometry;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< element frame -> link frame
   std::shared_ptr<const SolidMesh> solid;  ///< BVH meshes that are closed: the inside test
+  Box box;  ///< link frame, holds the element: a broad phase, as planners have one
 };
 
 /// Surface point with outward normal, for probes placed near the surface.

@@ -247,16 +247,23 @@ LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, b
       e.geometry->computeLocalAABB();
       surface = tessellate(g);
       Vec3 h = local_half_extent(g);
-      for (int k = 0; k < 8; ++k)
-        grow(out.box, first,
-             element.origin * Vec3((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(),
-                                   (k & 4) ? h.z() : -h.z()));
+      bool first_corner = true;
+      for (int k = 0; k < 8; ++k) {
+        Vec3 corner = element.origin * Vec3((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(),
+                                            (k & 4) ? h.z() : -h.z());
+        grow(out.box, first, corner);
+        grow(e.box, first_corner, corner);
+      }
     }
     int base = int(out.surface.vertices.size());
+    bool first_vertex = true;
     for (const Vec3& v : surface.vertices) {
       Vec3 p = element.origin * v;
       out.surface.vertices.push_back(p);
-      if (g.kind == Geometry::Kind::mesh) grow(out.box, first, p);
+      if (g.kind == Geometry::Kind::mesh) {
+        grow(out.box, first, p);
+        grow(e.box, first_vertex, p);
+      }
     }
     for (const Triangle& t : surface.triangles)
       out.surface.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});

@@ -48,8 +48,12 @@ struct CheckOptions {
   double margin = 0.1;       ///< probe region: reference bounding box grown by this x diagonal
   double min_probe = 0.005;  ///< probe size range (sphere diameter, box's longest side) as a
   double max_probe = 0.2;    ///< fraction of the link's diagonal, log-uniform
-  double tolerance = 1e-9;   ///< distance slack, relative to the link's diagonal
-  unsigned jobs = 0;         ///< threads over links; 0: std::thread::hardware_concurrency
+  /// Per link: copies of the link at random poses near it, queried link against link (the
+  /// planner's query: BVH-BVH against Convex-Convex). Timed, and checked: the converted pair
+  /// must not be farther apart than the original pair.
+  std::size_t pairs = 50;
+  double tolerance = 1e-9;  ///< distance slack, relative to the link's diagonal
+  unsigned jobs = 0;        ///< threads over links; 0: std::thread::hardware_concurrency
   /// Called with (links done, links total), serialised under a lock, from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
 };
@@ -78,6 +82,7 @@ struct LinkCheck {
   std::size_t violations = 0;           ///< probes; +1 when missing or empty
   std::size_t contact_violations = 0;   ///< touching the reference, clear of the converted
   std::size_t distance_violations = 0;  ///< clear of both, converted farther than reference
+  std::size_t pair_violations = 0;      ///< converted pair farther apart than original pair
   double worst_violation = 0;           ///< largest converted minus reference distance (metres)
   std::size_t query_errors = 0;         ///< FCL queries that threw (probe skipped, counted)
   double max_lost = 0;   ///< largest reference minus converted distance, separated probes
@@ -89,6 +94,9 @@ struct LinkCheck {
   /// element of the link's geometry (boxes: collide, then distance; spheres: distance of the
   /// centre), each probe timed twice and the faster kept. speedup = original / converted.
   double t_original = 0, t_converted = 0, speedup = 0;
+  /// Link-against-link distance queries (separated pairs): mean seconds per query, ratio.
+  std::size_t pairs = 0;
+  double pair_t_original = 0, pair_t_converted = 0, pair_speedup = 0;
   std::vector<std::string> notes;  ///< meshes not used as Convex and why, open meshes, ...
 };
 
@@ -102,6 +110,7 @@ struct CheckReport {
   double max_lost = 0;  ///< over all links, metres
   /// Robot-wide mean times per probe (seconds) and their ratio.
   double t_original = 0, t_converted = 0, speedup = 0;
+  double pair_t_original = 0, pair_t_converted = 0, pair_speedup = 0;
   bool ok() const { return violations == 0; }
 };
 
