@@ -367,11 +367,21 @@ TEST_CASE("winding_numbers speed on the 327k-triangle bumpy sphere", "[checkers]
   Random random(2);
   for (int i = 0; i < 1000; ++i)
     pts.push_back(random.in_box(Vec3::Constant(-1.2), Vec3::Constant(1.2)));
-  const auto t0 = std::chrono::steady_clock::now();
+  using clock = std::chrono::steady_clock;
+  auto t0 = clock::now();
+  const WindingNumber tree(m);
+  const double build = std::chrono::duration<double>(clock::now() - t0).count();
+  t0 = clock::now();
+  std::vector<double> single(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) single[i] = tree(pts[i]);
+  const double query = std::chrono::duration<double>(clock::now() - t0).count();
+  t0 = clock::now();
   const std::vector<double> w = winding_numbers(m, pts);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  WARN("winding_numbers: " << pts.size() << " points in " << s
-                           << " s (build included): " << pts.size() / s << " points/s");
+  const double all = std::chrono::duration<double>(clock::now() - t0).count();
+  WARN("winding numbers, 327k triangles: build "
+       << build << " s, " << pts.size() / query << " points/s on one thread; winding_numbers "
+       << pts.size() << " points in " << all << " s (build included, all threads)");
+  CHECK(w == single);
   for (std::size_t i = 0; i < pts.size(); i += 97)
     CHECK(w[i] == Approx(exact_winding(m, pts[i])).margin(1e-8));
   for (double x : w) CHECK((std::abs(x) < 1e-6 || std::abs(x - 1) < 1e-6));
