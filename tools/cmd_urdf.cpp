@@ -1,0 +1,162 @@
+// safehull urdf: rewrite a robot's collision geometry as conservative hulls or bounding meshes.
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "cli.hpp"
+#include "safehull/error.hpp"
+#include "safehull/io.hpp"
+#include "safehull/urdf.hpp"
+
+using namespace safehull;
+
+namespace {
+
+const char* kUsage =
+    "INPUT.urdf OUTPUT_DIR [--mode hulls|mesh] [--source collision|visual] "
+    "[--package-path NAME=DIR]... [--package NAME] [--epsilon D|D%] "
+    "[--max-hulls N] "
+    "[--max-hull-vertices K] [--jobs N] [--report FILE] [--skip-missing] "
+    "[--quiet]";
+
+std::string report_json(const ConversionReport& r, const ConvertOptions& o) {
+  cli::Json j;
+  j.begin_object();
+  j.value("output", r.output_urdf);
+  j.value("mode", o.mode == ConvertMode::hulls ? "hulls" : "mesh");
+  j.value("source", o.source == ConvertSource::collision ? "collision" : "visual");
+  j.value("unique_meshes", r.unique_meshes);
+  j.value("seconds", r.seconds);
+  j.begin_array("links");
+  for (const LinkReport& l : r.links) {
+    j.begin_object();
+    j.value("link", l.link);
+    j.value("input_meshes", l.input_meshes);
+    j.value("input_triangles", l.input_triangles);
+    j.value("input_vertices", l.input_vertices);
+    j.value("hulls", l.hulls);
+    j.value("vertices", l.vertices);
+    j.value("distance_bound", l.distance_bound);
+    j.value("diagonal", l.diagonal);
+    j.value("seconds", l.seconds);
+    j.value("shared", l.shared);
+    j.begin_array("files");
+    for (const std::string& f : l.files) j.value("", f);
+    j.end_array();
+    j.end_object();
+  }
+  j.end_array();
+  j.begin_array("warnings");
+  for (const std::string& w : r.warnings) j.value("", w);
+  j.end_array();
+  j.end_object();
+  return j.str();
+}
+
+double percent(double bound, double diagonal) {
+  return diagonal > 0 ? 100.0 * bound / diagonal : 0.0;
+}
+
+void print_summary(const ConversionReport& r, const ConvertOptions& o) {
+  std::size_t triangles = 0, hulls = 0, vertices = 0, input_vertices = 0;
+  double seconds = 0;
+  const LinkReport* worst = nullptr;
+  for (const LinkReport& l : r.links) {
+    triangles += l.input_triangles;
+    input_vertices += l.input_vertices;
+    hulls += l.hulls;
+    vertices += l.vertices;
+    seconds += l.seconds;
+    if (!worst ||
+        percent(l.distance_bound, l.diagonal) > percent(worst->distance_bound, worst->diagonal))
+      worst = &l;
+  }
+  const char* unit = o.mode == ConvertMode::hulls ? "hulls" : "meshes";
+  // One screen: a row per link for small robots, the totals always.
+  if (r.links.size() <= 20) {
+    std::printf("%-26s %9s %6s %8s %10s %7s %8s\n", "link", "triangles", unit, "vertices",
+                "bound [m]", "[%diag]", "time [s]");
+    for (const LinkReport& l : r.links)
+      std::printf("%-26.26s %9zu %6zu %8zu %10.5f %7.2f %8.3f%s\n", l.link.c_str(),
+                  l.input_triangles, l.hulls, l.vertices, l.distance_bound,
+                  percent(l.distance_bound, l.diagonal), l.seconds, l.shared ? " (shared)" : "");
+    std::printf("\n");
+  }
+  std::printf("links converted   %zu (%zu distinct meshes processed)\n", r.links.size(),
+              r.unique_meshes);
+  std::printf("input             %zu triangles, %zu vertices\n", triangles, input_vertices);
+  std::printf("output            %zu %s, %zu vertices\n", hulls, unit, vertices);
+  if (worst)
+    std::printf("largest bound     %.5f m = %.2f%% of the diagonal (%s)\n", worst->distance_bound,
+                percent(worst->distance_bound, worst->diagonal), worst->link.c_str());
+  std::printf("time              %.2f s wall, %.2f s processing\n", r.seconds, seconds);
+  std::printf("written           %s\n", r.output_urdf.c_str());
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+}
+
+int run(int argc, char** argv) {
+  cli::Args args(argc, argv,
+                 {"--mode", "--source", "--package-path", "--package", "--epsilon", "--max-hulls",
+                  "--max-hull-vertices", "--jobs", "--report"},
+                 {"--skip-missing", "--quiet"});
+  if (args.positional().size() != 2) throw cli::UsageError{"expected INPUT.urdf and OUTPUT_DIR"};
+  ConvertOptions o;
+  const std::string mode = args.get("--mode", "hulls");
+  if (mode == "hulls")
+    o.mode = ConvertMode::hulls;
+  else if (mode == "mesh")
+    o.mode = ConvertMode::mesh;
+  else
+    throw cli::UsageError{"--mode must be hulls or mesh, not '" + mode + "'"};
+  const std::string source = args.get("--source", "collision");
+  if (source == "collision")
+    o.source = ConvertSource::collision;
+  else if (source == "visual")
+    o.source = ConvertSource::visual;
+  else
+    throw cli::UsageError{"--source must be collision or visual, not '" + source + "'"};
+  for (const std::string& p : args.all("--package-path")) {
+    const std::size_t eq = p.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == p.size())
+      throw cli::UsageError{"--package-path expects NAME=DIR, not '" + p + "'"};
+    o.resolve.package_paths.push_back({p.substr(0, eq), p.substr(eq + 1)});
+  }
+  o.package = args.get("--package", "");
+  if (!o.package.empty() && sanitize_name(o.package) != o.package)
+    throw cli::UsageError{"--package: not a package name: '" + o.package + "'"};
+  if (args.has("--epsilon")) {
+    const std::string e = args.get("--epsilon");
+    o.epsilon_relative = !e.empty() && e.back() == '%';
+    o.epsilon = cli::parse_length("--epsilon", e, 1.0);
+    if (!(o.epsilon > 0)) throw cli::UsageError{"--epsilon must be positive"};
+  }
+  const long max_hulls = args.get_int("--max-hulls", (long)o.max_hulls);
+  const long max_vertices = args.get_int("--max-hull-vertices", (long)o.max_hull_vertices);
+  const long jobs = args.get_int("--jobs", 0);
+  if (max_hulls < 1) throw cli::UsageError{"--max-hulls must be at least 1"};
+  if (max_vertices < 4) throw cli::UsageError{"--max-hull-vertices must be at least 4"};
+  if (jobs < 0 || jobs > 1024) throw cli::UsageError{"--jobs must be between 0 and 1024"};
+  o.max_hulls = (std::size_t)max_hulls;
+  o.max_hull_vertices = (std::size_t)max_vertices;
+  o.jobs = (unsigned)jobs;
+  o.skip_missing = args.flag("--skip-missing");
+  const bool quiet = args.flag("--quiet");
+
+  std::unique_ptr<cli::Progress> progress;
+  o.progress = [&](std::size_t done, std::size_t total) {
+    if (!progress) progress = std::make_unique<cli::Progress>("meshes", total, quiet);
+    progress->update(done);
+  };
+  ConversionReport report = convert_urdf(args.positional()[0], args.positional()[1], o);
+  if (progress) progress->finish();
+  if (args.has("--report")) write_file_atomic(args.get("--report"), report_json(report, o));
+  if (!quiet) print_summary(report, o);
+  return 0;
+}
+
+}  // namespace
+
+SAFEHULL_COMMAND(cmd_urdf, "urdf", kUsage,
+                 "convert a robot's collision meshes into conservative hulls "
+                 "or bounding meshes",
+                 run);
