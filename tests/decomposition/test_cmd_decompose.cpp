@@ -1,0 +1,114 @@
+// End to end: `safehull decompose` writes hulls that contain the file it read.
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "checkers.hpp"
+#include "safehull/io.hpp"
+#include "shapes.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string binary() {
+  const char* env = std::getenv("SAFEHULL_BINARY");
+  return env && *env ? env : SAFEHULL_BINARY;
+}
+
+int run(const std::string& args) {
+  return std::system((binary() + " decompose " + args + " >/dev/null 2>&1").c_str());
+}
+
+// Hulls of an OBJ written by the command: one `o` object per hull, global vertex numbering.
+std::vector<Mesh> read_hulls(const std::string& path) {
+  std::vector<Mesh> hulls;
+  std::ifstream in(path);
+  std::string line;
+  std::size_t base = 1, count = 0;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string tag;
+    s >> tag;
+    if (tag == "o") {
+      base += count;
+      count = 0;
+      hulls.emplace_back();
+    } else if (tag == "v") {
+      double x, y, z;
+      s >> x >> y >> z;
+      hulls.back().vertices.emplace_back(x, y, z);
+      ++count;
+    } else if (tag == "f") {
+      long a, b, c;
+      s >> a >> b >> c;
+      hulls.back().triangles.push_back(
+          {int(a - long(base)), int(b - long(base)), int(c - long(base))});
+    }
+  }
+  return hulls;
+}
+
+bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
+  for (const Triangle& t : hull.triangles) {
+    const Vec3& a = hull.vertices[t[0]];
+    const Vec3 n = (hull.vertices[t[1]] - a).cross(hull.vertices[t[2]] - a);
+    if (n.norm() == 0.0) continue;
+    if (n.normalized().dot(p - a) > tol) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("safehull decompose: the written hulls contain the input file", "[decomposition][cli]") {
+  const fs::path dir = fs::temp_directory_path() / "safehull_test_cmd_decompose";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const Mesh input = u_shape(1.0, 1.0, 2);
+  save_mesh((dir / "u.obj").string(), input);
+  const std::string out = (dir / "hulls.obj").string();
+  REQUIRE(run((dir / "u.obj").string() + " " + out + " --max-hulls 8 --max-hull-vertices 12") == 0);
+  const std::vector<Mesh> hulls = read_hulls(out);
+  REQUIRE(!hulls.empty());
+  REQUIRE(hulls.size() <= 8);
+  for (const Mesh& h : hulls) {
+    REQUIRE(h.vertices.size() <= 12);
+    REQUIRE(check_topology(h).ok());
+  }
+  const double tol = 1e-9 * diagonal(input);
+  std::vector<Vec3> points = input.vertices;
+  for (const Vec3& p : sample_surface(input, 2000, 3)) points.push_back(p);
+  for (const Vec3& p : sample_interior(input, 1000, 5)) points.push_back(p);
+  std::size_t outside = 0;
+  for (const Vec3& p : points) {
+    bool ok = false;
+    for (const Mesh& h : hulls) ok = ok || in_hull(h, p, tol);
+    outside += ok ? 0 : 1;
+  }
+  CHECK(outside == 0);
+
+  // --split: one file per hull, the same hulls.
+  const std::string folder = (dir / "split").string();
+  REQUIRE(run((dir / "u.obj").string() + " " + folder +
+              " --max-hulls 8 --max-hull-vertices 12 --split") == 0);
+  for (std::size_t i = 0; i < hulls.size(); ++i) {
+    const std::vector<Mesh> one = read_hulls(folder + "/hull_" + std::to_string(i) + ".obj");
+    REQUIRE(one.size() == 1);
+    CHECK(one[0].vertices == hulls[i].vertices);
+  }
+
+  // Errors: a missing file fails with no output written.
+  const std::string none = (dir / "none.obj").string();
+  CHECK(run((dir / "missing.stl").string() + " " + none) != 0);
+  CHECK(!fs::exists(none));
+  CHECK(run((dir / "u.obj").string() + " " + none + " --max-hulls 0") != 0);
+  CHECK(!fs::exists(none));
+  fs::remove_all(dir);
+}
