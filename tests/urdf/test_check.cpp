@@ -479,7 +479,7 @@ TEST_CASE("check: a real robot with its meshes scaled down is caught", "[check]"
 }
 
 TEST_CASE("check: robots converted by safehull urdf pass, within their bounds",
-          "[check][convert]") {
+          "[check][convert][slow]") {
   std::vector<SharedRobot> robots = shared_robots();
   std::string demo = std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/demo_arm.urdf";
   if (fs::exists(demo)) robots.push_back({"demo_arm", demo, {}});

@@ -378,7 +378,14 @@ CheckReport check_robot(const std::string& original_urdf, const std::string& con
   resolve.package_paths = options.package_paths;
   resolve.use_environment = options.use_environment;
   Robot original = read_robot(original_urdf, resolve);
-  Robot converted = read_robot(converted_urdf, resolve);
+  // The converted robot's visuals are not checked: they may point at packages that do not
+  // resolve from where the conversion was written. Its collision meshes must all be there.
+  Robot converted = read_robot(converted_urdf, resolve, true);
+  for (const Link& link : converted.links)
+    for (const GeometryElement& e : link.collisions)
+      if (e.geometry.kind == Geometry::Kind::mesh && e.geometry.path.empty())
+        throw Error(converted_urdf, "link '" + link.name + "': collision mesh '" +
+                                        e.geometry.filename + "' not found");
   std::vector<std::pair<std::string, double>> bounds;
   if (!options.bound_report.empty()) bounds = read_bound_report(options.bound_report);
 
