@@ -11,13 +11,16 @@
 //  3. Interior: the hulls of surface clusters of a closed surface need not cover the solid (a
 //     sphere cut into caps leaves its centre uncovered). The union U of hulls contains the whole
 //     surface, so whatever of the solid it misses is a set of voids bounded by hull faces inside
-//     the solid. We sample the solid on a regular grid (inside by winding number along vertical
-//     rays) and add every uncovered sample to the hull nearest to it, nearest first in rings of
-//     one grid step, so that voids are filled from their walls inwards. Adding a point p at
-//     distance r to hull H grows H only within r of H (conv(H + p) lies in the convex set of
-//     points within r of H), so the growth is local. Every void that holds a grid sample is
-//     filled; a void thinner than the grid step may stay between the samples: the check is as
-//     fine as `interior_resolution`.
+//     the solid. We lay a regular grid over the solid (nodes inside by winding number along
+//     vertical rays). Every grid cell whose eight nodes are inside and that no single hull holds
+//     goes whole to the hull that must grow least to take it (assign_cells): the hulls then
+//     cover every inner cell, and the layer between the inner cells and the surface is spanned
+//     by a cluster's hull together with the cells behind it. Grid nodes still uncovered are
+//     added to their nearest hull, nearest first in rings of one grid step (cover_interior).
+//     Adding a point p at distance r to hull H grows H only within r of H (conv(H + p) lies in
+//     the convex set of points within r of H), so the growth stays local. This is a check at
+//     the grid's resolution, not a proof: a void thinner than the grid step that holds no node
+//     and meets no inner cell (possible only in the layer next to the surface) can remain.
 //  4. Finally every input and original triangle and every interior sample is verified against
 //     the final hulls; a failure is repaired as in 2 and verified again.
 #include <algorithm>
