@@ -48,9 +48,10 @@ case "${1:-}" in
     ;;
   sanitize)
     install_dependencies
-    build build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSAFEHULL_SANITIZE=ON
+    build build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSAFEHULL_SANITIZE=ON \
+      -DSAFEHULL_SKIP_SLOW_TESTS=ON
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir build-sanitize --output-on-failure -j "$JOBS" -LE slow
+      ctest --test-dir build-sanitize --output-on-failure -j "$JOBS"
     ;;
   bench)
     install_dependencies

@@ -17,6 +17,16 @@ target_compile_definitions(safehull_test_support PUBLIC
   SAFEHULL_BINARY="$<TARGET_FILE:safehull>")
 safehull_warnings(safehull_test_support)
 
+# The sanitizer build skips tests tagged [slow] (Catch2 v2 tags are not ctest labels).
+option(SAFEHULL_SKIP_SLOW_TESTS "Leave out tests tagged [slow]" OFF)
+set(SAFEHULL_TEST_SPEC_ARGS)
+if(SAFEHULL_SKIP_SLOW_TESTS)
+  set(SAFEHULL_TEST_SPEC_ARGS TEST_SPEC "~[slow]")
+endif()
+# GCC 12 warns falsely (maybe-uninitialized) inside <regex> of Catch's main at some -O levels.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/support/catch_main.cpp PROPERTIES
+  COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+
 function(safehull_test_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(NOT sources)
@@ -27,6 +37,7 @@ function(safehull_test_module name)
   add_dependencies(test_${name} safehull)
   safehull_warnings(test_${name})
   catch_discover_tests(test_${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    ${SAFEHULL_TEST_SPEC_ARGS}
     PROPERTIES ENVIRONMENT "SAFEHULL_BINARY=$<TARGET_FILE:safehull>")
 endfunction()
 

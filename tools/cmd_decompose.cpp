@@ -78,14 +78,12 @@ int run_decompose(int argc, char** argv) {
   double bound = 0.0;
   try {
     repaired = make_closed(mesh, repair_options);
-    std::size_t total = 0;
-    for (const Mesh& part : repaired.parts) total += part.vertices.size();
     for (const Mesh& part : repaired.parts) {
       append(closed, part);
       BoundingMeshOptions bm;
       bm.epsilon = epsilon;
-      bm.target_vertices =
-          std::max<std::size_t>(8, 3000 * part.vertices.size() / std::max<std::size_t>(total, 1));
+      // Only epsilon stops the bounding mesh: a vertex target above the part's count would stop
+      // it before the first contraction.
       const BoundingMeshResult r = bounding_mesh(part, bm);
       append(bounding, r.mesh);
       bound = std::max(bound, r.distance_bound);

@@ -63,9 +63,10 @@ int run_mesh(int argc, char** argv) {
   } catch (const Error& e) {
     throw Error(input, e.problem());
   }
-  if (options.side == Side::inner && repaired.report.components_wrapped > 0)
+  const std::size_t opened = repaired.report.components_wrapped + repaired.report.components_capped;
+  if (options.side == Side::inner && opened > 0)
     throw Error(input, "an inner bounding mesh needs a closed input, but " +
-                           std::to_string(repaired.report.components_wrapped) +
+                           std::to_string(opened) +
                            " component(s) are open or broken (an open surface has no inside)");
   std::size_t part_vertices = 0;
   for (const Mesh& part : repaired.parts) part_vertices += part.vertices.size();
@@ -145,6 +146,10 @@ int run_mesh(int argc, char** argv) {
         .value("components_wrapped", repaired.report.components_wrapped)
         .value("orientation_flips", repaired.report.orientation_flips)
         .value("nonmanifold_splits", repaired.report.nonmanifold_splits)
+        .value("components_capped", repaired.report.components_capped)
+        .value("holes_capped", repaired.report.holes_capped)
+        .value("wrapped_triangles", repaired.report.wrapped_triangles)
+        .value("voxel_size", repaired.report.voxel_size)
         .value("cavities", repaired.report.cavities)
         .value("nested_dropped", repaired.report.nested_dropped)
         .value("parts", repaired.parts.size())

@@ -17,6 +17,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -55,8 +56,9 @@ struct CheaperLast {  // std::priority_queue pops the "largest": make that the c
 
 struct Candidate {
   bool feasible = false;
-  Vec3 x;       // absolute position
-  double cost;  // quadric value at x
+  Vec3 x;                        // absolute position
+  double cost;                   // quadric value at x
+  int active[3] = {-1, -1, -1};  // triangles whose planes hold x
 };
 
 class Simplifier {
@@ -72,6 +74,7 @@ class Simplifier {
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
   void push(int edge);
+  bool still_optimal(int edge, std::uint32_t changed_stamp) const;
   bool link_condition(int k, int r, int a, int b);
   bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
   void contract(int edge, const Vec3& x);
@@ -105,6 +108,11 @@ class Simplifier {
   std::vector<Quadric> vertex_quadric_, edge_quadric_;
   std::vector<int> edge_corner_;
   std::vector<std::uint32_t> edge_version_;
+  // The last evaluation of each edge: its contraction point and the triangles active there, so
+  // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
+  std::vector<Vec3> edge_point_;
+  std::vector<std::array<int, 3>> edge_active_;
+  std::vector<std::uint8_t> edge_feasible_;
   std::vector<std::uint8_t> triangle_alive_;
   std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
@@ -115,6 +123,7 @@ class Simplifier {
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
   std::vector<HalfSpace> constraints_;  // scratch
+  std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
   BoundingMeshResult result_;
 };
@@ -143,7 +152,7 @@ void Simplifier::build() {
   // The clearance must dominate the rounding error of a plane test, about 1e-16 of the largest
   // coordinate, for every coordinate magnitude.
   const double magnitude = std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
-  margin_ = 1e-10 * diagonal_ + 1e-13 * magnitude;
+  margin_ = 1e-8 * diagonal_ + 1e-13 * magnitude;
   // Float32 placement: the clearance must also absorb rounding a coordinate (half an ulp each).
   if (options_.float_vertices)
     margin_ = std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
@@ -222,6 +231,9 @@ void Simplifier::build() {
   live_edges_ = edge_corner_.size();
   triangle_alive_.assign(nt, 1);
   edge_version_.assign(edge_corner_.size(), 0);
+  edge_point_.assign(edge_corner_.size(), Vec3::Zero());
+  edge_active_.assign(edge_corner_.size(), {-1, -1, -1});
+  edge_feasible_.assign(edge_corner_.size(), 0);
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
 
@@ -290,6 +302,7 @@ Candidate Simplifier::evaluate(int edge) {
 
   // One constraint per triangle around u or w: x on the chosen side of its plane, with clearance.
   constraints_.clear();
+  constraint_triangles_.clear();
   auto add_plane = [&](int corner) {
     const int t = corner / 3;
     const Vec3& a = position_[corner_vertex_[3 * t]];
@@ -299,6 +312,7 @@ Candidate Simplifier::evaluate(int edge) {
     if (!(len > 0)) return;  // a zero-area triangle bounds no volume: its tetrahedron is flat
     n *= sign_ / len;
     constraints_.push_back({n, n.dot(a - origin_) + margin_});
+    constraint_triangles_.push_back(t);
   };
   for_corners_around(u, add_plane);
   for_corners_around(w, [&](int corner) {
@@ -320,23 +334,57 @@ Candidate Simplifier::evaluate(int edge) {
   Candidate cand;
   cand.feasible = m.feasible && m.x.allFinite();
   cand.x = m.x + origin_;
-  if (options_.float_vertices)
+  if (options_.float_vertices) {
     for (int i = 0; i < 3; ++i) {
       volatile float f = static_cast<float>(cand.x[i]);  // volatile: see float_rounding.cpp
       cand.x[i] = static_cast<double>(f);
     }
+  }
   cand.cost = std::max(0.0, q(m.x));
+  for (int j = 0; j < 3; ++j)
+    cand.active[j] = m.active[j] >= 0 ? constraint_triangles_[m.active[j]] : -1;
   return cand;
 }
 
 void Simplifier::push(int edge) {
   const std::uint32_t version = ++edge_version_[edge];
   const Candidate cand = evaluate(edge);
+  ++result_.evaluations;
+  edge_feasible_[edge] = cand.feasible;
   if (!cand.feasible) {
     ++result_.rejected_infeasible;
     return;
   }
+  edge_point_[edge] = cand.x;
+  edge_active_[edge] = {cand.active[0], cand.active[1], cand.active[2]};
   heap_.push({cand.cost, edge, version});
+}
+
+// For an edge whose quadric is unchanged and whose constraint set changed only in the triangles
+// marked with `changed_stamp`: the old point stays the optimum when none of its active planes
+// changed and it satisfies the changed ones (the KKT conditions involve active constraints only),
+// so solving again would return the same point. Any doubt solves again.
+bool Simplifier::still_optimal(int edge, std::uint32_t changed_stamp) const {
+  if (!edge_feasible_[edge]) return false;
+  for (int t : edge_active_[edge])
+    if (t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp)) return false;
+  const int c = edge_corner_[edge];
+  const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
+  const Vec3& x = edge_point_[edge];
+  bool ok = true;
+  auto check = [&](int corner) {
+    const int t = corner / 3;
+    if (triangle_mark_[t] != changed_stamp) return;
+    const Vec3& a = position_[corner_vertex_[3 * t]];
+    Vec3 n =
+        (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
+    const double len = n.norm();
+    if (!(len > 0)) return;
+    if (!(sign_ * n.dot(x - a) >= margin_ * len)) ok = false;
+  };
+  for_corners_around(u, check);
+  if (ok) for_corners_around(w, check);
+  return ok;
 }
 
 bool Simplifier::link_condition(int k, int r, int a, int b) {
@@ -507,21 +555,32 @@ void Simplifier::contract(int edge, const Vec3& x) {
 
   update_grid_for_fan(k, true);
 
-  // Every edge whose quadric or constraint set changed: those at k and at its ring vertices
-  // (their planes moved with x), i.e. the 2-ring.
+  // Every edge whose quadric or constraint set changed: those at k (new quadric) are solved
+  // again; those at its ring vertices (the 2-ring) saw the planes of k's fan move, and are solved
+  // again unless their old point provably stays optimal.
+  ++triangle_stamp_;
+  const std::uint32_t changed_stamp = triangle_stamp_;
+  for_corners_around(k, [&](int cc) { triangle_mark_[cc / 3] = changed_stamp; });
   scratch_edges_.clear();
-  auto edges_at = [&](int v) {
-    for_corners_around(v, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
-  };
-  edges_at(k);
-  std::vector<int> ring;
-  for_corners_around(k, [&](int cc) { ring.push_back(vertex(next_corner(cc))); });
-  for (int v : ring) edges_at(v);
-  std::sort(scratch_edges_.begin(), scratch_edges_.end());
-  scratch_edges_.erase(std::unique(scratch_edges_.begin(), scratch_edges_.end()),
-                       scratch_edges_.end());
-  const std::vector<int> changed = scratch_edges_;
-  for (int e : changed) push(e);
+  for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
+  for (int e : scratch_edges_) push(e);
+  const std::size_t at_k = scratch_edges_.size();
+  for_corners_around(k, [&](int cc) {
+    const int v = vertex(next_corner(cc));
+    for_corners_around(v, [&](int cv) { scratch_edges_.push_back(corner_edge_[prev_corner(cv)]); });
+  });
+  std::sort(scratch_edges_.begin(), scratch_edges_.begin() + at_k);
+  std::sort(scratch_edges_.begin() + at_k, scratch_edges_.end());
+  for (std::size_t i = at_k; i < scratch_edges_.size(); ++i) {
+    const int e = scratch_edges_[i];
+    if (i > at_k && scratch_edges_[i - 1] == e) continue;
+    if (std::binary_search(scratch_edges_.begin(), scratch_edges_.begin() + at_k, e)) continue;
+    if (still_optimal(e, changed_stamp)) {
+      ++result_.kept_optimal;
+      continue;
+    }
+    push(e);
+  }
 }
 
 Mesh Simplifier::extract() const {
@@ -572,14 +631,13 @@ BoundingMeshResult Simplifier::run() {
       ++result_.rejected_topology;
       continue;
     }
-    const Candidate cand = evaluate(top.edge);
-    if (!cand.feasible) continue;
-    if (!geometry_valid(k, r, c / 3, co / 3, cand.x)) {
+    const Vec3 x = edge_point_[top.edge];
+    if (!geometry_valid(k, r, c / 3, co / 3, x)) {
       ++result_.rejected_geometry;
       continue;
     }
-    contract(top.edge, cand.x);
-    max_cost = std::max(max_cost, cand.cost);
+    contract(top.edge, x);
+    max_cost = std::max(max_cost, top.cost);
     ++result_.contractions;
     if (live_triangles_ * 2 < grid_built_at_) rebuild_grid();
     // Stale entries pile up; rebuild the heap from the live ones when they dominate.

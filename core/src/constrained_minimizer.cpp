@@ -15,7 +15,8 @@ static double violation_tolerance(const HalfSpace& h, const Vector3d& x) {
 }
 
 // Step directions for adding constraint p to the active set: z moves the primal point within the
-// face of the active constraints, r tells how their multipliers change.
+// face of the active constraints, r tells how their multipliers change. Fixed small sizes, solved
+// directly: this runs for every edge evaluation.
 static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k, const Vector3d& cp,
                             Vector3d& z, double r[3]) {
   const Vector3d gcp = Gi * cp;
@@ -23,14 +24,30 @@ static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k,
     z = gcp;
     return;
   }
-  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> N(3, k);
-  for (int j = 0; j < k; ++j) N.col(j) = active_c[j];
-  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> GiN = Gi * N;
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> M = N.transpose() * GiN;
-  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> rhs = GiN.transpose() * cp;
-  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> rv = M.ldlt().solve(rhs);
-  for (int j = 0; j < k; ++j) r[j] = rv[j];
-  z = gcp - GiN * rv;
+  Vector3d gn[3];
+  for (int j = 0; j < k; ++j) gn[j] = Gi * active_c[j];
+  if (k == 1) {
+    r[0] = gn[0].dot(cp) / active_c[0].dot(gn[0]);
+    z = gcp - gn[0] * r[0];
+  } else if (k == 2) {
+    const double m00 = active_c[0].dot(gn[0]), m01 = active_c[0].dot(gn[1]),
+                 m11 = active_c[1].dot(gn[1]);
+    const double b0 = gn[0].dot(cp), b1 = gn[1].dot(cp);
+    const double det = m00 * m11 - m01 * m01;
+    r[0] = (m11 * b0 - m01 * b1) / det;
+    r[1] = (m00 * b1 - m01 * b0) / det;
+    z = gcp - gn[0] * r[0] - gn[1] * r[1];
+  } else {
+    Matrix3d M;
+    Vector3d b;
+    for (int i = 0; i < 3; ++i) {
+      b[i] = gn[i].dot(cp);
+      for (int j = 0; j < 3; ++j) M(i, j) = active_c[i].dot(gn[j]);
+    }
+    const Vector3d rv = M.inverse() * b;
+    for (int j = 0; j < 3; ++j) r[j] = rv[j];
+    z = gcp - gn[0] * r[0] - gn[1] * r[1] - gn[2] * r[2];
+  }
 }
 
 MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
@@ -62,7 +79,32 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
         p = i;
       }
     }
-    if (p < 0) return {true, x};
+    if (p < 0) {
+      // The steps accumulate rounding along flat directions (cond(G) is large): land exactly on
+      // the active planes by solving the active set's KKT system once, if that stays feasible up
+      // to 1e-9 relative (callers keep a clearance far above that).
+      if (k > 0) {
+        Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> N(3, k);
+        Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> e(k);
+        for (int j = 0; j < k; ++j) N.col(j) = active_c[j], e[j] = constraints[active[j]].e;
+        const Vector3d x0 = Gi * g;
+        const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> GiN = Gi * N;
+        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> M =
+            N.transpose() * GiN;
+        const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> lambda =
+            M.ldlt().solve(e - N.transpose() * x0);
+        const Vector3d polished = x0 + GiN * lambda;
+        bool feasible = polished.allFinite();
+        for (int i = 0; feasible && i < n; ++i)
+          if (constraints[i].c.dot(polished) - constraints[i].e <
+              -1000 * violation_tolerance(constraints[i], polished))
+            feasible = false;
+        if (feasible) x = polished;
+      }
+      MinimizerResult result{true, x, {-1, -1, -1}};
+      for (int j = 0; j < k; ++j) result.active[j] = active[j];
+      return result;
+    }
     const Vector3d& cp = constraints[p].c;
     const double cp_norm = cp.dot(Gi * cp);
     double up = 0.0;
@@ -78,7 +120,7 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       if (k == 3 || zc <= 1e-12 * cp_norm) {
         // cp depends on the active normals: only a multiplier can give way, else no point
         // satisfies them all.
-        if (l < 0) return {false, x};
+        if (l < 0) return {false, x, {-1, -1, -1}};
         for (int j = 0; j < k; ++j) u[j] -= t2 * r[j];
         up += t2;
         drop(l);
@@ -100,7 +142,7 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       break;
     }
   }
-  return {false, x};
+  return {false, x, {-1, -1, -1}};
 }
 
 MinimizerResult minimize_by_enumeration(const Matrix3d& G, const Vector3d& g,
@@ -126,7 +168,7 @@ MinimizerResult minimize_by_enumeration(const Matrix3d& G, const Vector3d& g,
     for (int i = 0; i < n; ++i)
       if (constraints[i].c.dot(x) - constraints[i].e < -feasibility_tolerance) return;
     const double value = 0.5 * x.dot(G * x) - g.dot(x);
-    if (value < best_value) best_value = value, best = {true, x};
+    if (value < best_value) best_value = value, best = {true, x, {-1, -1, -1}};
   };
   consider(nullptr, 0);
   for (int i = 0; i < n; ++i) {

@@ -10,7 +10,7 @@ namespace safehull::detail {
 /// Weight of the pull towards the edge midpoint, relative to the quadric's trace. It makes
 /// rank-deficient quadrics strictly convex; much smaller values leave the dual active-set steps
 /// ill-conditioned in flat directions (cond(G) ~ 1 / weight).
-constexpr double kMidpointPull = 1e-6;
+constexpr double kMidpointPull = 1e-5;
 
 /// The half-space c.x >= e.
 struct HalfSpace {
@@ -21,6 +21,7 @@ struct HalfSpace {
 struct MinimizerResult {
   bool feasible = false;
   Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  int active[3] = {-1, -1, -1};  ///< indices of the constraints active at x (-1: none)
 };
 
 /// min 1/2 x^T G x - g^T x  s.t. every half-space, for a symmetric positive definite G, by the

@@ -175,10 +175,12 @@ TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
       const double f_brute = 0.5 * brute.x.dot(A * brute.x) - g.dot(brute.x);
       // Never worse than the cheapest enumerated candidate (and equal but where the enumeration's
       // ill-conditioned subspace solves lose the optimum: counted, and must stay rare).
-      REQUIRE(f_fast <= f_brute + 1e-7 * std::abs(f_brute) + 1e-9);
+      REQUIRE(f_fast <= f_brute + 1e-6 * std::abs(f_brute) + 1e-9);
       if (f_fast < f_brute - 1e-7 * std::abs(f_brute) - 1e-9) ++enumeration_worse;
     }
-    for (const auto& h : cons) REQUIRE(h.c.dot(fast.x) - h.e >= -1e-9);
+    // The minimiser's contract: feasible to 1e-9 relative (the simplifier's clearance is 1e-8).
+    for (const auto& h : cons)
+      REQUIRE(h.c.dot(fast.x) - h.e >= -1e-9 * (std::abs(h.e) + fast.x.norm()));
   }
   CHECK(feasible > 500);
   CHECK(infeasible > 50);

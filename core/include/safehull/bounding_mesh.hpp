@@ -51,6 +51,8 @@ struct BoundingMeshResult {
   std::size_t rejected_infeasible = 0;  ///< no point satisfies every plane constraint
   std::size_t rejected_topology = 0;    ///< link condition or tetrahedral fold
   std::size_t rejected_geometry = 0;    ///< flipped, degenerate or self-intersecting triangles
+  std::size_t evaluations = 0;          ///< constrained minimisations solved
+  std::size_t kept_optimal = 0;         ///< 2-ring edges whose point provably stayed optimal
   double seconds = 0.0;                 ///< simplification time, certification excluded
 };
 
