@@ -18,27 +18,14 @@
 #include "safehull/io.hpp"
 #include "shapes.hpp"
 #include "shared_data.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace safehull;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int counter = 0;
-    path = fs::temp_directory_path() /
-           ("safehull_test_check_" + std::to_string(::getpid()) + "_" + std::to_string(++counter));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+using TempDir = safehull::test::TempDir;
 
 // One <collision> or <visual>: a mesh file or a primitive, with an origin.
 struct Element {
@@ -67,8 +54,8 @@ std::string urdf(const std::vector<std::pair<std::string, std::vector<Element>>>
   return s + "</robot>\n";
 }
 
-void write(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
+void write(const fs::path& p, const std::string& text) {
+  safehull::test::write_text(p, text);
 }
 
 // An axis-aligned box as a closed 8-vertex hull.
@@ -88,7 +75,7 @@ CheckOptions quick(std::size_t probes = 400) {
 int run_cli(const std::string& args, std::string* out = nullptr) {
   const char* env = std::getenv("SAFEHULL_BINARY");
   std::string binary = env && *env ? env : SAFEHULL_BINARY;
-  TempDir tmp;
+  TempDir tmp("safehull_test_check");
   std::string capture = tmp / "out.txt";
   int status = std::system((binary + " " + args + " > " + capture + " 2>&1").c_str());
   if (out) {
@@ -109,7 +96,7 @@ const LinkCheck& link_of(const CheckReport& r, const std::string& name) {
 
 // A finely triangulated box of size 0.2 x 0.1 x 0.3 centred at c: the "CAD" original.
 struct BoxScene {
-  TempDir dir;
+  TempDir dir{"safehull_test_check"};
   Vec3 size{0.2, 0.1, 0.3}, centre{0.05, -0.02, 0.1};
   std::string original;
   BoxScene() {
@@ -204,7 +191,7 @@ TEST_CASE("check: a violation smaller than a thousandth of the link is still cau
 }
 
 TEST_CASE("check: an L-shaped part, its two-box cover, and a cover missing one box", "[check]") {
-  TempDir dir;
+  TempDir dir("safehull_test_check");
   const double cell = 0.05, height = 0.04;
   Mesh l = test::l_shape(cell, height, 3);  // footprint "#..", "#..", "###", centred
   save_mesh(dir / "l.obj", l);
@@ -262,7 +249,7 @@ TEST_CASE("check: probes inside a closed original count as contacts", "[check]")
 }
 
 TEST_CASE("check: missing and empty links, primitives, origins", "[check]") {
-  TempDir dir;
+  TempDir dir("safehull_test_check");
   Element box;
   box.geometry = "<box size=\"0.1 0.2 0.3\"/>";
   box.origin = "0.1 0 0.2";
@@ -314,7 +301,7 @@ TEST_CASE("check: missing and empty links, primitives, origins", "[check]") {
 }
 
 TEST_CASE("check: --reference visual measures against the visual meshes", "[check]") {
-  TempDir dir;
+  TempDir dir("safehull_test_check");
   save_mesh(dir / "col.obj", test::box(Vec3(0.1, 0.1, 0.1), 3));
   save_mesh(dir / "vis.obj", test::box(Vec3(0.12, 0.1, 0.1), 3));  // sticks out of the collision
   save_mesh(dir / "hull.obj", hull_box(Vec3::Constant(-0.051), Vec3::Constant(0.051)));
@@ -350,7 +337,7 @@ TEST_CASE("check: bounds from a conversion report", "[check]") {
 }
 
 TEST_CASE("check: deterministic for a seed, whatever the thread count", "[check]") {
-  TempDir dir;
+  TempDir dir("safehull_test_check");
   save_mesh(dir / "u.obj", test::u_shape(0.03, 0.05, 2));
   save_mesh(dir / "hull.obj", hull_box(Vec3(-0.05, -0.05, -0.03), Vec3(0.05, 0.05, 0.03)));
   std::vector<std::pair<std::string, std::vector<Element>>> links, hulls;
@@ -470,7 +457,7 @@ TEST_CASE("check: a real robot with its meshes scaled down is caught", "[check]"
               text.substr(at + 12, end - at - 12) + "\"";
     pos = end + 1;
   }
-  TempDir dir;
+  TempDir dir("safehull_test_check");
   write(dir / "shrunk.urdf", shrunk);
   CheckReport r = check_robot(hexapod, dir / "shrunk.urdf", quick(300));
   std::size_t failing = 0;
@@ -485,7 +472,7 @@ TEST_CASE("check: robots converted by safehull urdf pass, within their bounds",
   if (fs::exists(demo)) robots.push_back({"demo_arm", demo, {}});
   for (const SharedRobot& robot : robots) {
     INFO(robot.name);
-    TempDir dir;
+    TempDir dir("safehull_test_check");
     std::string out, report = dir / "report.json";
     int status = run_cli("urdf " + robot.urdf + " " + (dir / "out") + " --quiet --report " +
                              report + package_args(robot),

@@ -11,31 +11,17 @@
 #include "safehull/error.hpp"
 #include "safehull/robot.hpp"
 #include "shared_data.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace safehull;
 
 namespace {
 
-// A fresh folder per test, removed afterwards.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int counter = 0;
-    path = fs::temp_directory_path() /
-           ("safehull_test_robot_" + std::to_string(::getpid()) + "_" + std::to_string(++counter));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+using TempDir = safehull::test::TempDir;
 
 void write(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p, std::ios::binary) << text;
+  safehull::test::write_text(p, text);
 }
 
 // A closed unit tetrahedron as ASCII STL: enough to load.
@@ -65,7 +51,7 @@ std::string error_of(const std::string& urdf, const ResolveOptions& o = {}) {
 }  // namespace
 
 TEST_CASE("resolve_mesh_path: relative, absolute, file:// with %-escapes", "[urdf][resolve]") {
-  TempDir dir;
+  TempDir dir("safehull_test_robot");
   write(dir.path / "meshes" / "a b.stl", kTetra);
   const std::string urdf = (dir.path / "urdf" / "r.urdf").string();
   write(urdf, "<robot name=\"r\"/>");
@@ -85,7 +71,7 @@ TEST_CASE("resolve_mesh_path: relative, absolute, file:// with %-escapes", "[urd
 }
 
 TEST_CASE("resolve_mesh_path: package:// by map, environment, upward search", "[urdf][resolve]") {
-  TempDir dir;
+  TempDir dir("safehull_test_robot");
   write(dir.path / "ws" / "src" / "pkg_a" / "package.xml", "<package><name>pkg_a</name></package>");
   write(dir.path / "ws" / "src" / "pkg_a" / "m" / "x.stl", kTetra);
   write(dir.path / "map" / "m" / "x.stl", kTetra);
@@ -125,7 +111,7 @@ TEST_CASE("resolve_mesh_path: package:// by map, environment, upward search", "[
 }
 
 TEST_CASE("read_robot: origins, scale, primitives, classic-locale numbers", "[urdf][read]") {
-  TempDir dir;
+  TempDir dir("safehull_test_robot");
   write(dir.path / "t.stl", kTetra);
   const std::string urdf = (dir.path / "r.urdf").string();
   write(urdf,
@@ -168,7 +154,7 @@ TEST_CASE("read_robot: origins, scale, primitives, classic-locale numbers", "[ur
 }
 
 TEST_CASE("read_robot: clear errors for bad files", "[urdf][read][errors]") {
-  TempDir dir;
+  TempDir dir("safehull_test_robot");
   write(dir.path / "t.stl", kTetra);
   auto file = [&](const std::string& name, const std::string& text) {
     const std::string p = (dir.path / name).string();

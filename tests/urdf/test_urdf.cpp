@@ -23,30 +23,17 @@
 #include "safehull/error.hpp"
 #include "safehull/urdf.hpp"
 #include "shared_data.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace safehull;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int counter = 0;
-    path = fs::temp_directory_path() /
-           ("safehull_test_urdf_" + std::to_string(::getpid()) + "_" + std::to_string(++counter));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+using TempDir = safehull::test::TempDir;
 
 void write(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p, std::ios::binary) << text;
+  safehull::test::write_text(p, text);
 }
 
 std::string read(const fs::path& p) {
@@ -343,7 +330,7 @@ TEST_CASE("convert: the industrial arm through --package-path", "[urdf][convert]
       {"abb_irb2400_support", test::shared_path("robots/abb_irb2400/abb_irb2400_support")}};
   c.options.resolve.search_upward = false;
   c.options.resolve.use_environment = false;
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   double seconds = 0;
   ConversionReport report = convert_and_check(c, dir.path / "out", &seconds);
   CHECK(report.links.size() >= 7);
@@ -374,7 +361,7 @@ TEST_CASE("convert: the 37-link hexapod, relative paths, shared meshes",
           "[urdf][convert][shared]") {
   RobotCase c{"jpl_athlete_t12", shared_robot("t12"), {}, false};
   if (c.urdf.empty()) return;
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   double seconds = 0;
   ConversionReport report = convert_and_check(c, dir.path / "out", &seconds);
   WARN("hexapod converted in " << seconds << " s");
@@ -406,7 +393,7 @@ TEST_CASE("convert: the gripper from its visual meshes (mm DAEs with scale)",
   c.options.resolve.package_paths = {
       {"robotiq_2f_85_gripper_visualization",
        test::shared_path("robots/robotiq_2f85/robotiq_2f_85_gripper_visualization")}};
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   double seconds = 0;
   ConversionReport report = convert_and_check(c, dir.path / "out", &seconds);
   WARN("gripper (visual) converted in " << seconds << " s");
@@ -426,7 +413,7 @@ TEST_CASE("convert: the demo robot", "[urdf][convert][demo][slow]") {
     return;
   }
   RobotCase c{"demo_arm", urdf.string(), {}, false};
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   double seconds = 0;
   ConversionReport report = convert_and_check(c, dir.path / "out", &seconds);
   WARN("demo converted in " << seconds << " s");
@@ -434,7 +421,7 @@ TEST_CASE("convert: the demo robot", "[urdf][convert][demo][slow]") {
 }
 
 TEST_CASE("convert: document kept, primitives kept, names, mode mesh", "[urdf][convert]") {
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   write(dir.path / "in" / "meshes" / "l.stl", l_shape_stl());
   const std::string urdf = (dir.path / "in" / "robot.urdf").string();
   write(urdf,
@@ -529,7 +516,7 @@ TEST_CASE("convert: document kept, primitives kept, names, mode mesh", "[urdf][c
 }
 
 TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   write(dir.path / "l.stl", l_shape_stl());
   auto attempt = [&](const std::string& name, const std::string& body, bool skip = false) {
     const std::string urdf = (dir.path / (name + ".urdf")).string();
@@ -581,7 +568,7 @@ TEST_CASE("safehull urdf: command line, report, exit codes", "[urdf][cli]") {
     WARN("skipped: no safehull binary at " << exe);
     return;
   }
-  TempDir dir;
+  TempDir dir("safehull_test_urdf");
   write(dir.path / "l.stl", l_shape_stl());
   write(dir.path / "r.urdf",
         "<robot name=\"r\"><link name=\"a\"><collision><geometry><mesh "

@@ -61,8 +61,8 @@ struct LinkReport {
   /// output than to the input by more than this.
   double distance_bound = 0.0;
   double diagonal = 0.0;  ///< largest bounding-box diagonal of the link's input meshes (metres)
-  double seconds = 0.0;  ///< processing time; 0 for a link that reuses another link's meshes
-  bool shared = false;   ///< reuses meshes made for an earlier link (same content and scale)
+  double seconds = 0.0;   ///< processing time; 0 for a link that reuses another link's meshes
+  bool shared = false;    ///< reuses meshes made for an earlier link (same content and scale)
   std::vector<std::string> files;  ///< output mesh files, relative to OUTPUT_DIR
 };
 
