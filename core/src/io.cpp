@@ -219,16 +219,21 @@ static void append_le(std::string& out, T value) {
     out.append(reinterpret_cast<const char*>(bytes), sizeof(T));
 }
 
+// "x y z\n" with round-trip precision, shared by the OBJ and OFF writers.
+static void append_point(std::string& out, const Vec3& p) {
+  append_number(out, p.x());
+  out += ' ';
+  append_number(out, p.y());
+  out += ' ';
+  append_number(out, p.z());
+  out += '\n';
+}
+
 static std::string encode_obj(const Mesh& mesh) {
   std::string out = "# safehull\n";
   for (const Vec3& p : mesh.vertices) {
     out += "v ";
-    append_number(out, p.x());
-    out += ' ';
-    append_number(out, p.y());
-    out += ' ';
-    append_number(out, p.z());
-    out += '\n';
+    append_point(out, p);
   }
   for (const Triangle& t : mesh.triangles) {
     out += 'f';
@@ -248,12 +253,7 @@ static std::string encode_off(const Mesh& mesh) {
   append_int(out, static_cast<long long>(mesh.triangles.size()));
   out += " 0\n";
   for (const Vec3& p : mesh.vertices) {
-    append_number(out, p.x());
-    out += ' ';
-    append_number(out, p.y());
-    out += ' ';
-    append_number(out, p.z());
-    out += '\n';
+    append_point(out, p);
   }
   for (const Triangle& t : mesh.triangles) {
     out += '3';
