@@ -45,5 +45,7 @@ safehull_test_module(core safehull_core)
 # Core tests also reach the internal minimiser and quadrics.
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 safehull_test_module(decomposition safehull_decomposition Qhull::qhull_r fcl)
+# The coverage test reaches the internal hull and void search.
+target_include_directories(test_decomposition PRIVATE ${PROJECT_SOURCE_DIR}/decomposition/src)
 safehull_test_module(urdf safehull_urdf tinyxml2::tinyxml2 fcl)
 safehull_test_module(cli)

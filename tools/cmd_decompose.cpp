@@ -133,7 +133,7 @@ int run_decompose(int argc, char** argv) {
         .value("max_bulge_percent", 100.0 * bulge / diag)
         .value("bounding_mesh_bound", bound)
         .value("volume_ratio", result.volume_ratio)
-        .value("interior_samples", result.interior_samples)
+        .value("interior_voids_filled", result.interior_uncovered)
         .value("original_repairs", result.original_repairs)
         .value("components_wrapped", repaired.report.components_wrapped)
         .value("decompose_seconds", result.seconds)

@@ -9,20 +9,14 @@
 //     mesh): a triangle whose three vertices are not in one hull has them added to the point set
 //     of the hull they are nearest to, so it lies in that hull by the same argument.
 //  3. Interior: the hulls of surface clusters of a closed surface need not cover the solid (a
-//     sphere cut into caps leaves its centre uncovered). The union U of hulls contains the whole
-//     surface, so whatever of the solid it misses is a set of voids bounded by hull faces inside
-//     the solid. We lay a regular grid over the solid (nodes inside by winding number along
-//     vertical rays). Every grid cell whose eight nodes are inside and that no single hull holds
-//     goes whole to the hull that must grow least to take it (assign_cells): the hulls then
-//     cover every inner cell, and the layer between the inner cells and the surface is spanned
-//     by a cluster's hull together with the cells behind it. Grid nodes still uncovered are
-//     added to their nearest hull, nearest first in rings of one grid step (cover_interior).
-//     Adding a point p at distance r to hull H grows H only within r of H (conv(H + p) lies in
-//     the convex set of points within r of H), so the growth stays local. This is a check at
-//     the grid's resolution, not a proof: a void thinner than the grid step that holds no node
-//     and meets no inner cell (possible only in the layer next to the surface) can remain.
-//  4. Finally every input and original triangle and every interior sample is verified against
-//     the final hulls; a failure is repaired as in 2 and verified again.
+//     sphere cut into caps leaves its centre uncovered). uncovered_pieces (cover.cpp) finds the
+//     exact uncovered part of the reduced hulls' union as convex pieces, and each piece's
+//     vertices join the hull that must grow least to take it, which then contains the piece by
+//     convexity. That hull is rebuilt from its previous vertices and the pieces, so repairs only
+//     ever add coverage.
+//  4. Finally every input and original triangle, and the interior, are verified against the
+//     final hulls; a failure is repaired as in 2 and 3 and verified again, and a result that
+//     cannot be verified is an error, never an output.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -71,7 +65,11 @@ struct HullSet {
     double best_excess = std::numeric_limits<double>::infinity();
     for (std::size_t c = 0; c < hulls.size(); ++c) {
       double e = 0.0;
-      for (const Vec3& p : ps) e = std::max(e, detail::plane_excess(planes[c], p));
+      for (std::size_t i = 0; i < ps.size() && e < best_excess; ++i)
+        for (const Plane& pl : planes[c]) {
+          e = std::max(e, pl.n.dot(ps[i]) - pl.d);
+          if (e >= best_excess) break;
+        }
       if (e < best_excess) best_excess = e, best = c;
     }
     return best;
@@ -90,108 +88,6 @@ void validate(const Mesh& mesh, const char* what) {
       if (k < 0 || k >= n)
         throw Error("",
                     std::string("decompose: the ") + what + " has an out-of-range vertex index");
-}
-
-// A regular grid over the solid, at generic offsets so that no vertical ray meets an edge:
-// `points` are the grid nodes inside, `cells` the cells whose eight nodes are all inside (node
-// indices), `step` the spacing.
-struct Grid {
-  std::vector<Vec3> points;
-  std::vector<std::array<int, 8>> cells;
-  double step = 0.0;
-};
-
-Grid interior_grid(const Mesh& mesh, const detail::VerticalRays& rays, int res) {
-  Grid g;
-  if (res <= 0) return g;
-  const Box box = bounding_box(mesh);
-  const Vec3 size = box.size();
-  g.step = size.maxCoeff() / res;
-  if (!(g.step > 0.0)) return g;
-  int n[3];
-  Vec3 lo;
-  for (int a = 0; a < 3; ++a) {
-    n[a] = std::max(1, static_cast<int>(std::ceil(size[a] / g.step))) + 1;
-    lo[a] = box.min[a] + 0.5 * (size[a] - (n[a] - 1) * g.step);
-  }
-  lo += g.step * Vec3(0.01234567, -0.00765432, 0.00345678);
-  std::vector<int> index(static_cast<std::size_t>(n[0]) * n[1] * n[2], -1);
-  auto at = [&](int i, int j, int k) {
-    return (static_cast<std::size_t>(k) * n[1] + j) * n[0] + i;
-  };
-  std::vector<double> zs(n[2]);
-  for (int k = 0; k < n[2]; ++k) zs[k] = lo.z() + k * g.step;
-  for (int j = 0; j < n[1]; ++j)
-    for (int i = 0; i < n[0]; ++i) {
-      const double x = lo.x() + i * g.step, y = lo.y() + j * g.step;
-      const std::vector<int> w = rays.column(x, y, zs);
-      for (int k = 0; k < n[2]; ++k)
-        if (w[k] >= 1) {
-          index[at(i, j, k)] = static_cast<int>(g.points.size());
-          g.points.emplace_back(x, y, zs[k]);
-        }
-    }
-  for (int k = 0; k + 1 < n[2]; ++k)
-    for (int j = 0; j + 1 < n[1]; ++j)
-      for (int i = 0; i + 1 < n[0]; ++i) {
-        std::array<int, 8> c;
-        bool all = true;
-        for (int q = 0; q < 8 && all; ++q) {
-          c[q] = index[at(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1))];
-          all = c[q] >= 0;
-        }
-        if (all) g.cells.push_back(c);
-      }
-  return g;
-}
-
-// Each inner cell not yet inside one hull goes whole (its eight nodes) to the hull that must
-// grow least to take it in, so the hulls cover every inner cell, and the layer between the inner
-// cells and the surface is spanned by the hull of a cluster and the cells behind it.
-void assign_cells(HullSet& set, const Grid& grid, double tol) {
-  std::vector<char> touched(set.hulls.size(), 0);
-  std::vector<Vec3> corners(8);
-  for (const auto& cell : grid.cells) {
-    for (int q = 0; q < 8; ++q) corners[q] = grid.points[cell[q]];
-    bool inside = false;
-    for (std::size_t c = 0; c < set.hulls.size() && !inside; ++c) {
-      inside = true;
-      for (const Vec3& p : corners) inside = inside && set.contains(c, p, tol);
-    }
-    if (inside) continue;
-    const std::size_t owner = set.nearest(corners);
-    set.points[owner].insert(set.points[owner].end(), corners.begin(), corners.end());
-    touched[owner] = 1;
-  }
-  for (std::size_t c = 0; c < set.hulls.size(); ++c)
-    if (touched[c]) set.rebuild(c);
-}
-
-void cover_interior(HullSet& set, const std::vector<Vec3>& samples, double step, double tol,
-                    std::size_t& uncovered_count) {
-  std::vector<Vec3> open;
-  for (const Vec3& p : samples)
-    if (!set.covered(p, tol)) open.push_back(p);
-  uncovered_count = open.size();
-  for (int ring = 1; !open.empty(); ++ring) {
-    const double limit = ring >= 64 ? std::numeric_limits<double>::infinity() : ring * step;
-    std::vector<char> touched(set.hulls.size(), 0);
-    std::vector<Vec3> keep;
-    for (const Vec3& p : open) {
-      const std::size_t c = set.nearest({p});
-      if (detail::plane_excess(set.planes[c], p) <= limit) {
-        set.points[c].push_back(p);
-        touched[c] = 1;
-      } else {
-        keep.push_back(p);
-      }
-    }
-    for (std::size_t c = 0; c < set.hulls.size(); ++c)
-      if (touched[c]) set.rebuild(c);
-    open.clear();
-    for (const Vec3& p : keep)
-      if (!set.covered(p, tol)) open.push_back(p);
-  }
 }
 
 // Adds the triangles of `mesh` not inside one hull to their nearest hull; returns how many.
@@ -284,29 +180,50 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   DecomposeResult result;
   result.clusters = n;
   const detail::VerticalRays rays(input);
-  const Grid grid = interior_grid(input, rays, options.interior_resolution);
-  const std::vector<Vec3>& samples = grid.points;
-  result.interior_samples = samples.size();
-  assign_cells(set, grid, tol);
-  const double step = options.interior_resolution > 0
-                          ? bounding_box(input).size().maxCoeff() / options.interior_resolution
-                          : D;
-  cover_interior(set, samples, step, tol, result.interior_uncovered);
+  const detail::OutsideBound outside(input);
+  const double sliver = 1e-9 * D;
+  // Interior voids go, piece by piece, to the hull that must grow least to take them. The new
+  // hull is that of the old one and the pieces, so hulls only grow: what they cover stays
+  // covered, and one repair pass fills every void found.
+  auto cover_voids = [&](std::vector<char>& touched) {
+    if (options.interior_resolution <= 0) return std::size_t{0};
+    const std::vector<std::vector<Vec3>> voids = detail::uncovered_pieces(
+        set.hulls, set.planes, set.boxes, input, rays, options.interior_resolution, tol, sliver);
+    std::vector<char> kept(n, 0);
+    for (const std::vector<Vec3>& piece : voids) {
+      const std::size_t c = set.nearest(piece);
+      if (!kept[c]) {
+        // The hull stands for its point set from now on: it contains them all, and it keeps
+        // the new hull small, so the reduction that follows is quick and stays local.
+        set.points[c] = set.hulls[c].vertices;
+        kept[c] = 1;
+      }
+      set.points[c].insert(set.points[c].end(), piece.begin(), piece.end());
+      touched[c] = 1;
+    }
+    return voids.size();
+  };
 
   if (&target != &input) result.original_repairs = cover_triangles(set, target, tol);
 
-  // Reduce, then verify everything against the final hulls; repair and redo what fails.
+  // Reduce, then verify everything against the final hulls; repair and redo what fails. Every
+  // hull ends up containing its point set, so a repair is never undone by a later pass.
   std::vector<char> dirty(n, 1);
-  for (int pass = 0; pass < 4; ++pass) {
+  bool verified = false;
+  for (int pass = 0; pass < 8 && !verified; ++pass) {
     for (std::size_t c = 0; c < n; ++c) {
       if (!dirty[c]) continue;
       Polytope full = detail::solid_hull(set.points[c], set.thickness);
-      Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices);
+      Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
+      // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
+      // triangle that does not support the rest when vertices are nearly coplanar. The hull of
+      // the vertices contains the polytope, so containment only gains.
+      Polytope convex;
+      if (detail::qhull_polytope(reduced.vertices, convex)) reduced = std::move(convex);
       detail::grow_to_contain(reduced, set.points[c], tol);
       set.rebuild(c, &reduced);
       dirty[c] = 0;
     }
-    const std::size_t before = std::count(dirty.begin(), dirty.end(), 1);
     auto repair = [&](const std::vector<Vec3>& ps) {
       const std::size_t c = set.nearest(ps);
       set.points[c].insert(set.points[c].end(), ps.begin(), ps.end());
@@ -321,10 +238,17 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
                set.contains(c, ps[2], 2 * tol);
         if (!ok) repair(ps);
       }
-    for (const Vec3& p : samples)
-      if (!set.covered(p, 2 * tol)) repair({p});
-    if (std::count(dirty.begin(), dirty.end(), 1) == static_cast<long>(before)) break;
+    // The void search needs the surface inside the hulls; a pass that had to repair triangles
+    // checks the interior on the next one. Voids are looked for among the reduced hulls, which
+    // are larger than the clusters' hulls and have few faces: fewer voids, found faster.
+    if (std::count(dirty.begin(), dirty.end(), 1) == 0) {
+      const std::size_t found = cover_voids(dirty);
+      if (result.interior_uncovered == 0) result.interior_uncovered = found;
+    }
+    verified = std::count(dirty.begin(), dirty.end(), 1) == 0;
   }
+  if (!verified)
+    throw Error("", "decompose: the hulls could not be made to cover the input (8 repair passes)");
 
   double volume = 0.0;
   for (std::size_t c = 0; c < n; ++c) {

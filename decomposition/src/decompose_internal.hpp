@@ -31,16 +31,37 @@ struct Polytope {
 /// along the directions it lacks (outward on both sides, so it still contains the points).
 Polytope solid_hull(const std::vector<Vec3>& points, double thickness);
 
+class OutsideBound;
+
 /// Conservative reduction to at most `max_vertices` vertices: outward edge collapses whose new
 /// vertex lies on or outside every plane around the edge (the new hull contains the old one),
-/// chosen by the least distance beyond the starting hull; a bounding box or tetrahedron when no
-/// collapse is possible. The result contains the input polytope up to rounding (repair with
-/// grow_to_contain).
-Polytope reduce_vertices(const Polytope& hull, std::size_t max_vertices);
+/// cheapest first: by how far they leave the solid behind `outside` when given (plus a little of
+/// the growth), else by the distance beyond the starting hull; a bounding box or tetrahedron
+/// when no collapse is possible. The result contains the input polytope up to rounding (repair
+/// with grow_to_contain).
+Polytope reduce_vertices(const Polytope& hull, std::size_t max_vertices,
+                         const OutsideBound* outside = nullptr);
 
 /// Scale `hull` about its vertex centroid just enough that every point lies within `tol` inside
 /// every face plane computed from the returned vertices. Returns the scale factor applied - 1.
 double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double tol);
+
+class VerticalRays;
+
+/// The parts of the closed solid `solid` that lie in no hull, as the vertex sets of convex
+/// pieces (empty when the hulls cover it), found exactly by subtracting the hulls (face planes
+/// `planes`, boxes `boxes`) from `resolution` grid cells along the solid's longest side.
+/// Requires every triangle of `solid` to lie in some hull. `eps` is the plane tolerance; pieces
+/// thinner than `sliver` are ignored (each of their points lies within `sliver` of a hull).
+std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hulls,
+                                                const std::vector<std::vector<Plane>>& planes,
+                                                const std::vector<Box>& boxes, const Mesh& solid,
+                                                const VerticalRays& rays, int resolution,
+                                                double eps, double sliver);
+
+/// Hull of `points` by Qhull (merged facets, triangulated): convex to Qhull's precision even
+/// for many nearly coplanar points. False when Qhull fails (fewer than 4 points, flat input).
+bool qhull_polytope(const std::vector<Vec3>& points, Polytope& out);
 
 /// Largest n.p - d over the face planes: <= 0 inside, the distance beyond the hull when a face is
 /// nearest.

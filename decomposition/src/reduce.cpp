@@ -14,6 +14,7 @@
 #include <map>
 
 #include "decompose_internal.hpp"
+#include "solid.hpp"
 
 namespace safehull::detail {
 
@@ -118,33 +119,102 @@ struct Collapse {
   double cost = std::numeric_limits<double>::infinity();
 };
 
+// A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
+// algorithm (1991): add the constraints one at a time; while the optimum so far satisfies the
+// next one it stays optimal, otherwise the new optimum lies on that constraint's plane, a 2D
+// problem over the constraints before it, solved the same way down to 1D. Expected time is
+// linear in the count for a random order (a fixed pseudo-random one here, so results are
+// deterministic), where trying every triple of planes is quartic: hull vertices of high valence
+// (a cone's apex has dozens of faces) made that the decomposition's bottleneck.
+struct HalfSpace {
+  Vec3 n;  // unit
+  double d;
+};
+
+int sign_of(double x) {
+  return (x > 0.0) - (x < 0.0);
+}
+
+// On the line q + s r (r unit), |s| <= bound, under h[0..count).
+bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace* h, int count, double tol,
+             double bound, Vec3& v) {
+  double lo = -bound, hi = bound;
+  for (int j = 0; j < count; ++j) {
+    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q);  // a s >= b
+    if (std::abs(a) < 1e-12) {
+      if (b > tol) return false;
+      continue;
+    }
+    if (a > 0.0)
+      lo = std::max(lo, b / a);
+    else
+      hi = std::min(hi, b / a);
+  }
+  if (lo > hi + tol) return false;
+  if (lo > hi) lo = hi = 0.5 * (lo + hi);
+  const int g = sign_of(c.dot(r));
+  const double s = g > 0 ? lo : (g < 0 ? hi : std::clamp(0.0, lo, hi));
+  v = q + s * r;
+  return true;
+}
+
+// On the plane of `p`, under h[0..count).
+bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, double tol,
+              double bound, Vec3& v) {
+  const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
+  v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
+  for (int j = 0; j < count; ++j) {
+    if (h[j].n.dot(v) >= h[j].d - tol) continue;
+    Vec3 dir = p.n.cross(h[j].n);
+    const double len2 = dir.squaredNorm();
+    if (len2 < 1e-24) return false;  // parallel, and violated all over the plane
+    const Vec3 q = (p.d * h[j].n.cross(dir) + h[j].d * dir.cross(p.n)) / len2;
+    dir /= std::sqrt(len2);
+    if (!lp_line(q, dir, c, h, j, tol, bound, v)) return false;
+  }
+  return true;
+}
+
 // The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
 Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
   Collapse best;
-  double best_objective = std::numeric_limits<double>::infinity();
-  Vec3 c = Vec3::Zero();
-  for (std::size_t f = 0; f < star.size(); ++f) c += weight[f] * star[f].n;
   const int m = static_cast<int>(star.size());
-  for (int i = 0; i < m; ++i)
-    for (int j = i + 1; j < m; ++j) {
-      const Vec3 nij = star[i].n.cross(star[j].n);
-      for (int k = j + 1; k < m; ++k) {
-        const double det = nij.dot(star[k].n);
-        if (std::abs(det) < 1e-9) continue;
-        // Cramer's rule in the triple-product form.
-        const Vec3 x = (star[i].d * star[j].n.cross(star[k].n) +
-                        star[j].d * star[k].n.cross(star[i].n) + star[k].d * nij) /
-                       det;
-        const double objective = c.dot(x);
-        if (objective >= best_objective) continue;
-        bool ok = true;
-        for (int f = 0; f < m && ok; ++f) ok = star[f].n.dot(x) >= star[f].d - tol;
-        if (!ok) continue;
-        best_objective = objective;
-        best.feasible = true;
-        best.v = x;
-      }
-    }
+  if (m == 0) return best;
+  // Centred on the star, in a box far larger than it that keeps every sub-problem bounded.
+  Vec3 centre = Vec3::Zero();
+  for (const Plane& pl : star) centre += pl.d * pl.n;
+  centre /= m;
+  double scale = tol;
+  for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
+  const double box = 1e3 * scale, bound = 1e6 * scale;
+  std::vector<HalfSpace> h;
+  h.reserve(static_cast<std::size_t>(m) + 6);
+  for (int a = 0; a < 3; ++a)
+    for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
+  std::vector<int> order(m);
+  for (int i = 0; i < m; ++i) order[i] = i;
+  std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
+  for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
+    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+    std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
+  }
+  Vec3 c = Vec3::Zero();
+  for (int i : order) {
+    h.push_back({star[i].n, star[i].d - star[i].n.dot(centre)});
+    c += weight[i] * star[i].n;
+  }
+  Vec3 v(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
+  for (int i = 6; i < static_cast<int>(h.size()); ++i) {
+    if (h[i].n.dot(v) >= h[i].d - tol) continue;
+    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return best;
+  }
+  // An optimum on the artificial box means the LP is unbounded there: no collapse.
+  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return best;
+  v += centre;
+  for (const Plane& pl : star)
+    if (pl.n.dot(v) < pl.d - tol) return best;
+  best.feasible = true;
+  best.v = v;
   return best;
 }
 
@@ -155,7 +225,8 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 
 }  // namespace
 
-Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices) {
+Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
+                         const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
   const std::vector<Plane> original = face_planes(start.vertices, start.faces);
@@ -226,7 +297,28 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices) {
           std::vector<double> weight;
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
-          if (c.feasible) c.cost = std::max(0.0, plane_excess(original, c.v));
+          if (c.feasible) {
+            const double growth = std::max(0.0, plane_excess(original, c.v));
+            c.cost = growth;
+            if (outside) {
+              // What the user sees is how far the hull leaves the solid, not how far it grows:
+              // growth inside the solid is nearly free. Probed at the new vertex and at the
+              // edge midpoints and face centroids it will form with the star's rim.
+              double bulge = (*outside)(c.v);
+              for (int f : faces) {
+                const Triangle& t = cur.faces[f];
+                for (int k = 0; k < 3; ++k) {
+                  const int a = t[k], b = t[(k + 1) % 3];
+                  if (a == u || a == w) continue;
+                  bulge = std::max(bulge, (*outside)(0.5 * (c.v + cur.vertices[a]), bulge));
+                  if (b != u && b != w)
+                    bulge = std::max(
+                        bulge, (*outside)((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
+                }
+              }
+              c.cost = bulge + 0.3 * growth;
+            }
+          }
         }
         next[key] = {sig, c};
         if (c.feasible) options.push_back({c.cost, u, w, c.v});

@@ -5,6 +5,49 @@
 
 namespace safehull::detail {
 
+namespace {
+
+// Where the vertical line through (x, y) crosses triangle (a, b, c): its height and the sign of
+// the triangle's facing in z (+1 up), or sign 0 when it misses. A line through an edge or a
+// vertex shared by triangles that face the same way is given to exactly one of them (the
+// top-left rule of rasterisers, on edge functions that are exactly zero there), so crossings
+// are neither lost nor counted twice; where the faces fold over (a silhouette) it meets both or
+// neither, and their opposite signs cancel, as they should.
+struct Crossing {
+  double z = 0.0;
+  int sign = 0;
+};
+
+bool owns_edge(double ex, double ey) {  // edge direction, counter-clockwise triangle
+  return ey < 0.0 || (ey == 0.0 && ex > 0.0);
+}
+
+Crossing cross(double x, double y, const Vec3& a, const Vec3& b, const Vec3& c) {
+  Crossing out;
+  const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  if (d == 0.0) return out;
+  const int sign = d > 0.0 ? 1 : -1;
+  // Edge functions of the edges opposite a, b and c, positive inside for either orientation.
+  const Vec3* p[3] = {&a, &b, &c};
+  double e[3];
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& u = *p[(k + 1) % 3];
+    const Vec3& w = *p[(k + 2) % 3];
+    e[k] = sign * ((u.x() - x) * (w.y() - y) - (u.y() - y) * (w.x() - x));
+    if (e[k] < 0.0) return out;
+    if (e[k] == 0.0) {
+      const double ex = sign * (w.x() - u.x()), ey = sign * (w.y() - u.y());
+      if (!owns_edge(ex, ey)) return out;
+    }
+  }
+  const double ad = std::abs(d);
+  out.z = (e[0] * a.z() + e[1] * b.z() + e[2] * c.z()) / ad;
+  out.sign = sign;
+  return out;
+}
+
+}  // namespace
+
 VerticalRays::VerticalRays(const Mesh& mesh) : mesh_(mesh) {
   const Box box = bounding_box(mesh);
   lo_ = box.min;
@@ -46,13 +89,8 @@ std::vector<int> VerticalRays::column(double x, double y, const std::vector<doub
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-    if (d == 0.0) continue;
-    const double u = ((b.x() - x) * (c.y() - y) - (b.y() - y) * (c.x() - x)) / d;
-    const double v = ((c.x() - x) * (a.y() - y) - (c.y() - y) * (a.x() - x)) / d;
-    const double w = 1.0 - u - v;
-    if (u < 0.0 || v < 0.0 || w < 0.0) continue;
-    hits.emplace_back(u * a.z() + v * b.z() + w * c.z(), d > 0.0 ? 1 : -1);
+    const Crossing x0 = cross(x, y, a, b, c);
+    if (x0.sign != 0) hits.emplace_back(x0.z, x0.sign);
   }
   std::sort(hits.begin(), hits.end());
   std::vector<int> out(zs.size(), 0);
@@ -72,13 +110,8 @@ double VerticalRays::vertical_gap(const Vec3& p) const {
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-    if (d == 0.0) continue;
-    const double u = ((b.x() - p.x()) * (c.y() - p.y()) - (b.y() - p.y()) * (c.x() - p.x())) / d;
-    const double v = ((c.x() - p.x()) * (a.y() - p.y()) - (c.y() - p.y()) * (a.x() - p.x())) / d;
-    const double w = 1.0 - u - v;
-    if (u < 0.0 || v < 0.0 || w < 0.0) continue;
-    best = std::min(best, std::abs(u * a.z() + v * b.z() + w * c.z() - p.z()));
+    const Crossing x0 = cross(p.x(), p.y(), a, b, c);
+    if (x0.sign != 0) best = std::min(best, std::abs(x0.z - p.z()));
   }
   return best;
 }
@@ -115,13 +148,8 @@ int VerticalRays::winding(const Vec3& p) const {
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
     if (std::max({a.z(), b.z(), c.z()}) <= p.z()) continue;
-    const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-    if (d == 0.0) continue;
-    const double u = ((b.x() - p.x()) * (c.y() - p.y()) - (b.y() - p.y()) * (c.x() - p.x())) / d;
-    const double v = ((c.x() - p.x()) * (a.y() - p.y()) - (c.y() - p.y()) * (a.x() - p.x())) / d;
-    const double r = 1.0 - u - v;
-    if (u < 0.0 || v < 0.0 || r < 0.0) continue;
-    if (u * a.z() + v * b.z() + r * c.z() > p.z()) w += d > 0.0 ? 1 : -1;
+    const Crossing x0 = cross(p.x(), p.y(), a, b, c);
+    if (x0.sign != 0 && x0.z > p.z()) w += x0.sign;
   }
   return w;
 }

@@ -4,7 +4,7 @@
 // The dual graph of the (bounding) mesh is clustered by dual-edge collapses, cheapest first;
 // each cluster becomes the convex hull of its vertices, reduced to a vertex cap by growing it
 // only (never by dropping vertices). Containment is then verified and repaired: every triangle
-// of `original` and of `input` lies in one hull, and interior samples of the solid are covered.
+// of `original` and of `input` lies in one hull, and the hulls' union covers the solid exactly.
 #pragma once
 
 #include <cstddef>
@@ -28,7 +28,9 @@ struct DecomposeOptions {
   double concavity = 0.0;
   /// alpha in cost = concavity / diagonal + alpha * aspect ratio (perimeter^2 / (4 pi area)).
   double aspect_weight = 1e-4;
-  /// Interior coverage samples: grid cells along the longest box side (0 disables the check).
+  /// Interior coverage: the solid is checked exactly, cell by cell, on a grid of this many cells
+  /// along its longest side; finer cells keep the growth that fills a void more local. 0
+  /// disables the interior check (then only the surface is guaranteed to be covered).
   int interior_resolution = 24;
 };
 
@@ -39,10 +41,10 @@ struct DecomposeResult {
   double max_bulge = 0.0;
   double volume_ratio = 0.0;  ///< total hull volume (overlaps counted twice) / input volume
   double seconds = 0.0;
-  std::size_t clusters = 0;            ///< clusters of the segmentation (= hulls)
-  std::size_t interior_samples = 0;    ///< grid samples inside the input
-  std::size_t interior_uncovered = 0;  ///< of those, not in any cluster hull before repair
-  std::size_t original_repairs = 0;    ///< original triangles not in one hull before repair
+  std::size_t clusters = 0;  ///< clusters of the segmentation (= hulls)
+  /// Convex pieces of the solid outside every reduced hull at the first check (then filled).
+  std::size_t interior_uncovered = 0;
+  std::size_t original_repairs = 0;  ///< original triangles not in one hull before repair
 };
 
 /// `input` must be closed (every edge shared by two triangles) and consistently oriented (the
