@@ -99,6 +99,7 @@ int run_decompose(int argc, char** argv) {
   }
   // The bulge against the input made closed: how far the hulls reach beyond the part itself.
   const double bulge = hull_bulge(result.hulls, closed);
+  const double bulge_bound = certified_bulge(result.hulls, closed);
 
   if (args.flag("--split")) {
     std::error_code ec;
@@ -131,6 +132,7 @@ int run_decompose(int argc, char** argv) {
     j.end_array()
         .value("max_bulge", bulge)
         .value("max_bulge_percent", 100.0 * bulge / diag)
+        .value("max_bulge_certified", bulge_bound)
         .value("bounding_mesh_bound", bound)
         .value("volume_ratio", result.volume_ratio)
         .value("interior_voids_filled", result.interior_uncovered)

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <queue>
 #include <string>
@@ -253,6 +254,7 @@ struct Sample {
   Vec3 x;
   double d = 0.0;  // distance to the target
   int t = -1;      // nearest target triangle (tree index)
+  bool inside = false;
 };
 
 // A piece of a source triangle: three corners and the centroid, all evaluated.
@@ -268,7 +270,8 @@ struct LowerUpperFirst {
 
 class Refiner {
  public:
-  explicit Refiner(const Bvh& bvh) : bvh_(bvh) {}
+  Refiner(const Bvh& bvh, const std::function<bool(const Vec3&)>& inside, double rounding)
+      : bvh_(bvh), inside_(inside), rounding_(rounding) {}
 
   Sample sample(const Vec3& x, int hint) {
     Sample s;
@@ -276,7 +279,8 @@ class Refiner {
     double d2 = kInf;
     s.t = bvh_.nearest(x, nullptr, &d2, hint);
     s.d = std::sqrt(d2);
-    lower_ = std::max(lower_, s.d);
+    s.inside = inside_ && inside_(x);
+    if (!s.inside) lower_ = std::max(lower_, s.d);
     ++queries_;
     return s;
   }
@@ -289,6 +293,9 @@ class Refiner {
   double bound(const Piece& p) const {
     double lipschitz = 0.0;
     for (const Sample& s : p.corner) lipschitz = std::max(lipschitz, (s.x - p.centre.x).norm());
+    // Inside the solid, and within the ball about the centre that meets no surface: the whole
+    // piece is inside, and counts nothing.
+    if (p.centre.inside && lipschitz + rounding_ < p.centre.d) return 0.0;
     double best = p.centre.d + lipschitz;
     const int candidates[4] = {p.centre.t, p.corner[0].t, p.corner[1].t, p.corner[2].t};
     for (int k = 0; k < 4; ++k) {
@@ -324,13 +331,16 @@ class Refiner {
 
  private:
   const Bvh& bvh_;
+  const std::function<bool(const Vec3&)>& inside_;
+  double rounding_ = 0.0;
   double lower_ = 0.0;
   std::size_t queries_ = 0;
 };
 
 }  // namespace
 
-DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relative_tolerance) {
+DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relative_tolerance,
+                                  const std::function<bool(const Vec3&)>& inside) {
   DistanceBounds result;
   if (from.triangles.empty()) return result;
   const int nv = static_cast<int>(from.vertices.size());
@@ -354,7 +364,7 @@ DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relat
   const double magnitude = box.min.cwiseAbs().cwiseMax(box.max.cwiseAbs()).maxCoeff();
   const double rounding = 1e-12 * (box.diagonal() + magnitude);
 
-  Refiner refiner(bvh);
+  Refiner refiner(bvh, inside, rounding);
   std::vector<Sample> vertex(from.vertices.size());
   std::vector<char> done(from.vertices.size(), 0);
   int hint = -1;

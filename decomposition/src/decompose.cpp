@@ -24,6 +24,7 @@
 
 #include "decompose_internal.hpp"
 #include "safehull/decompose.hpp"
+#include "safehull/distance.hpp"
 #include "safehull/error.hpp"
 #include "solid.hpp"
 
@@ -134,6 +135,22 @@ double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
     samples.insert(samples.end(), s.begin(), s.end());
   }
   return detail::max_distance_outside(closed, rays, samples);
+}
+
+double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
+  const detail::VerticalRays rays(closed);
+  Mesh surfaces;
+  for (const ConvexHull& h : hulls) {
+    const int base = static_cast<int>(surfaces.vertices.size());
+    surfaces.vertices.insert(surfaces.vertices.end(), h.mesh.vertices.begin(),
+                             h.mesh.vertices.end());
+    for (Triangle t : h.mesh.triangles) {
+      for (int& k : t) k += base;
+      surfaces.triangles.push_back(t);
+    }
+  }
+  const auto inside = [&](const Vec3& p) { return rays.winding(p) >= 1; };
+  return one_sided_distance(surfaces, closed, 0.05, inside).upper;
 }
 
 DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,

@@ -316,7 +316,13 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                         bulge, (*outside)((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
                 }
               }
-              c.cost = bulge + 0.3 * growth;
+              // The probes see the new faces only while v stays behind every other face; past
+              // one, the hull changes beyond the star, and the growth counts in full.
+              bool beyond = false;
+              for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
+                beyond = !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f)) &&
+                         planes[f].n.dot(c.v) > planes[f].d + tol;
+              c.cost = bulge + (beyond ? 1.0 : 0.3) * growth;
             }
           }
         }

@@ -58,7 +58,7 @@ struct Candidate {
 class Segmenter {
  public:
   Segmenter(const Mesh& mesh, const SegmentOptions& options)
-      : mesh_(mesh), options_(options), outside_(mesh) {
+      : mesh_(mesh), options_(options), outside_(mesh, false) {
     diagonal_ = std::max(diagonal(mesh), 1e-300);
     mark_.assign(mesh.vertices.size(), 0u);
     small_face2_ = 0.25 * options.concavity * options.concavity;

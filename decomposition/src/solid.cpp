@@ -116,7 +116,8 @@ double VerticalRays::vertical_gap(const Vec3& p) const {
   return best;
 }
 
-OutsideBound::OutsideBound(const Mesh& mesh) {
+OutsideBound::OutsideBound(const Mesh& mesh, bool exact)
+    : exact_(mesh), use_exact_(exact), diagonal_(diagonal(mesh)) {
   // Cyclic coordinate permutations keep the orientation, so each copy is still outward.
   for (int k = 0; k < 2; ++k) {
     permuted_[k].triangles = mesh.triangles;
@@ -127,7 +128,6 @@ OutsideBound::OutsideBound(const Mesh& mesh) {
   rays_.emplace_back(mesh);
   rays_.emplace_back(permuted_[0]);
   rays_.emplace_back(permuted_[1]);
-  fallback_ = diagonal(mesh);
 }
 
 double OutsideBound::operator()(const Vec3& p, double floor) const {
@@ -137,7 +137,9 @@ double OutsideBound::operator()(const Vec3& p, double floor) const {
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
   if (best <= floor) return best;
   best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
-  return std::isfinite(best) ? best : fallback_;
+  if (best <= floor) return best;
+  if (!use_exact_) return std::isfinite(best) ? best : diagonal_;
+  return std::min(best, exact_.distance(p));
 }
 
 int VerticalRays::winding(const Vec3& p) const {

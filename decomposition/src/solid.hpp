@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "safehull/distance.hpp"
 #include "safehull/mesh.hpp"
 
 namespace safehull::detail {
@@ -31,12 +32,17 @@ class VerticalRays {
   std::vector<int> empty_;
 };
 
-/// A cheap upper bound of how far a point lies outside a closed mesh: 0 inside (winding number
-/// along z), else the distance to the nearest surface crossing along the x, y and z lines
-/// through the point (each a path to the surface, so no shorter than the true distance).
+/// How far a point lies outside a closed mesh: 0 inside (winding number along z), else a cheap
+/// upper bound first, the distance to the nearest surface crossing along the x, y and z lines
+/// through the point (each a path to the surface, so no shorter than the true distance), and
+/// the exact distance (a closest-point query) where that bound exceeds the caller's floor. The
+/// lines alone fail next to flat faces they only graze, where they can miss the surface.
 class OutsideBound {
  public:
-  explicit OutsideBound(const Mesh& mesh);
+  /// `exact` false: never the closest-point query; a point no line meets the surface from
+  /// counts as a diagonal away. The segmentation wants that: its samples of a merged hull are
+  /// sparse, and a merge whose new faces only graze flat faces is better refused than trusted.
+  explicit OutsideBound(const Mesh& mesh, bool exact = true);
   /// `floor`: the caller only needs the bound when it exceeds this; smaller values may be
   /// returned as any number <= floor (the remaining axes are then skipped).
   double operator()(const Vec3& p, double floor = 0.0) const;
@@ -44,7 +50,9 @@ class OutsideBound {
  private:
   Mesh permuted_[2];
   std::vector<VerticalRays> rays_;
-  double fallback_ = 0.0;
+  MeshDistance exact_;
+  bool use_exact_ = true;
+  double diagonal_ = 0.0;
 };
 
 /// Distance from p to triangle (a, b, c).

@@ -156,8 +156,9 @@ Containment check_containment(const Robot& input, const Robot& output, bool visu
         }
     }
     if (bounds.count(link.name)) {
-      // The reported bound is certified: no output surface point is farther from the input.
-      const double measured = test::max_distance_to(original, hull_points);
+      // The reported bound is certified: no output surface point outside the input is farther
+      // from it (points inside a closed input cost a probe outside it nothing).
+      const double measured = test::max_distance_outside(original, hull_points);
       if (measured > bounds[link.name] + 1e-9 * diag) ++result.over_bound;
     }
     std::vector<Vec3> points = test::sample_surface(original, samples, 7);

@@ -64,12 +64,19 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     // The decomposition's bulge is sampled at hull vertices, edges and faces, not certified; a
     // certified surface-to-surface bound (hull surfaces to the original triangles) bounds how
     // much closer anything can come to the hulls than to the original.
-    Mesh surfaces;
-    for (ConvexHull& hull : dr.hulls) {
-      append(surfaces, hull.mesh);
-      result.outputs.push_back(std::move(hull.mesh));
+    if (repaired.report.components_wrapped == 0 && repaired.report.components_capped == 0) {
+      // A closed input: a probe outside it can only lose what the hulls reach beyond the solid
+      // (the parts are the input's own surfaces, welded; the weld is within extra_distance).
+      Mesh solid;
+      for (const Mesh& part : repaired.parts) append(solid, part);
+      result.distance_bound = repaired.report.extra_distance + certified_bulge(dr.hulls, solid);
+    } else {
+      // Open input: it has no inside, every hull point's distance to its triangles counts.
+      Mesh surfaces;
+      for (const ConvexHull& hull : dr.hulls) append(surfaces, hull.mesh);
+      result.distance_bound = one_sided_distance(surfaces, original).upper;
     }
-    result.distance_bound = one_sided_distance(surfaces, original).upper;
+    for (ConvexHull& hull : dr.hulls) result.outputs.push_back(std::move(hull.mesh));
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

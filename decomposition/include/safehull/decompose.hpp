@@ -57,4 +57,10 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
 /// face centroids (0 when all lie inside).
 double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed);
 
+/// Certified upper bound of how far any point of the hulls lies outside the closed,
+/// consistently oriented mesh `closed` (branch and bound over the hull surfaces, where pieces
+/// proven inside the solid count nothing). Bounds the distance a query can lose against
+/// `closed` by using the hulls instead.
+double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed);
+
 }  // namespace safehull
