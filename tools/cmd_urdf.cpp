@@ -16,7 +16,7 @@ const char* kUsage =
     "INPUT.urdf OUTPUT_DIR [--mode hulls|mesh] [--source collision|visual] "
     "[--package-path NAME=DIR]... [--package NAME] [--epsilon D|D%] "
     "[--max-hulls N] "
-    "[--max-hull-vertices K] [--jobs N] [--report FILE] [--skip-missing] "
+    "[--max-hull-vertices K] [--vertex-ratio R] [--jobs N] [--report FILE] [--skip-missing] "
     "[--quiet]";
 
 std::string report_json(const ConversionReport& r, const ConvertOptions& o) {
@@ -97,7 +97,7 @@ void print_summary(const ConversionReport& r, const ConvertOptions& o) {
 int run(int argc, char** argv) {
   cli::Args args(argc, argv,
                  {"--mode", "--source", "--package-path", "--package", "--epsilon", "--max-hulls",
-                  "--max-hull-vertices", "--jobs", "--report"},
+                  "--max-hull-vertices", "--vertex-ratio", "--jobs", "--report"},
                  {"--skip-missing", "--quiet"});
   if (args.positional().size() != 2) throw cli::UsageError{"expected INPUT.urdf and OUTPUT_DIR"};
   ConvertOptions o;
@@ -136,6 +136,13 @@ int run(int argc, char** argv) {
   if (max_hulls < 1) throw cli::UsageError{"--max-hulls must be at least 1"};
   if (max_vertices < 4) throw cli::UsageError{"--max-hull-vertices must be at least 4"};
   if (jobs < 0 || jobs > 1024) throw cli::UsageError{"--jobs must be between 0 and 1024"};
+  if (args.has("--vertex-ratio")) {
+    const std::string r = args.get("--vertex-ratio");
+    char* end = nullptr;
+    o.vertex_ratio = std::strtod(r.c_str(), &end);
+    if (r.empty() || *end != '\0' || !(o.vertex_ratio >= 0) || o.vertex_ratio > 1e6)
+      throw cli::UsageError{"--vertex-ratio must be a number >= 0, not '" + r + "'"};
+  }
   o.max_hulls = (std::size_t)max_hulls;
   o.max_hull_vertices = (std::size_t)max_vertices;
   o.jobs = (unsigned)jobs;

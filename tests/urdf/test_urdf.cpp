@@ -369,17 +369,17 @@ TEST_CASE("convert: the 37-link hexapod, relative paths, shared meshes",
   CHECK(report.links.size() == 37);
   // Six identical legs: each distinct file content is processed once.
   CHECK(report.unique_meshes == 7);
-  // Light: at 4 hulls of at most 16 vertices per link, 5x fewer vertices than the input's welded
+  // Light at the defaults (the vertex budget): 5x fewer vertices than the input's welded
   // collision meshes, still containing them.
-  c.options.max_hulls = 4;
-  c.options.max_hull_vertices = 16;
-  ConversionReport light = convert_and_check(c, dir.path / "light", &seconds);
   std::size_t in_vertices = 0, out_vertices = 0;
-  for (const LinkReport& l : light.links)
+  for (const LinkReport& l : report.links)
     in_vertices += l.input_vertices, out_vertices += l.vertices;
   INFO("input vertices " << in_vertices << ", output " << out_vertices);
   CHECK(out_vertices * 5 <= in_vertices);
-  for (const LinkReport& l : light.links) CHECK(l.hulls <= 4);
+  // Without the budget, only the hull caps limit the result; the promise holds the same.
+  c.options.vertex_ratio = 0;
+  ConversionReport tight = convert_and_check(c, dir.path / "tight", &seconds);
+  for (const LinkReport& l : tight.links) CHECK(l.hulls <= c.options.max_hulls);
   // Kept visual meshes still name the same files from the new location (checked in the DOM
   // comparison); and the new URDF is not written beside the input.
   CHECK(!fs::equivalent(report.output_urdf, c.urdf));

@@ -59,6 +59,12 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     DecomposeOptions d;
     d.max_hulls = options.max_hulls;
     d.max_hull_vertices = options.max_hull_vertices;
+    if (options.vertex_ratio > 0) {
+      const std::size_t budget = std::max<std::size_t>(
+          48, static_cast<std::size_t>(options.vertex_ratio * double(original.vertices.size())));
+      d.max_hulls = std::clamp<std::size_t>(budget / 12, 1, d.max_hulls);
+      d.max_hull_vertices = std::clamp<std::size_t>(budget / d.max_hulls, 8, d.max_hull_vertices);
+    }
     DecomposeResult dr = decompose(bounding, d, original);
     if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
     // The decomposition's bulge is sampled at hull vertices, edges and faces, not certified; a

@@ -41,7 +41,12 @@ struct ConvertOptions {
   bool epsilon_relative = true;
   std::size_t max_hulls = 16;          ///< per collision mesh (per link with source visual)
   std::size_t max_hull_vertices = 32;  ///< per hull
-  unsigned jobs = 0;                   ///< worker threads; 0: std::thread::hardware_concurrency
+  /// Lightness: a mesh's hulls together keep at most this fraction of its (welded) vertices,
+  /// but never fewer than 48 vertices: low-poly CAD meshes then get fewer, smaller hulls
+  /// (hulls = budget / 12 at most, vertices per hull = budget / hulls), dense ones are limited
+  /// by the two caps above. 0 turns the budget off (tightest result within the caps).
+  double vertex_ratio = 0.2;
+  unsigned jobs = 0;  ///< worker threads; 0: std::thread::hardware_concurrency
   /// A mesh that does not resolve or load is kept as it was (with a warning) instead of failing.
   bool skip_missing = false;
   /// Called with (meshes done, meshes total), serialised under a lock, from worker threads.
