@@ -114,8 +114,9 @@ class Bvh {
   int original(int t) const { return id_[t]; }
 
   /// Nearest triangle (tree index) and squared distance. `hint` (tree index or -1) seeds the
-  /// search with a known bound so that more of the tree is pruned.
-  int nearest(const Vec3& p, Vec3* point, double* dist2, int hint = -1) const {
+  /// search with a known bound so that more of the tree is pruned. The search stops early once
+  /// a triangle within squared distance `stop2` is found (then only that is certain).
+  int nearest(const Vec3& p, Vec3* point, double* dist2, int hint = -1, double stop2 = -1.0) const {
     double best = kInf;
     int best_t = -1;
     Vec3 best_q = p;
@@ -132,7 +133,7 @@ class Bvh {
       Entry stack[96];
       int top = 0;
       stack[top++] = {0, box_distance2(p, nodes_[0].lo, nodes_[0].hi)};
-      while (top) {
+      while (top && best > stop2) {
         const Entry e = stack[--top];
         if (e.d2 >= best) continue;
         const Node& n = nodes_[e.node];
@@ -236,6 +237,12 @@ MeshDistance& MeshDistance::operator=(MeshDistance&&) noexcept = default;
 double MeshDistance::distance(const Vec3& p) const {
   double d2 = kInf;
   tree_->nearest(p, nullptr, &d2);
+  return std::sqrt(d2);
+}
+
+double MeshDistance::distance_above(const Vec3& p, double floor) const {
+  double d2 = kInf;
+  tree_->nearest(p, nullptr, &d2, -1, floor > 0.0 ? floor * floor : -1.0);
   return std::sqrt(d2);
 }
 

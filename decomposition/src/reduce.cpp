@@ -305,17 +305,22 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
               // growth inside the solid is nearly free. Probed at the new vertex and at the
               // edge midpoints and face centroids it will form with the star's rim.
               double bulge = (*outside)(c.v);
+              std::vector<int> rim;
               for (int f : faces) {
                 const Triangle& t = cur.faces[f];
                 for (int k = 0; k < 3; ++k) {
                   const int a = t[k], b = t[(k + 1) % 3];
                   if (a == u || a == w) continue;
-                  bulge = std::max(bulge, (*outside)(0.5 * (c.v + cur.vertices[a]), bulge));
-                  if (b != u && b != w)
+                  rim.push_back(a);
+                  if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
                     bulge = std::max(
                         bulge, (*outside)((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
                 }
               }
+              std::sort(rim.begin(), rim.end());
+              rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
+              for (int a : rim)
+                bulge = std::max(bulge, (*outside)(0.5 * (c.v + cur.vertices[a]), bulge));
               // The probes see the new faces only while v stays behind every other face; past
               // one, the hull changes beyond the star, and the growth counts in full.
               bool beyond = false;

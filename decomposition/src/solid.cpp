@@ -116,8 +116,8 @@ double VerticalRays::vertical_gap(const Vec3& p) const {
   return best;
 }
 
-OutsideBound::OutsideBound(const Mesh& mesh, bool exact)
-    : exact_(mesh), use_exact_(exact), diagonal_(diagonal(mesh)) {
+OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(mesh)) {
+  if (exact) exact_.emplace(mesh);
   // Cyclic coordinate permutations keep the orientation, so each copy is still outward.
   for (int k = 0; k < 2; ++k) {
     permuted_[k].triangles = mesh.triangles;
@@ -132,14 +132,14 @@ OutsideBound::OutsideBound(const Mesh& mesh, bool exact)
 
 double OutsideBound::operator()(const Vec3& p, double floor) const {
   if (rays_[0].winding(p) >= 1) return 0.0;
+  if (exact_) return exact_->distance_above(p, floor);
   double best = rays_[0].vertical_gap(p);
   if (best <= floor) return best;
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
   if (best <= floor) return best;
   best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
   if (best <= floor) return best;
-  if (!use_exact_) return std::isfinite(best) ? best : diagonal_;
-  return std::min(best, exact_.distance(p));
+  return std::isfinite(best) ? best : diagonal_;
 }
 
 int VerticalRays::winding(const Vec3& p) const {

@@ -1,6 +1,7 @@
 // Inside tests and distances against a closed mesh, for coverage and bulge measurement.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "safehull/distance.hpp"
@@ -32,11 +33,11 @@ class VerticalRays {
   std::vector<int> empty_;
 };
 
-/// How far a point lies outside a closed mesh: 0 inside (winding number along z), else a cheap
-/// upper bound first, the distance to the nearest surface crossing along the x, y and z lines
-/// through the point (each a path to the surface, so no shorter than the true distance), and
-/// the exact distance (a closest-point query) where that bound exceeds the caller's floor. The
-/// lines alone fail next to flat faces they only graze, where they can miss the surface.
+/// How far a point lies outside a closed mesh: 0 inside (winding number along z), else the
+/// exact distance (a closest-point query), or with `exact` false a cheap upper bound, the
+/// distance to the nearest surface crossing along the x, y and z lines through the point (each
+/// a path to the surface, so no shorter than the true distance). The lines fail next to flat
+/// faces they only graze, where they can miss the surface.
 class OutsideBound {
  public:
   /// `exact` false: never the closest-point query; a point no line meets the surface from
@@ -50,8 +51,7 @@ class OutsideBound {
  private:
   Mesh permuted_[2];
   std::vector<VerticalRays> rays_;
-  MeshDistance exact_;
-  bool use_exact_ = true;
+  std::optional<MeshDistance> exact_;
   double diagonal_ = 0.0;
 };
 

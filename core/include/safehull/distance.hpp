@@ -19,6 +19,9 @@ class MeshDistance {
 
   /// Unsigned distance from p to the nearest triangle.
   double distance(const Vec3& p) const;
+  /// The same where it exceeds `floor`; otherwise some value <= floor (found sooner: the
+  /// search stops at the first triangle that close).
+  double distance_above(const Vec3& p, double floor) const;
   /// Nearest point on the mesh to p; `triangle` receives its triangle index when not null.
   Vec3 closest_point(const Vec3& p, int* triangle = nullptr) const;
 
