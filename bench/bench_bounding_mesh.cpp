@@ -28,8 +28,17 @@ static const Mesh& bumpy(int level) {
   return m;
 }
 
+static double peak_rss_bytes() {
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  return 1024.0 * double(usage.ru_maxrss);
+}
+
 static void BM_bounding_mesh(benchmark::State& state) {
   const Mesh& m = bumpy(int(state.range(0)));
+  // The process peak before simplifying (libraries, the loaded mesh): the peak grows from here
+  // only when bounding_mesh needs more.
+  const double before = peak_rss_bytes();
   BoundingMeshOptions o;
   o.target_vertices = 1000;
   o.certify_distance = false;
@@ -41,10 +50,10 @@ static void BM_bounding_mesh(benchmark::State& state) {
   state.counters["contractions_per_s"] =
       benchmark::Counter(double(r.contractions) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["output_vertices"] = double(r.mesh.vertices.size());
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
-  state.counters["peak_bytes_per_triangle"] =
-      1024.0 * double(usage.ru_maxrss) / double(m.triangles.size());
+  state.counters["solves_per_contraction"] = double(r.evaluations) / double(r.contractions);
+  const double after = peak_rss_bytes();
+  state.counters["peak_bytes_per_triangle"] = after / double(m.triangles.size());
+  state.counters["peak_growth_per_triangle"] = (after - before) / double(m.triangles.size());
 }
 
 static void BM_meshopt_simplify(benchmark::State& state) {

@@ -21,7 +21,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <queue>
 
 #include "constrained_minimizer.hpp"
 #include "quadric.hpp"
@@ -43,22 +42,95 @@ inline int prev_corner(int c) {
   return c % 3 == 0 ? c + 2 : c - 1;
 }
 
-struct HeapEntry {
-  double cost;
-  int edge;
-  std::uint32_t version;
-};
-struct CheaperLast {  // std::priority_queue pops the "largest": make that the cheapest
-  bool operator()(const HeapEntry& a, const HeapEntry& b) const {
-    return a.cost > b.cost || (a.cost == b.cost && a.edge > b.edge);
+// A binary min-heap of edges by key (ties by edge index, for determinism) that knows where each
+// edge sits, so that a key changes in place: no stale entries, one slot per live edge. A key is
+// either the edge's exact cost or a lower bound of it (see Simplifier::dirty).
+class EdgeHeap {
+ public:
+  void reset(std::size_t edges) {
+    key_.assign(edges, 0.0);
+    pos_.assign(edges, -1);
+    heap_.clear();
+    heap_.reserve(edges);
   }
+  bool empty() const { return heap_.empty(); }
+  int top() const { return heap_[0].edge; }
+  bool contains(int e) const { return pos_[e] >= 0; }
+  double key(int e) const { return key_[e]; }  // the last key set, also after removal
+  void set(int e, double key) {
+    if (pos_[e] >= 0 && key_[e] == key) return;
+    key_[e] = key;
+    if (pos_[e] < 0) {
+      pos_[e] = int(heap_.size());
+      heap_.push_back({key, e});
+    }
+    const int i = pos_[e];
+    heap_[i].key = key;
+    up(i);
+    down(pos_[e]);
+  }
+  void remove(int e) {
+    const int i = pos_[e];
+    if (i < 0) return;
+    pos_[e] = -1;
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    if (last.edge == e) return;
+    place(i, last);
+    up(i);
+    down(pos_[last.edge]);
+  }
+
+ private:
+  struct Entry {  // the key is kept inline: sifting reads neighbouring slots only
+    double key;
+    int edge;
+  };
+  static bool less(const Entry& a, const Entry& b) {
+    return a.key < b.key || (a.key == b.key && a.edge < b.edge);
+  }
+  void place(int i, const Entry& x) {
+    heap_[i] = x;
+    pos_[x.edge] = i;
+  }
+  void up(int i) {
+    const Entry x = heap_[i];
+    while (i > 0 && less(x, heap_[(i - 1) / 2])) {
+      place(i, heap_[(i - 1) / 2]);
+      i = (i - 1) / 2;
+    }
+    place(i, x);
+  }
+  void down(int i) {
+    const Entry x = heap_[i];
+    const int n = int(heap_.size());
+    for (;;) {
+      int child = 2 * i + 1;
+      if (child >= n) break;
+      if (child + 1 < n && less(heap_[child + 1], heap_[child])) ++child;
+      if (!less(heap_[child], x)) break;
+      place(i, heap_[child]);
+      i = child;
+    }
+    place(i, x);
+  }
+
+  std::vector<double> key_;
+  std::vector<int> pos_;
+  std::vector<Entry> heap_;
 };
 
 struct Candidate {
   bool feasible = false;
   Vec3 x;                        // absolute position
-  double cost;                   // quadric value at x
+  double cost;                   // the minimised objective (quadric plus midpoint pull) at x
   int active[3] = {-1, -1, -1};  // triangles whose planes hold x
+};
+
+// Per-edge flags of the last exact evaluation.
+enum : std::uint8_t {
+  kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum, its cost the key
+  kExact = 2,     // ... and that optimum is still exact (the edge is in the heap with its cost)
 };
 
 class Simplifier {
@@ -73,14 +145,18 @@ class Simplifier {
   Vec3 unit_normal_of_input(int t) const;
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
-  void push(int edge);
-  bool still_optimal(int edge, std::uint32_t changed_stamp) const;
+  void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
+  double unconstrained_bound(int edge) const;
+  void solve(int edge);
+  void dirty(int edge, std::uint32_t changed_stamp);
+  bool satisfies_changed(int edge, std::uint32_t changed_stamp) const;
   bool link_condition(int k, int r, int a, int b);
   bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
   void contract(int edge, const Vec3& x);
   void update_grid_for_fan(int k, bool insert);
   void rebuild_grid();
   void tri_box(int t, Vec3& lo, Vec3& hi) const;
+  void update_plane(int t);
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
 
@@ -107,24 +183,30 @@ class Simplifier {
   std::vector<int> vertex_corner_;
   std::vector<Quadric> vertex_quadric_, edge_quadric_;
   std::vector<int> edge_corner_;
-  std::vector<std::uint32_t> edge_version_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
   std::vector<Vec3> edge_point_;
   std::vector<std::array<int, 3>> edge_active_;
-  std::vector<std::uint8_t> edge_feasible_;
+  std::vector<std::uint8_t> edge_flags_;
+  std::vector<double> edge_floor_;  // unconstrained minimum of the edge's current objective
+  std::vector<HalfSpace> plane_;    // per triangle, see update_plane
   std::vector<std::uint8_t> triangle_alive_;
   std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
   std::vector<std::uint32_t> triangle_mark_;
   std::uint32_t triangle_stamp_ = 0;
-  std::priority_queue<HeapEntry, std::vector<HeapEntry>, CheaperLast> heap_;
+  EdgeHeap heap_;
   std::size_t live_vertices_ = 0, live_triangles_ = 0, live_edges_ = 0;
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
   std::vector<HalfSpace> constraints_;  // scratch
   std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
+  struct CandidateBox {
+    Vec3 lo, hi;
+    int t;
+  };
+  std::vector<CandidateBox> scratch_boxes_;
   BoundingMeshResult result_;
 };
 
@@ -150,9 +232,12 @@ void Simplifier::build() {
   origin_ = 0.5 * (box.min + box.max);
   diagonal_ = std::max(box.diagonal(), 1e-300);
   // The clearance must dominate the rounding error of a plane test, about 1e-16 of the largest
-  // coordinate, for every coordinate magnitude.
+  // coordinate, for every coordinate magnitude, and the minimiser's accuracy (it accepts points
+  // within 1e-9 of the diagonal; the check in geometry_valid asks for half the clearance). It
+  // stays small otherwise: every contraction on a flat region lifts the surface by it, and chains
+  // of contractions add up.
   const double magnitude = std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
-  margin_ = 1e-8 * diagonal_ + 1e-13 * magnitude;
+  margin_ = 4e-9 * diagonal_ + 1e-13 * magnitude;
   // Float32 placement: the clearance must also absorb rounding a coordinate (half an ulp each).
   if (options_.float_vertices)
     margin_ = std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
@@ -230,10 +315,13 @@ void Simplifier::build() {
   live_triangles_ = nt;
   live_edges_ = edge_corner_.size();
   triangle_alive_.assign(nt, 1);
-  edge_version_.assign(edge_corner_.size(), 0);
+  plane_.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t) update_plane(int(t));
+  heap_.reset(edge_corner_.size());
   edge_point_.assign(edge_corner_.size(), Vec3::Zero());
   edge_active_.assign(edge_corner_.size(), {-1, -1, -1});
-  edge_feasible_.assign(edge_corner_.size(), 0);
+  edge_flags_.assign(edge_corner_.size(), 0);
+  edge_floor_.assign(edge_corner_.size(), 0.0);
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
 
@@ -262,6 +350,22 @@ void Simplifier::build() {
     }
   }
   rebuild_grid();
+}
+
+// The constraint of triangle t: x on the chosen side of its plane with the clearance margin_, in
+// centred coordinates (a zero-area triangle gets c = 0: it bounds no volume, its tetrahedron is
+// flat). Kept per triangle, since each plane serves every edge around its three corners.
+void Simplifier::update_plane(int t) {
+  const Vec3& a = position_[corner_vertex_[3 * t]];
+  Vec3 n =
+      (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
+  const double len = n.norm();
+  if (!(len > 0)) {
+    plane_[t] = {Vec3::Zero(), 0.0};
+    return;
+  }
+  n *= sign_ / len;
+  plane_[t] = {n, n.dot(a - origin_) + margin_};
 }
 
 void Simplifier::tri_box(int t, Vec3& lo, Vec3& hi) const {
@@ -295,23 +399,46 @@ void Simplifier::rebuild_grid() {
   grid_built_at_ = live_triangles_;
 }
 
+// The objective minimised for an edge: f(x) = q(x) + mu |x - mid|^2 = x^T G x - 2 g^T x + const.
+// Rank-deficient quadrics (flat regions, cylinders) have a line or plane of minimisers; the tiny
+// pull towards the edge midpoint picks the one nearest the edge and makes the problem strictly
+// convex, changing the cost by a negligible amount. The heap orders by f, not q: lower bounds of f
+// follow from the structure of the problem (see dirty), and q <= f keeps the epsilon test honest.
+void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu,
+                           Vec3& mid) const {
+  const int c = edge_corner_[edge];
+  const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
+  q = vertex_quadric_[u] + vertex_quadric_[w] - edge_quadric_[edge];
+  G = q.A();
+  mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
+  mid = 0.5 * (position_[u] + position_[w]) - origin_;
+  G.diagonal().array() += mu;
+  g = q.b() + mu * mid;
+}
+
+// min f over all of space: a lower bound of the constrained cost for any constraint set.
+double Simplifier::unconstrained_bound(int edge) const {
+  Eigen::Matrix3d G;
+  Vec3 g, mid;
+  Quadric q;
+  double mu;
+  objective(edge, G, g, q, mu, mid);
+  const double f = q(Vec3(G.inverse() * g));
+  return f > 0 ? f : 0.0;
+}
+
 Candidate Simplifier::evaluate(int edge) {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
-  const Quadric q = vertex_quadric_[u] + vertex_quadric_[w] - edge_quadric_[edge];
 
   // One constraint per triangle around u or w: x on the chosen side of its plane, with clearance.
   constraints_.clear();
   constraint_triangles_.clear();
   auto add_plane = [&](int corner) {
     const int t = corner / 3;
-    const Vec3& a = position_[corner_vertex_[3 * t]];
-    Vec3 n =
-        (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
-    const double len = n.norm();
-    if (!(len > 0)) return;  // a zero-area triangle bounds no volume: its tetrahedron is flat
-    n *= sign_ / len;
-    constraints_.push_back({n, n.dot(a - origin_) + margin_});
+    const HalfSpace& h = plane_[t];
+    if (h.c.x() == 0 && h.c.y() == 0 && h.c.z() == 0) return;  // zero area: no constraint
+    constraints_.push_back(h);
     constraint_triangles_.push_back(t);
   };
   for_corners_around(u, add_plane);
@@ -322,14 +449,11 @@ Candidate Simplifier::evaluate(int edge) {
       add_plane(corner);
   });
 
-  // Rank-deficient quadrics (flat regions, cylinders) have a line or plane of minimisers; a tiny
-  // pull towards the edge midpoint picks the one nearest the edge and makes the problem strictly
-  // convex, changing the cost by a negligible amount.
-  Eigen::Matrix3d G = q.A();
-  const double mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
-  const Vec3 mid = 0.5 * (position_[u] + position_[w]) - origin_;
-  G.diagonal().array() += mu;
-  const Vec3 g = q.b() + mu * mid;
+  Eigen::Matrix3d G;
+  Vec3 g, mid;
+  Quadric q;
+  double mu;
+  objective(edge, G, g, q, mu, mid);
   const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_);
   Candidate cand;
   cand.feasible = m.feasible && m.x.allFinite();
@@ -346,28 +470,23 @@ Candidate Simplifier::evaluate(int edge) {
   return cand;
 }
 
-void Simplifier::push(int edge) {
-  const std::uint32_t version = ++edge_version_[edge];
+void Simplifier::solve(int edge) {
   const Candidate cand = evaluate(edge);
   ++result_.evaluations;
-  edge_feasible_[edge] = cand.feasible;
   if (!cand.feasible) {
+    edge_flags_[edge] = 0;
+    heap_.remove(edge);
     ++result_.rejected_infeasible;
     return;
   }
+  edge_flags_[edge] = kHasPoint | kExact;
   edge_point_[edge] = cand.x;
   edge_active_[edge] = {cand.active[0], cand.active[1], cand.active[2]};
-  heap_.push({cand.cost, edge, version});
+  heap_.set(edge, cand.cost);
 }
 
-// For an edge whose quadric is unchanged and whose constraint set changed only in the triangles
-// marked with `changed_stamp`: the old point stays the optimum when none of its active planes
-// changed and it satisfies the changed ones (the KKT conditions involve active constraints only),
-// so solving again would return the same point. Any doubt solves again.
-bool Simplifier::still_optimal(int edge, std::uint32_t changed_stamp) const {
-  if (!edge_feasible_[edge]) return false;
-  for (int t : edge_active_[edge])
-    if (t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp)) return false;
+// Does the edge's last point satisfy the planes of the triangles marked `changed_stamp`?
+bool Simplifier::satisfies_changed(int edge, std::uint32_t changed_stamp) const {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
   const Vec3& x = edge_point_[edge];
@@ -375,16 +494,41 @@ bool Simplifier::still_optimal(int edge, std::uint32_t changed_stamp) const {
   auto check = [&](int corner) {
     const int t = corner / 3;
     if (triangle_mark_[t] != changed_stamp) return;
-    const Vec3& a = position_[corner_vertex_[3 * t]];
-    Vec3 n =
-        (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
-    const double len = n.norm();
-    if (!(len > 0)) return;
-    if (!(sign_ * n.dot(x - a) >= margin_ * len)) ok = false;
+    const HalfSpace& h = plane_[t];
+    if (!(h.c.dot(x - origin_) >= h.e)) ok = false;
   };
   for_corners_around(u, check);
   if (ok) for_corners_around(w, check);
   return ok;
+}
+
+// An edge whose objective is unchanged and whose constraint set changed only in the triangles
+// marked `changed_stamp` (planes moved, appeared or vanished). Its last optimum x_old, when none of
+// the planes active there changed since it was solved, is the optimum of the unchanged planes alone
+// (the KKT conditions involve active constraints only), and the new feasible set lies within those
+// planes' feasible set: the new cost is at least the old one. If x_old also satisfies the changed
+// planes it is still the optimum and keeps its entry. Otherwise the entry becomes that lower bound
+// (or, with no usable old optimum, the unconstrained minimum) and the edge is solved exactly only
+// when the bound reaches the top of the heap: the contraction order stays that of exact costs.
+void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
+  std::uint8_t& flags = edge_flags_[edge];
+  if (flags & kHasPoint) {
+    for (int t : edge_active_[edge])
+      if (t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp)) {
+        flags = 0;
+        break;
+      }
+  }
+  if (!(flags & kHasPoint)) {
+    heap_.set(edge, edge_floor_[edge]);
+    return;
+  }
+  if ((flags & kExact) && satisfies_changed(edge, changed_stamp)) {
+    ++result_.kept_optimal;
+    return;
+  }
+  flags = 0;
+  heap_.set(edge, edge_floor_[edge]);
 }
 
 bool Simplifier::link_condition(int k, int r, int a, int b) {
@@ -437,12 +581,17 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
 
   // No new triangle may cross the rest of the mesh (or another new triangle folded onto it).
   const Vec3 pad = Vec3::Constant(tolerance_);
-  scratch_edges_.clear();  // reused: candidate triangles
-  grid_.query(lo - origin_ - pad, hi - origin_ + pad, [&](int t) {
-    if (triangle_mark_[t] != triangle_stamp_) {
-      triangle_mark_[t] = triangle_stamp_;
-      scratch_edges_.push_back(t);
-    }
+  const Vec3 fan_lo = lo - pad, fan_hi = hi + pad;
+  scratch_boxes_.clear();  // candidate triangles whose box meets the new fan's box
+  grid_.query(fan_lo - origin_, fan_hi - origin_, [&](int t) {
+    if (triangle_mark_[t] == triangle_stamp_) return;
+    triangle_mark_[t] = triangle_stamp_;
+    const Vec3& a = position_[vertex(3 * t)];
+    const Vec3& b = position_[vertex(3 * t + 1)];
+    const Vec3& d = position_[vertex(3 * t + 2)];
+    const Vec3 blo = a.cwiseMin(b).cwiseMin(d), bhi = a.cwiseMax(b).cwiseMax(d);
+    if ((blo.array() > fan_hi.array()).any() || (bhi.array() < fan_lo.array()).any()) return;
+    scratch_boxes_.push_back({blo, bhi, t});
   });
   auto new_triangle = [&](int c) {
     detail::TriangleRef ref;
@@ -458,15 +607,13 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     const detail::TriangleRef a = new_triangle(c);
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
-    for (int t : scratch_edges_) {
+    for (const CandidateBox& box : scratch_boxes_) {
+      if ((box.lo.array() > ahi.array()).any() || (box.hi.array() < alo.array()).any()) continue;
       detail::TriangleRef b;
       for (int i = 0; i < 3; ++i) {
-        b.id[i] = vertex(3 * t + i);
+        b.id[i] = vertex(3 * box.t + i);
         b.p[i] = position_[b.id[i]];
       }
-      const Vec3 blo = b.p[0].cwiseMin(b.p[1]).cwiseMin(b.p[2]);
-      const Vec3 bhi = b.p[0].cwiseMax(b.p[1]).cwiseMax(b.p[2]);
-      if ((blo.array() > ahi.array()).any() || (bhi.array() < alo.array()).any()) continue;
       if (detail::triangles_intersect(a, b, tolerance_)) return false;
     }
   }
@@ -530,7 +677,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
     edge_quadric_[e_ka] -= triangle_quadric(t);
     edge_corner_[e_ka] = across_ka;
     edge_corner_[e_ra] = -1;
-    ++edge_version_[e_ra];
+    heap_.remove(e_ra);
     --live_edges_;
     // The apex and k must point at corners of a surviving triangle.
     const int apex = vertex(apex_corner);
@@ -547,13 +694,14 @@ void Simplifier::contract(int edge, const Vec3& x) {
   for (int cr : r_corners)
     if (cr / 3 != t0 && cr / 3 != t1) corner_vertex_[cr] = k;
   edge_corner_[edge] = -1;
-  ++edge_version_[edge];
+  heap_.remove(edge);
   --live_edges_;
   vertex_corner_[r] = -1;
   --live_vertices_;
   position_[k] = x;
 
   update_grid_for_fan(k, true);
+  for_corners_around(k, [&](int cc) { update_plane(cc / 3); });
 
   // Every edge whose quadric or constraint set changed: those at k (new quadric) are solved
   // again; those at its ring vertices (the 2-ring) saw the planes of k's fan move, and are solved
@@ -563,7 +711,11 @@ void Simplifier::contract(int edge, const Vec3& x) {
   for_corners_around(k, [&](int cc) { triangle_mark_[cc / 3] = changed_stamp; });
   scratch_edges_.clear();
   for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
-  for (int e : scratch_edges_) push(e);
+  for (int e : scratch_edges_) {
+    edge_flags_[e] = 0;
+    edge_floor_[e] = unconstrained_bound(e);
+    heap_.set(e, edge_floor_[e]);
+  }
   const std::size_t at_k = scratch_edges_.size();
   for_corners_around(k, [&](int cc) {
     const int v = vertex(next_corner(cc));
@@ -575,11 +727,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
     const int e = scratch_edges_[i];
     if (i > at_k && scratch_edges_[i - 1] == e) continue;
     if (std::binary_search(scratch_edges_.begin(), scratch_edges_.begin() + at_k, e)) continue;
-    if (still_optimal(e, changed_stamp)) {
-      ++result_.kept_optimal;
-      continue;
-    }
-    push(e);
+    dirty(e, changed_stamp);
   }
 }
 
@@ -611,46 +759,47 @@ BoundingMeshResult Simplifier::run() {
         std::max(target, std::size_t(std::ceil(options_.target_ratio * double(live_vertices_))));
   const double epsilon2 = options_.epsilon * options_.epsilon;
 
-  for (std::size_t e = 0; e < edge_corner_.size(); ++e) push(int(e));
+  for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
+    edge_floor_[e] = unconstrained_bound(int(e));
+    solve(int(e));
+  }
   result_.stop_reason = "no valid contraction";
   double max_cost = 0.0;
   while (live_vertices_ > target) {
     if (heap_.empty()) break;
-    const HeapEntry top = heap_.top();
-    heap_.pop();
-    if (edge_corner_[top.edge] < 0 || edge_version_[top.edge] != top.version) continue;
-    if (top.cost > epsilon2) {
+    const int edge = heap_.top();
+    const double cost = heap_.key(edge);
+    if (cost > epsilon2) {
       result_.stop_reason = "epsilon";
       break;
     }
-    const int c = edge_corner_[top.edge];
+    if (!(edge_flags_[edge] & kExact)) {  // a lower bound: now the exact cost is needed
+      solve(edge);
+      continue;
+    }
+    const int c = edge_corner_[edge];
     const int co = opposite_[c];
     const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
     const int k = std::min(u, w), r = std::max(u, w);
+    // A refused edge leaves the heap; its next change brings it back.
     if (!link_condition(k, r, vertex(c), vertex(co))) {
       ++result_.rejected_topology;
+      edge_flags_[edge] &= std::uint8_t(~kExact);
+      heap_.remove(edge);
       continue;
     }
-    const Vec3 x = edge_point_[top.edge];
+    const Vec3 x = edge_point_[edge];
     if (!geometry_valid(k, r, c / 3, co / 3, x)) {
       ++result_.rejected_geometry;
+      edge_flags_[edge] &= std::uint8_t(~kExact);
+      heap_.remove(edge);
       continue;
     }
-    contract(top.edge, x);
-    max_cost = std::max(max_cost, top.cost);
+    const Quadric q = vertex_quadric_[u] + vertex_quadric_[w] - edge_quadric_[edge];
+    max_cost = std::max(max_cost, q(x - origin_));
+    contract(edge, x);
     ++result_.contractions;
     if (live_triangles_ * 2 < grid_built_at_) rebuild_grid();
-    // Stale entries pile up; rebuild the heap from the live ones when they dominate.
-    if (heap_.size() > 4 * live_edges_ + 1024) {
-      std::vector<HeapEntry> live;
-      live.reserve(live_edges_);
-      while (!heap_.empty()) {
-        const HeapEntry h = heap_.top();
-        heap_.pop();
-        if (edge_corner_[h.edge] >= 0 && edge_version_[h.edge] == h.version) live.push_back(h);
-      }
-      heap_ = decltype(heap_)(CheaperLast{}, std::move(live));
-    }
   }
   if (live_vertices_ <= target) result_.stop_reason = "target";
   result_.max_cost_distance = std::sqrt(max_cost);
