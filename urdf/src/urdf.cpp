@@ -328,6 +328,8 @@ ConversionReport convert_urdf(const std::string& input_urdf, const std::string& 
   std::vector<bool> unit_ok(units.size(), true);
   for (std::size_t i = 0; i < units.size(); ++i) {
     const Job& job = jobs[units[i].job];
+    if (!job.result.warning.empty())
+      report.warnings.push_back(units[i].where + ": " + job.result.warning);
     if (job.error.empty()) continue;
     const std::string message = units[i].where + ": " + job.error;
     if (!options.skip_missing)

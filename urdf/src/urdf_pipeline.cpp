@@ -65,7 +65,18 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
       d.max_hulls = std::clamp<std::size_t>(budget / 12, 1, d.max_hulls);
       d.max_hull_vertices = std::clamp<std::size_t>(budget / d.max_hulls, 8, d.max_hull_vertices);
     }
-    DecomposeResult dr = decompose(bounding, d, original);
+    DecomposeResult dr;
+    try {
+      dr = decompose(bounding, d, original);
+    } catch (const Error& e) {
+      // A decomposition that cannot be verified is refused; the bounding mesh, already
+      // certified, still keeps the promise, so the robot converts with that link as a mesh.
+      result.warning = "convex decomposition failed (" + e.problem() + "); wrote the bounding mesh";
+      result.outputs.push_back(std::move(bounding));
+      result.seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return result;
+    }
     if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
     // The decomposition's bulge is sampled at hull vertices, edges and faces, not certified; a
     // certified surface-to-surface bound (hull surfaces to the original triangles) bounds how

@@ -1,6 +1,7 @@
 // The per-mesh pipeline of the rewriter (private to the urdf module).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "safehull/mesh.hpp"
@@ -14,6 +15,7 @@ struct Result {
   double diagonal = 0.0;
   std::size_t input_triangles = 0, input_vertices = 0;
   double seconds = 0.0;
+  std::string warning;  ///< non-empty: what was done instead of the requested mode, and why
 };
 
 /// make_closed -> bounding_mesh per closed part -> decompose (with `original` as what must be
