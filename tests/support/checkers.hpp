@@ -87,6 +87,11 @@ bool inside_or_on(const Mesh& closed, const Vec3& p, double tol);
 /// (0 when every point is inside): how far a containment promise is broken.
 double max_distance_outside(const Mesh& container, const std::vector<Vec3>& points);
 
+/// The same, orientation-blind and per component: a point is inside when |winding number| >=
+/// 0.5 for some connected component (joined at equal positions). For files whose closed parts
+/// are stored inside out or overlap each other.
+double max_distance_outside_components(const Mesh& mesh, const std::vector<Vec3>& points);
+
 // ---- Sampling -----------------------------------------------------------------------------
 
 /// Uniform double in [0, 1) from a 32-bit Mersenne Twister, 53 bits, the same on every platform.

@@ -1,6 +1,8 @@
 // Point-surface distances by projection and a uniform grid; containment checks built on them.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 
 #include "checkers.hpp"
 #include "parallel.hpp"
@@ -199,6 +201,40 @@ double max_distance_outside(const Mesh& container, const std::vector<Vec3>& poin
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!(w[i] >= 0.5)) outside.push_back(points[i]);
   return outside.empty() ? 0.0 : max_distance_to(container, outside);
+}
+
+double max_distance_outside_components(const Mesh& mesh, const std::vector<Vec3>& points) {
+  // Components by shared positions (union-find over vertices with exactly equal coordinates).
+  std::vector<int> parent(mesh.vertices.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::map<std::array<double, 3>, int> first;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Vec3& v = mesh.vertices[i];
+    auto [it, fresh] = first.emplace(std::array<double, 3>{v.x(), v.y(), v.z()}, int(i));
+    if (!fresh) parent[find(int(i))] = find(it->second);
+  }
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 1; k < 3; ++k) parent[find(t[k])] = find(t[0]);
+  std::map<int, Mesh> parts;
+  for (const Triangle& t : mesh.triangles) {
+    Mesh& m = parts[find(t[0])];
+    const int base = static_cast<int>(m.vertices.size());
+    for (int k = 0; k < 3; ++k) m.vertices.push_back(mesh.vertices[t[k]]);
+    m.triangles.push_back({base, base + 1, base + 2});
+  }
+  std::vector<char> inside(points.size(), 0);
+  for (const auto& [root, part] : parts) {
+    const std::vector<double> w = winding_numbers(part, points);
+    for (std::size_t i = 0; i < points.size(); ++i) inside[i] |= std::abs(w[i]) >= 0.5;
+  }
+  std::vector<Vec3> outside;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!inside[i]) outside.push_back(points[i]);
+  return outside.empty() ? 0.0 : max_distance_to(mesh, outside);
 }
 
 }  // namespace safehull::test

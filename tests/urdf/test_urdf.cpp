@@ -157,8 +157,9 @@ Containment check_containment(const Robot& input, const Robot& output, bool visu
     }
     if (bounds.count(link.name)) {
       // The reported bound is certified: no output surface point outside the input is farther
-      // from it (points inside a closed input cost a probe outside it nothing).
-      const double measured = test::max_distance_outside(original, hull_points);
+      // from it (points inside a closed input cost a probe outside it nothing; real files store
+      // closed parts inside out, so inside is taken per part, whatever its orientation).
+      const double measured = test::max_distance_outside_components(original, hull_points);
       if (measured > bounds[link.name] + 1e-9 * diag) ++result.over_bound;
     }
     std::vector<Vec3> points = test::sample_surface(original, samples, 7);
