@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 
 #include "constrained_minimizer.hpp"
 #include "quadric.hpp"
@@ -34,6 +35,17 @@ namespace {
 
 using detail::HalfSpace;
 using detail::Quadric;
+
+// Every third bit: one coordinate's share of a 63-bit Morton code.
+inline std::uint64_t spread_bits(std::uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
 
 inline int next_corner(int c) {
   return c % 3 == 2 ? c - 2 : c + 1;
@@ -179,6 +191,7 @@ class Simplifier {
   double tolerance_ = 0.0;  // lengths below this count as zero in the intersection test
 
   std::vector<Vec3> position_;
+  std::vector<int> input_triangle_;  // input index of each triangle (internal order, see build)
   std::vector<int> corner_vertex_, opposite_, corner_edge_;
   std::vector<int> vertex_corner_;
   std::vector<Quadric> vertex_quadric_, edge_quadric_;
@@ -211,7 +224,7 @@ class Simplifier {
 };
 
 Vec3 Simplifier::unit_normal_of_input(int t) const {
-  const Triangle& tr = input_.triangles[t];
+  const Triangle& tr = input_.triangles[input_triangle_[t]];
   const Vec3& a = input_.vertices[tr[0]];
   Vec3 n = (input_.vertices[tr[1]] - a).cross(input_.vertices[tr[2]] - a);
   const double len = n.norm();
@@ -220,7 +233,8 @@ Vec3 Simplifier::unit_normal_of_input(int t) const {
 
 Quadric Simplifier::triangle_quadric(int t) const {
   const Vec3 n = unit_normal_of_input(t);
-  return Quadric::plane(n, n.dot(input_.vertices[input_.triangles[t][0]] - origin_));
+  return Quadric::plane(n,
+                        n.dot(input_.vertices[input_.triangles[input_triangle_[t]][0]] - origin_));
 }
 
 void Simplifier::build() {
@@ -243,15 +257,46 @@ void Simplifier::build() {
     margin_ = std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
   tolerance_ = 1e-9 * diagonal_;
 
-  position_ = input_.vertices;
-  corner_vertex_.resize(3 * nt);
-  for (std::size_t t = 0; t < nt; ++t)
-    for (int i = 0; i < 3; ++i) {
-      const int v = input_.triangles[t][i];
+  for (const Triangle& tr : input_.triangles)
+    for (int v : tr)
       if (v < 0 || std::size_t(v) >= nv)
         throw Error("", "bounding mesh: triangle index out of range");
-      corner_vertex_[3 * t + i] = v;
+
+  // Work in a spatial order: vertices by Morton code (ties by index), triangles by their first
+  // vertex in that order. Fan walks and 2-ring updates then touch neighbouring memory; input
+  // orders (subdivision, welded triangle soups) often scatter neighbours across the arrays.
+  std::vector<int> vertex_order(nv), vertex_rank(nv);
+  {
+    std::vector<std::uint64_t> code(nv);
+    const Vec3 scale = (box.max - box.min).cwiseMax(Vec3::Constant(1e-300)).cwiseInverse();
+    for (std::size_t v = 0; v < nv; ++v) {
+      const Vec3 f = (input_.vertices[v] - box.min).cwiseProduct(scale) * 2097151.0;
+      code[v] = 0;
+      for (int i = 0; i < 3; ++i)
+        code[v] |= spread_bits(std::uint64_t(std::min(std::max(f[i], 0.0), 2097151.0))) << i;
     }
+    std::iota(vertex_order.begin(), vertex_order.end(), 0);
+    std::sort(vertex_order.begin(), vertex_order.end(),
+              [&](int a, int b) { return code[a] != code[b] ? code[a] < code[b] : a < b; });
+  }
+  for (std::size_t i = 0; i < nv; ++i) vertex_rank[vertex_order[i]] = int(i);
+  position_.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) position_[i] = input_.vertices[vertex_order[i]];
+  input_triangle_.resize(nt);
+  {
+    std::vector<int> first(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Triangle& tr = input_.triangles[t];
+      first[t] = std::min({vertex_rank[tr[0]], vertex_rank[tr[1]], vertex_rank[tr[2]]});
+    }
+    std::iota(input_triangle_.begin(), input_triangle_.end(), 0);
+    std::sort(input_triangle_.begin(), input_triangle_.end(),
+              [&](int a, int b) { return first[a] != first[b] ? first[a] < first[b] : a < b; });
+  }
+  corner_vertex_.resize(3 * nt);
+  for (std::size_t t = 0; t < nt; ++t)
+    for (int i = 0; i < 3; ++i)
+      corner_vertex_[3 * t + i] = vertex_rank[input_.triangles[input_triangle_[t]][i]];
 
   // Pair up the two corners of every edge: sort directed edges by their undirected key.
   struct HalfEdge {
@@ -308,7 +353,8 @@ void Simplifier::build() {
     int walked = 0;
     for_corners_around(int(v), [&](int) { ++walked; });
     if (walked != corner_count[v])
-      throw Error("", "bounding mesh needs a manifold mesh: vertex " + std::to_string(v) +
+      throw Error("", "bounding mesh needs a manifold mesh: vertex " +
+                          std::to_string(vertex_order[v]) +
                           " joins several surface sheets (repair the mesh first)");
     ++live_vertices_;
   }
@@ -343,7 +389,7 @@ void Simplifier::build() {
       const int p = corner_vertex_[next_corner(c)], q = corner_vertex_[prev_corner(c)];
       const Quadric b =
           detail::bevel_quadric(unit_normal_of_input(c / 3), unit_normal_of_input(opposite_[c] / 3),
-                                input_.vertices[p] - origin_, input_.vertices[q] - origin_);
+                                position_[p] - origin_, position_[q] - origin_);
       edge_quadric_[e] += b;
       vertex_quadric_[p] += b;
       vertex_quadric_[q] += b;
