@@ -60,7 +60,6 @@ inline int prev_corner(int c) {
 class EdgeHeap {
  public:
   void reset(std::size_t edges) {
-    key_.assign(edges, 0.0);
     pos_.assign(edges, -1);
     heap_.clear();
     heap_.reserve(edges);
@@ -68,10 +67,9 @@ class EdgeHeap {
   bool empty() const { return heap_.empty(); }
   int top() const { return heap_[0].edge; }
   bool contains(int e) const { return pos_[e] >= 0; }
-  double key(int e) const { return key_[e]; }  // the last key set, also after removal
+  double top_key() const { return heap_[0].key; }
   void set(int e, double key) {
-    if (pos_[e] >= 0 && key_[e] == key) return;
-    key_[e] = key;
+    if (pos_[e] >= 0 && heap_[pos_[e]].key == key) return;
     if (pos_[e] < 0) {
       pos_[e] = int(heap_.size());
       heap_.push_back({key, e});
@@ -127,7 +125,6 @@ class EdgeHeap {
     place(i, x);
   }
 
-  std::vector<double> key_;
   std::vector<int> pos_;
   std::vector<Entry> heap_;
 };
@@ -299,42 +296,47 @@ void Simplifier::build() {
       corner_vertex_[3 * t + i] = vertex_rank[input_.triangles[input_triangle_[t]][i]];
 
   // Pair up the two corners of every edge: sort directed edges by their undirected key.
-  struct HalfEdge {
-    int lo, hi, corner;
-    bool forward;
-  };
-  std::vector<HalfEdge> half(3 * nt);
-  std::size_t degenerate = 0;
-  for (std::size_t c = 0; c < 3 * nt; ++c) {
-    const int u = corner_vertex_[next_corner(int(c))], w = corner_vertex_[prev_corner(int(c))];
-    if (u == w) ++degenerate;
-    half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
-  }
-  if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
-  std::sort(half.begin(), half.end(), [](const HalfEdge& a, const HalfEdge& b) {
-    return a.lo != b.lo ? a.lo < b.lo : a.hi != b.hi ? a.hi < b.hi : a.corner < b.corner;
-  });
-  opposite_.assign(3 * nt, -1);
-  corner_edge_.assign(3 * nt, -1);
+  // (In a block: the directed edges are the largest temporary, gone before the rest is built.)
   std::size_t open = 0, nonmanifold = 0, misoriented = 0;
-  for (std::size_t i = 0; i < half.size();) {
-    std::size_t j = i;
-    while (j < half.size() && half[j].lo == half[i].lo && half[j].hi == half[i].hi) ++j;
-    if (j - i == 1) {
-      ++open;
-    } else if (j - i > 2) {
-      ++nonmanifold;
-    } else if (half[i].forward == half[i + 1].forward) {
-      ++misoriented;
-    } else {
-      const int e = int(edge_corner_.size());
-      opposite_[half[i].corner] = half[i + 1].corner;
-      opposite_[half[i + 1].corner] = half[i].corner;
-      corner_edge_[half[i].corner] = corner_edge_[half[i + 1].corner] = e;
-      edge_corner_.push_back(half[i].corner);
+  {
+    struct HalfEdge {
+      int lo, hi, corner;
+      bool forward;
+    };
+    std::vector<HalfEdge> half(3 * nt);
+    std::size_t degenerate = 0;
+    for (std::size_t c = 0; c < 3 * nt; ++c) {
+      const int u = corner_vertex_[next_corner(int(c))], w = corner_vertex_[prev_corner(int(c))];
+      if (u == w) ++degenerate;
+      half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
     }
-    i = j;
+    if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
+    std::sort(half.begin(), half.end(), [](const HalfEdge& a, const HalfEdge& b) {
+      return a.lo != b.lo ? a.lo < b.lo : a.hi != b.hi ? a.hi < b.hi : a.corner < b.corner;
+    });
+    opposite_.assign(3 * nt, -1);
+    corner_edge_.assign(3 * nt, -1);
+    edge_corner_.reserve(3 * nt / 2);
+    for (std::size_t i = 0; i < half.size();) {
+      std::size_t j = i;
+      while (j < half.size() && half[j].lo == half[i].lo && half[j].hi == half[i].hi) ++j;
+      if (j - i == 1) {
+        ++open;
+      } else if (j - i > 2) {
+        ++nonmanifold;
+      } else if (half[i].forward == half[i + 1].forward) {
+        ++misoriented;
+      } else {
+        const int e = int(edge_corner_.size());
+        opposite_[half[i].corner] = half[i + 1].corner;
+        opposite_[half[i + 1].corner] = half[i].corner;
+        corner_edge_[half[i].corner] = corner_edge_[half[i + 1].corner] = e;
+        edge_corner_.push_back(half[i].corner);
+      }
+      i = j;
+    }
   }
+
   if (open || nonmanifold || misoriented)
     throw Error("", "bounding mesh needs a closed, consistently oriented manifold mesh: " +
                         std::to_string(open) + " boundary edges, " + std::to_string(nonmanifold) +
@@ -814,7 +816,7 @@ BoundingMeshResult Simplifier::run() {
   while (live_vertices_ > target) {
     if (heap_.empty()) break;
     const int edge = heap_.top();
-    const double cost = heap_.key(edge);
+    const double cost = heap_.top_key();
     if (cost > epsilon2) {
       result_.stop_reason = "epsilon";
       break;

@@ -50,6 +50,21 @@ static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k,
   }
 }
 
+// The minimum on the intersection of the K active planes: the active set's KKT system, solved
+// once in fixed size.
+template <int K>
+static Vector3d polish(const Matrix3d& Gi, const Vector3d& g, const Vector3d* active_c,
+                       const int* active, const std::vector<HalfSpace>& constraints) {
+  Eigen::Matrix<double, 3, K> N;
+  Eigen::Matrix<double, K, 1> e;
+  for (int j = 0; j < K; ++j) N.col(j) = active_c[j], e[j] = constraints[active[j]].e;
+  const Vector3d x0 = Gi * g;
+  const Eigen::Matrix<double, 3, K> GiN = Gi * N;
+  const Eigen::Matrix<double, K, K> M = N.transpose() * GiN;
+  const Eigen::Matrix<double, K, 1> lambda = M.ldlt().solve(e - N.transpose() * x0);
+  return x0 + GiN * lambda;
+}
+
 MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
                                      const std::vector<HalfSpace>& constraints) {
   const Matrix3d Gi = G.inverse();
@@ -74,7 +89,8 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
       const double s = constraints[i].c.dot(x) - constraints[i].e;
-      if (s < -violation_tolerance(constraints[i], x) && s < worst) {
+      // worst <= 0: the tolerance (two square roots) is only needed for a violated constraint.
+      if (s < worst && s < -violation_tolerance(constraints[i], x)) {
         worst = s;
         p = i;
       }
@@ -84,16 +100,9 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       // the active planes by solving the active set's KKT system once, if that stays feasible up
       // to 1e-9 relative (callers keep a clearance far above that).
       if (k > 0) {
-        Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> N(3, k);
-        Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> e(k);
-        for (int j = 0; j < k; ++j) N.col(j) = active_c[j], e[j] = constraints[active[j]].e;
-        const Vector3d x0 = Gi * g;
-        const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> GiN = Gi * N;
-        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> M =
-            N.transpose() * GiN;
-        const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> lambda =
-            M.ldlt().solve(e - N.transpose() * x0);
-        const Vector3d polished = x0 + GiN * lambda;
+        const Vector3d polished = k == 1   ? polish<1>(Gi, g, active_c, active, constraints)
+                                  : k == 2 ? polish<2>(Gi, g, active_c, active, constraints)
+                                           : polish<3>(Gi, g, active_c, active, constraints);
         bool feasible = polished.allFinite();
         for (int i = 0; feasible && i < n; ++i)
           if (constraints[i].c.dot(polished) - constraints[i].e <

@@ -16,7 +16,7 @@ class TriangleGrid {
     cell_ = cell_size;
     inv_ = 1.0 / cell_size;
     cells_.clear();
-    cells_.reserve(expected_triangles);
+    cells_.reserve(expected_triangles / 8);  // a cell holds several triangles
   }
   double cell_size() const { return cell_; }
 
