@@ -17,11 +17,12 @@ target_compile_definitions(safehull_test_support PUBLIC
   SAFEHULL_BINARY="$<TARGET_FILE:safehull>")
 safehull_warnings(safehull_test_support)
 
-# The sanitizer build skips tests tagged [slow] (Catch2 v2 tags are not ctest labels).
+# The sanitizer build skips tests tagged [slow] (Catch2 v2 tags are not ctest labels); a test
+# spec would otherwise also list the hidden [.report] tables, which the plain run leaves out.
 option(SAFEHULL_SKIP_SLOW_TESTS "Leave out tests tagged [slow]" OFF)
 set(SAFEHULL_TEST_SPEC_ARGS)
 if(SAFEHULL_SKIP_SLOW_TESTS)
-  set(SAFEHULL_TEST_SPEC_ARGS TEST_SPEC "~[slow]")
+  set(SAFEHULL_TEST_SPEC_ARGS TEST_SPEC "~[slow]~[.]")
 endif()
 # GCC 12 warns falsely (maybe-uninitialized) inside <regex> of Catch's main at some -O levels.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/support/catch_main.cpp PROPERTIES
