@@ -158,7 +158,7 @@ class Simplifier {
   double unconstrained_bound(int edge) const;
   void solve(int edge);
   void dirty(int edge, std::uint32_t changed_stamp);
-  bool satisfies_changed(int edge, std::uint32_t changed_stamp) const;
+  bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
   bool link_condition(int k, int r, int a, int b);
   bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
   void contract(int edge, const Vec3& x);
@@ -214,9 +214,12 @@ class Simplifier {
   std::vector<int> scratch_edges_, scratch_triangles_;
   struct CandidateBox {
     Vec3 lo, hi;
-    int t;
+    bool ready;  // the plane of ref computed (on its first box overlap)
+    detail::TriangleRef ref;
   };
   std::vector<CandidateBox> scratch_boxes_;
+  std::vector<int> changed_triangles_;  // k's fan after a contraction
+  std::vector<detail::TriangleRef> scratch_refs_;
   BoundingMeshResult result_;
 };
 
@@ -533,21 +536,19 @@ void Simplifier::solve(int edge) {
   heap_.set(edge, cand.cost);
 }
 
-// Does the edge's last point satisfy the planes of the triangles marked `changed_stamp`?
-bool Simplifier::satisfies_changed(int edge, std::uint32_t changed_stamp) const {
+// Does the edge's last point satisfy the planes of the triangles changed by the contraction?
+bool Simplifier::satisfies_changed(int edge) const {
+  // The changed planes around the edge's ends are those of the changed triangles holding an end.
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
-  const Vec3& x = edge_point_[edge];
-  bool ok = true;
-  auto check = [&](int corner) {
-    const int t = corner / 3;
-    if (triangle_mark_[t] != changed_stamp) return;
+  const Vec3 x = edge_point_[edge] - origin_;
+  for (int t : changed_triangles_) {
+    const int* tv = &corner_vertex_[3 * t];
+    if (tv[0] != u && tv[1] != u && tv[2] != u && tv[0] != w && tv[1] != w && tv[2] != w) continue;
     const HalfSpace& h = plane_[t];
-    if (!(h.c.dot(x - origin_) >= h.e)) ok = false;
-  };
-  for_corners_around(u, check);
-  if (ok) for_corners_around(w, check);
-  return ok;
+    if (!(h.c.dot(x) >= h.e)) return false;
+  }
+  return true;
 }
 
 // An edge whose objective is unchanged and whose constraint set changed only in the triangles
@@ -571,7 +572,7 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
     heap_.set(edge, edge_floor_[edge]);
     return;
   }
-  if ((flags & kExact) && satisfies_changed(edge, changed_stamp)) {
+  if ((flags & kExact) && satisfies_changed(edge)) {
     ++result_.kept_optimal;
     return;
   }
@@ -634,14 +635,19 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   grid_.query(fan_lo - origin_, fan_hi - origin_, [&](int t) {
     if (triangle_mark_[t] == triangle_stamp_) return;
     triangle_mark_[t] = triangle_stamp_;
-    const Vec3& a = position_[vertex(3 * t)];
-    const Vec3& b = position_[vertex(3 * t + 1)];
-    const Vec3& d = position_[vertex(3 * t + 2)];
-    const Vec3 blo = a.cwiseMin(b).cwiseMin(d), bhi = a.cwiseMax(b).cwiseMax(d);
-    if ((blo.array() > fan_hi.array()).any() || (bhi.array() < fan_lo.array()).any()) return;
-    scratch_boxes_.push_back({blo, bhi, t});
+    CandidateBox box;
+    for (int i = 0; i < 3; ++i) {
+      box.ref.id[i] = vertex(3 * t + i);
+      box.ref.p[i] = position_[box.ref.id[i]];
+    }
+    box.lo = box.ref.p[0].cwiseMin(box.ref.p[1]).cwiseMin(box.ref.p[2]);
+    box.hi = box.ref.p[0].cwiseMax(box.ref.p[1]).cwiseMax(box.ref.p[2]);
+    if ((box.lo.array() > fan_hi.array()).any() || (box.hi.array() < fan_lo.array()).any()) return;
+    box.ready = false;
+    scratch_boxes_.push_back(box);
   });
-  auto new_triangle = [&](int c) {
+  scratch_refs_.clear();  // the new triangles
+  for (int c : scratch_triangles_) {
     detail::TriangleRef ref;
     ref.p[0] = x;
     ref.id[0] = k;
@@ -649,28 +655,25 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     ref.id[1] = vertex(next_corner(c));
     ref.p[2] = position_[vertex(prev_corner(c))];
     ref.id[2] = vertex(prev_corner(c));
-    return ref;
-  };
-  for (int c : scratch_triangles_) {
-    const detail::TriangleRef a = new_triangle(c);
+    detail::set_plane(ref);
+    scratch_refs_.push_back(ref);
+  }
+  for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
-    for (const CandidateBox& box : scratch_boxes_) {
+    for (CandidateBox& box : scratch_boxes_) {
       if ((box.lo.array() > ahi.array()).any() || (box.hi.array() < alo.array()).any()) continue;
-      detail::TriangleRef b;
-      for (int i = 0; i < 3; ++i) {
-        b.id[i] = vertex(3 * box.t + i);
-        b.p[i] = position_[b.id[i]];
+      if (!box.ready) {
+        detail::set_plane(box.ref);
+        box.ready = true;
       }
-      if (detail::triangles_intersect(a, b, tolerance_)) return false;
+      if (detail::triangles_intersect(a, box.ref, tolerance_)) return false;
     }
   }
   // New triangles against each other: they share x, so only folds between neighbours matter.
-  for (std::size_t i = 0; i < scratch_triangles_.size(); ++i)
-    for (std::size_t j = i + 1; j < scratch_triangles_.size(); ++j)
-      if (detail::triangles_intersect(new_triangle(scratch_triangles_[i]),
-                                      new_triangle(scratch_triangles_[j]), tolerance_))
-        return false;
+  for (std::size_t i = 0; i < scratch_refs_.size(); ++i)
+    for (std::size_t j = i + 1; j < scratch_refs_.size(); ++j)
+      if (detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_)) return false;
   return true;
 }
 
@@ -756,7 +759,11 @@ void Simplifier::contract(int edge, const Vec3& x) {
   // again unless their old point provably stays optimal.
   ++triangle_stamp_;
   const std::uint32_t changed_stamp = triangle_stamp_;
-  for_corners_around(k, [&](int cc) { triangle_mark_[cc / 3] = changed_stamp; });
+  changed_triangles_.clear();
+  for_corners_around(k, [&](int cc) {
+    triangle_mark_[cc / 3] = changed_stamp;
+    changed_triangles_.push_back(cc / 3);
+  });
   scratch_edges_.clear();
   for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
   for (int e : scratch_edges_) {

@@ -101,14 +101,20 @@ bool segment_meets_triangle(const Vector3d& p, const Vector3d& q, const Vector3d
 
 }  // namespace
 
+void set_plane(TriangleRef& t) {
+  const Plane pl = plane_of(t.p[0], t.p[1], t.p[2]);
+  t.n = pl.n;
+  t.d = pl.d;
+  t.valid = pl.valid;
+}
+
 bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tol) {
   int shared_a[3], shared_b[3], shared = 0;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (a.id[i] == b.id[j]) shared_a[shared] = i, shared_b[shared] = j, ++shared;
-  const Plane pa = plane_of(a.p[0], a.p[1], a.p[2]);
-  const Plane pb = plane_of(b.p[0], b.p[1], b.p[2]);
-  if (!pa.valid || !pb.valid) return true;  // degenerate: refuse
+  if (!a.valid || !b.valid) return true;  // degenerate: refuse
+  const Plane pa{a.n, a.d, true}, pb{b.n, b.d, true};
   if (shared >= 3) return true;
   if (shared == 2) {
     // Two triangles on one edge meet elsewhere only when folded flat onto each other.
