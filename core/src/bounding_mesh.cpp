@@ -138,7 +138,7 @@ struct Candidate {
 
 // Per-edge flags of the last exact evaluation.
 enum : std::uint8_t {
-  kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum, its cost the key
+  kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum
   kExact = 2,     // ... and that optimum is still exact (the edge is in the heap with its cost)
 };
 
@@ -155,7 +155,7 @@ class Simplifier {
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
   void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
-  double unconstrained_bound(int edge) const;
+  float unconstrained_bound(int edge) const;
   void solve(int edge);
   void dirty(int edge, std::uint32_t changed_stamp);
   bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
@@ -198,8 +198,10 @@ class Simplifier {
   std::vector<Vec3> edge_point_;
   std::vector<std::array<int, 3>> edge_active_;
   std::vector<std::uint8_t> edge_flags_;
-  std::vector<double> edge_floor_;  // unconstrained minimum of the edge's current objective
-  std::vector<HalfSpace> plane_;    // per triangle, see update_plane
+  // Unconstrained minimum of the edge's current objective, rounded down to a float: still a lower
+  // bound, in half the memory.
+  std::vector<float> edge_floor_;
+  std::vector<HalfSpace> plane_;  // per triangle, see update_plane
   std::vector<std::uint8_t> triangle_alive_;
   std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
@@ -372,7 +374,7 @@ void Simplifier::build() {
   edge_point_.assign(edge_corner_.size(), Vec3::Zero());
   edge_active_.assign(edge_corner_.size(), {-1, -1, -1});
   edge_flags_.assign(edge_corner_.size(), 0);
-  edge_floor_.assign(edge_corner_.size(), 0.0);
+  edge_floor_.assign(edge_corner_.size(), 0.0f);
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
 
@@ -453,8 +455,8 @@ void Simplifier::rebuild_grid() {
 // The objective minimised for an edge: f(x) = q(x) + mu |x - mid|^2 = x^T G x - 2 g^T x + const.
 // Rank-deficient quadrics (flat regions, cylinders) have a line or plane of minimisers; the tiny
 // pull towards the edge midpoint picks the one nearest the edge and makes the problem strictly
-// convex, changing the cost by a negligible amount. The heap orders by f, not q: lower bounds of f
-// follow from the structure of the problem (see dirty), and q <= f keeps the epsilon test honest.
+// convex, changing the cost by a negligible amount. The cost, and the heap order, is q at the
+// minimiser (ordering by f measurably changes which contractions win on curved input).
 void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu,
                            Vec3& mid) const {
   const int c = edge_corner_[edge];
@@ -467,15 +469,21 @@ void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, do
   g = q.b() + mu * mid;
 }
 
-// min f over all of space: a lower bound of the constrained cost for any constraint set.
-double Simplifier::unconstrained_bound(int edge) const {
+// q at the unconstrained minimiser x0 of f, as the nearest float below: a lower bound of the
+// constrained cost q(x*) for any constraint set, up to the pull (f(x0) <= f(x*) gives
+// q(x0) <= q(x*) + mu |x* - mid|^2, some 1e-5 of the quadric's scale). A bound that is slightly off
+// only reorders near-ties; the promise never depends on the order.
+float Simplifier::unconstrained_bound(int edge) const {
   Eigen::Matrix3d G;
   Vec3 g, mid;
   Quadric q;
   double mu;
   objective(edge, G, g, q, mu, mid);
   const double f = q(Vec3(G.inverse() * g));
-  return f > 0 ? f : 0.0;
+  if (!(f > 0)) return 0.0f;
+  float down = static_cast<float>(f);
+  if (double(down) > f) down = std::nextafter(down, 0.0f);
+  return down;
 }
 
 Candidate Simplifier::evaluate(int edge) {
@@ -552,13 +560,12 @@ bool Simplifier::satisfies_changed(int edge) const {
 }
 
 // An edge whose objective is unchanged and whose constraint set changed only in the triangles
-// marked `changed_stamp` (planes moved, appeared or vanished). Its last optimum x_old, when none of
-// the planes active there changed since it was solved, is the optimum of the unchanged planes alone
-// (the KKT conditions involve active constraints only), and the new feasible set lies within those
-// planes' feasible set: the new cost is at least the old one. If x_old also satisfies the changed
-// planes it is still the optimum and keeps its entry. Otherwise the entry becomes that lower bound
-// (or, with no usable old optimum, the unconstrained minimum) and the edge is solved exactly only
-// when the bound reaches the top of the heap: the contraction order stays that of exact costs.
+// marked `changed_stamp` (planes moved, appeared or vanished). If its last optimum is exact, none
+// of the planes active there changed and it satisfies the changed planes, it is still the optimum
+// (the KKT conditions involve active constraints only) and keeps its entry. Otherwise it waits in
+// the heap with its lower bound and is solved only when that reaches the top, so contractions
+// still happen in the order of exact costs. (The old cost bounds f, not q, when the active planes
+// survive, and that is rare: the planes next to a contraction are the ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   std::uint8_t& flags = edge_flags_[edge];
   if (flags & kHasPoint) {
@@ -754,9 +761,9 @@ void Simplifier::contract(int edge, const Vec3& x) {
   update_grid_for_fan(k, true);
   for_corners_around(k, [&](int cc) { update_plane(cc / 3); });
 
-  // Every edge whose quadric or constraint set changed: those at k (new quadric) are solved
-  // again; those at its ring vertices (the 2-ring) saw the planes of k's fan move, and are solved
-  // again unless their old point provably stays optimal.
+  // Every edge whose quadric or constraint set changed: those at k (new quadric) wait with their
+  // new unconstrained bound; those at its ring vertices (the 2-ring) saw the planes of k's fan
+  // move, and wait with their bound unless their old point provably stays optimal (see dirty).
   ++triangle_stamp_;
   const std::uint32_t changed_stamp = triangle_stamp_;
   changed_triangles_.clear();
