@@ -821,9 +821,10 @@ BoundingMeshResult Simplifier::run() {
         std::max(target, std::size_t(std::ceil(options_.target_ratio * double(live_vertices_))));
   const double epsilon2 = options_.epsilon * options_.epsilon;
 
+  // Every edge starts waiting with its bound: many change before they come near the top.
   for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
     edge_floor_[e] = unconstrained_bound(int(e));
-    solve(int(e));
+    heap_.set(int(e), edge_floor_[e]);
   }
   result_.stop_reason = "no valid contraction";
   double max_cost = 0.0;
