@@ -1,0 +1,84 @@
+// The bounding mesh's priority queue of edges (private to core).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace safehull::detail {
+
+// A binary min-heap of edges by key (ties by edge index, for determinism) that knows where each
+// edge sits, so that a key changes in place: no stale entries, one slot per live edge. A key is
+// either the edge's exact cost or a lower bound of it (see Simplifier::dirty in bounding_mesh.cpp).
+class EdgeHeap {
+ public:
+  void reset(std::size_t edges) {
+    pos_.assign(edges, -1);
+    heap_.clear();
+    heap_.reserve(edges);
+  }
+  bool empty() const { return heap_.empty(); }
+  int top() const { return heap_[0].edge; }
+  bool contains(int e) const { return pos_[e] >= 0; }
+  double top_key() const { return heap_[0].key; }
+  void set(int e, double key) {
+    if (pos_[e] >= 0 && heap_[pos_[e]].key == key) return;
+    if (pos_[e] < 0) {
+      pos_[e] = int(heap_.size());
+      heap_.push_back({key, e});
+    }
+    const int i = pos_[e];
+    heap_[i].key = key;
+    up(i);
+    down(pos_[e]);
+  }
+  void remove(int e) {
+    const int i = pos_[e];
+    if (i < 0) return;
+    pos_[e] = -1;
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    if (last.edge == e) return;
+    place(i, last);
+    up(i);
+    down(pos_[last.edge]);
+  }
+
+ private:
+  struct Entry {  // the key is kept inline: sifting reads neighbouring slots only
+    double key;
+    int edge;
+  };
+  static bool less(const Entry& a, const Entry& b) {
+    return a.key < b.key || (a.key == b.key && a.edge < b.edge);
+  }
+  void place(int i, const Entry& x) {
+    heap_[i] = x;
+    pos_[x.edge] = i;
+  }
+  void up(int i) {
+    const Entry x = heap_[i];
+    while (i > 0 && less(x, heap_[(i - 1) / 2])) {
+      place(i, heap_[(i - 1) / 2]);
+      i = (i - 1) / 2;
+    }
+    place(i, x);
+  }
+  void down(int i) {
+    const Entry x = heap_[i];
+    const int n = int(heap_.size());
+    for (;;) {
+      int child = 2 * i + 1;
+      if (child >= n) break;
+      if (child + 1 < n && less(heap_[child + 1], heap_[child])) ++child;
+      if (!less(heap_[child], x)) break;
+      place(i, heap_[child]);
+      i = child;
+    }
+    place(i, x);
+  }
+
+  std::vector<int> pos_;
+  std::vector<Entry> heap_;
+};
+
+}  // namespace safehull::detail

@@ -1,0 +1,43 @@
+// The bounding mesh's edge heap against a reference ordered set, under random updates.
+#include <catch2/catch.hpp>
+#include <random>
+#include <set>
+
+#include "edge_heap.hpp"
+
+TEST_CASE("edge heap: same order as an ordered set under random set/remove", "[core]") {
+  const int n = 500;
+  safehull::detail::EdgeHeap heap;
+  heap.reset(n);
+  std::set<std::pair<double, int>> reference;
+  std::vector<double> key(n, -1.0);
+  std::mt19937 rng(7);
+  for (int step = 0; step < 20000; ++step) {
+    const int e = static_cast<int>(rng() % n);
+    const int op = static_cast<int>(rng() % 4);
+    if (op == 0) {  // remove
+      heap.remove(e);
+      if (key[e] >= 0) reference.erase({key[e], e});
+      key[e] = -1.0;
+    } else if (op == 3 && !reference.empty()) {  // pop the top
+      REQUIRE(!heap.empty());
+      CHECK(heap.top() == reference.begin()->second);
+      CHECK(heap.top_key() == reference.begin()->first);
+      const int t = heap.top();
+      heap.remove(t);
+      reference.erase(reference.begin());
+      key[t] = -1.0;
+    } else {  // set, ties are frequent (keys on a coarse grid)
+      const double k = static_cast<double>(rng() % 50);
+      if (key[e] >= 0) reference.erase({key[e], e});
+      heap.set(e, k);
+      reference.insert({k, e});
+      key[e] = k;
+    }
+    CHECK(heap.empty() == reference.empty());
+    for (int i = 0; i < 3; ++i) {
+      const int x = static_cast<int>(rng() % n);
+      CHECK(heap.contains(x) == (key[x] >= 0));
+    }
+  }
+}
