@@ -117,7 +117,11 @@ double VerticalRays::vertical_gap(const Vec3& p) const {
 }
 
 OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(mesh)) {
-  if (exact) exact_.emplace(mesh);
+  rays_.emplace_back(mesh);
+  if (exact) {
+    exact_.emplace(mesh);
+    return;
+  }
   // Cyclic coordinate permutations keep the orientation, so each copy is still outward.
   for (int k = 0; k < 2; ++k) {
     permuted_[k].triangles = mesh.triangles;
@@ -125,7 +129,6 @@ OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(me
       permuted_[k].vertices.push_back(k == 0 ? Vec3(v.y(), v.z(), v.x())
                                              : Vec3(v.z(), v.x(), v.y()));
   }
-  rays_.emplace_back(mesh);
   rays_.emplace_back(permuted_[0]);
   rays_.emplace_back(permuted_[1]);
 }
@@ -138,7 +141,6 @@ double OutsideBound::operator()(const Vec3& p, double floor) const {
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
   if (best <= floor) return best;
   best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
-  if (best <= floor) return best;
   return std::isfinite(best) ? best : diagonal_;
 }
 
