@@ -18,13 +18,6 @@
 namespace safehull {
 namespace {
 
-void append(Mesh& to, const Mesh& part) {
-  const int offset = static_cast<int>(to.vertices.size());
-  to.vertices.insert(to.vertices.end(), part.vertices.begin(), part.vertices.end());
-  for (const Triangle& t : part.triangles)
-    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-}
-
 // One OBJ object per hull; %.17g round-trips every double, so the file holds the hulls exactly.
 std::string obj_text(const std::vector<ConvexHull>& hulls, std::size_t first) {
   std::string out = "# safehull decompose: convex hulls, faces counter-clockwise from outside\n";
@@ -79,13 +72,13 @@ int run_decompose(int argc, char** argv) {
   try {
     repaired = make_closed(mesh, repair_options);
     for (const Mesh& part : repaired.parts) {
-      append(closed, part);
+      append_mesh(closed, part);
       BoundingMeshOptions bm;
       bm.epsilon = epsilon;
       // Only epsilon stops the bounding mesh: a vertex target above the part's count would stop
       // it before the first contraction.
       const BoundingMeshResult r = bounding_mesh(part, bm);
-      append(bounding, r.mesh);
+      append_mesh(bounding, r.mesh);
       bound = std::max(bound, r.distance_bound);
     }
   } catch (const Error& e) {

@@ -302,4 +302,12 @@ Topology analyse_topology(const Mesh& mesh) {
   return topo;
 }
 
+void append_mesh(Mesh& to, const Mesh& from) {
+  const int offset = static_cast<int>(to.vertices.size());
+  to.vertices.insert(to.vertices.end(), from.vertices.begin(), from.vertices.end());
+  to.triangles.reserve(to.triangles.size() + from.triangles.size());
+  for (const Triangle& t : from.triangles)
+    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+}
+
 }  // namespace safehull

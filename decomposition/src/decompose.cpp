@@ -140,15 +140,7 @@ double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
 double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
   const detail::VerticalRays rays(closed);
   Mesh surfaces;
-  for (const ConvexHull& h : hulls) {
-    const int base = static_cast<int>(surfaces.vertices.size());
-    surfaces.vertices.insert(surfaces.vertices.end(), h.mesh.vertices.begin(),
-                             h.mesh.vertices.end());
-    for (Triangle t : h.mesh.triangles) {
-      for (int& k : t) k += base;
-      surfaces.triangles.push_back(t);
-    }
-  }
+  for (const ConvexHull& h : hulls) append_mesh(surfaces, h.mesh);
   const auto inside = [&](const Vec3& p) { return rays.winding(p) >= 1; };
   return one_sided_distance(surfaces, closed, 0.05, inside).upper;
 }
@@ -277,12 +269,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   }
   const double input_volume = std::abs(signed_volume(input));
   result.volume_ratio = input_volume > 0.0 ? volume / input_volume : 0.0;
-  std::vector<Vec3> bulge_samples;
-  for (const ConvexHull& h : result.hulls) {
-    const std::vector<Vec3> s = hull_samples(h.mesh);
-    bulge_samples.insert(bulge_samples.end(), s.begin(), s.end());
-  }
-  result.max_bulge = detail::max_distance_outside(input, rays, bulge_samples);
+  result.max_bulge = hull_bulge(result.hulls, input);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "checkers.hpp"
 #include "safehull/error.hpp"
 #include "safehull/io.hpp"
 #include "shared_data.hpp"
@@ -82,18 +83,8 @@ std::string binary_stl(const std::string& header, const std::vector<std::array<V
 const std::vector<Vec3> tet = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
 const std::vector<Triangle> tet_triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
 
-// Whether every point of `x` has a point of `y` within `tol`.
-bool near_some(const std::vector<Vec3>& x, const std::vector<Vec3>& y, double tol) {
-  for (const Vec3& p : x) {
-    bool found = false;
-    for (const Vec3& q : y) found |= (p - q).norm() <= tol;
-    if (!found) return false;
-  }
-  return true;
-}
-
 bool same_point_sets(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double tol) {
-  return near_some(a, b, tol) && near_some(b, a, tol);
+  return test::near_some(a, b, tol) && test::near_some(b, a, tol);
 }
 
 // A closed mesh with coordinates that do not survive float or short decimal printing.

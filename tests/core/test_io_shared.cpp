@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "checkers.hpp"
 #include "safehull/io.hpp"
 #include "shared_data.hpp"
 
@@ -72,16 +73,6 @@ std::vector<double> dae_float_array(const std::string& path, const std::string& 
   std::vector<double> values;
   for (double v; s >> v;) values.push_back(v);
   return values;
-}
-
-// Whether every point of `x` has a point of `y` within `tol`.
-bool near_some(const std::vector<Vec3>& x, const std::vector<Vec3>& y, double tol) {
-  for (const Vec3& p : x) {
-    bool found = false;
-    for (const Vec3& q : y) found |= (p - q).norm() <= tol;
-    if (!found) return false;
-  }
-  return true;
 }
 
 }  // namespace
@@ -183,7 +174,7 @@ TEST_CASE("assimp's test models load with the geometry their files hold", "[io][
     const Mesh m = load_mesh(path, no_weld());
     // A single instance would miss the left half of the box; every vertex is one of the copies.
     CHECK(boxes_agree(bounding_box(m), reference, 1e-6 * reference.diagonal()));
-    CHECK(near_some(m.vertices, expected, 1e-6 * reference.diagonal()));
+    CHECK(test::near_some(m.vertices, expected, 1e-6 * reference.diagonal()));
     const std::string text = read_bytes(path);
     const std::size_t at = text.find("count=\"", text.find("<triangles "));
     REQUIRE(at != std::string::npos);

@@ -57,6 +57,20 @@ TEST_CASE("bounding box, diagonal and signed volume of a box", "[mesh]") {
   CHECK(signed_volume(flipped) == Approx(-12.0));
 }
 
+TEST_CASE("append_mesh keeps both meshes' triangles on their own vertices", "[mesh]") {
+  const Mesh a = cube(Vec3(0, 0, 0), 1.0), b = cube(Vec3(5, 0, 0), 2.0);
+  Mesh both = a;
+  append_mesh(both, b);
+  REQUIRE(both.vertices.size() == a.vertices.size() + b.vertices.size());
+  REQUIRE(both.triangles.size() == a.triangles.size() + b.triangles.size());
+  for (std::size_t t = 0; t < b.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      CHECK(both.vertices[both.triangles[a.triangles.size() + t][k]] ==
+            b.vertices[b.triangles[t][k]]);
+  CHECK(signed_volume(both) == Approx(1.0 + 8.0));
+  CHECK(analyse_topology(both).boundary_edges == 0);
+}
+
 TEST_CASE("welding a triangle soup closes the cube", "[mesh][weld]") {
   Mesh m = soup(cube());
   REQUIRE(m.vertices.size() == 36);

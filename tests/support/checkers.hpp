@@ -80,6 +80,9 @@ std::vector<double> surface_distances(const Mesh& mesh, const std::vector<Vec3>&
 /// Largest distance from a point of `points` to the surface of `target` (0 for no points).
 double max_distance_to(const Mesh& target, const std::vector<Vec3>& points);
 
+/// Whether every point of `x` has a point of `y` within `tol` (brute force).
+bool near_some(const std::vector<Vec3>& x, const std::vector<Vec3>& y, double tol);
+
 /// Inside or on a closed mesh: winding number >= 0.5 or within `tol` of the surface.
 bool inside_or_on(const Mesh& closed, const Vec3& p, double tol);
 

@@ -203,6 +203,15 @@ double max_distance_outside(const Mesh& container, const std::vector<Vec3>& poin
   return outside.empty() ? 0.0 : max_distance_to(container, outside);
 }
 
+bool near_some(const std::vector<Vec3>& x, const std::vector<Vec3>& y, double tol) {
+  for (const Vec3& p : x) {
+    bool found = false;
+    for (const Vec3& q : y) found |= (p - q).norm() <= tol;
+    if (!found) return false;
+  }
+  return true;
+}
+
 double max_distance_outside_components(const Mesh& mesh, const std::vector<Vec3>& points) {
   // Components by shared positions (union-find over vertices with exactly equal coordinates).
   std::vector<int> parent(mesh.vertices.size());

@@ -115,10 +115,8 @@ Mesh load_sources(const std::vector<Source>& sources) {
     g.path = s.path;
     g.scale = s.scale;
     Mesh m = load_geometry_mesh(g);
-    const int offset = static_cast<int>(all.vertices.size());
-    for (const Vec3& v : m.vertices) all.vertices.push_back(s.origin * v);
-    for (const Triangle& t : m.triangles)
-      all.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    for (Vec3& v : m.vertices) v = s.origin * v;
+    append_mesh(all, m);
   }
   return all;
 }

@@ -11,13 +11,6 @@
 
 namespace safehull::urdf_pipeline {
 
-static void append(Mesh& to, const Mesh& from) {
-  const int offset = static_cast<int>(to.vertices.size());
-  to.vertices.insert(to.vertices.end(), from.vertices.begin(), from.vertices.end());
-  for (const Triangle& t : from.triangles)
-    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-}
-
 Result process(const Mesh& original, const ConvertOptions& options, const std::string& name) {
   const auto start = std::chrono::steady_clock::now();
   Result result;
@@ -47,7 +40,7 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     // Without a certificate, the paper's quadric bound is the honest fallback.
     bm_bound =
         std::max(bm_bound, bm.distance_bound >= 0 ? bm.distance_bound : bm.max_cost_distance);
-    append(bounding, bm.mesh);
+    append_mesh(bounding, bm.mesh);
   }
   // Bounding mesh surface within bm_bound of the parts' surfaces, which lie within extra_distance
   // of the input triangles: the triangle inequality certifies the sum.
@@ -78,19 +71,18 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
       return result;
     }
     if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
-    // The decomposition's bulge is sampled at hull vertices, edges and faces, not certified; a
-    // certified surface-to-surface bound (hull surfaces to the original triangles) bounds how
-    // much closer anything can come to the hulls than to the original.
+    // The decomposition's own bulge is sampled, not certified; the bound reported is certified
+    // by branch and bound over the hull surfaces.
     if (repaired.report.components_wrapped == 0 && repaired.report.components_capped == 0) {
       // A closed input: a probe outside it can only lose what the hulls reach beyond the solid
       // (the parts are the input's own surfaces, welded; the weld is within extra_distance).
       Mesh solid;
-      for (const Mesh& part : repaired.parts) append(solid, part);
+      for (const Mesh& part : repaired.parts) append_mesh(solid, part);
       result.distance_bound = repaired.report.extra_distance + certified_bulge(dr.hulls, solid);
     } else {
       // Open input: it has no inside, every hull point's distance to its triangles counts.
       Mesh surfaces;
-      for (const ConvexHull& hull : dr.hulls) append(surfaces, hull.mesh);
+      for (const ConvexHull& hull : dr.hulls) append_mesh(surfaces, hull.mesh);
       result.distance_bound = one_sided_distance(surfaces, original).upper;
     }
     for (ConvexHull& hull : dr.hulls) result.outputs.push_back(std::move(hull.mesh));

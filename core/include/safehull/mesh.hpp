@@ -65,4 +65,7 @@ Topology analyse_topology(const Mesh& mesh);
 /// Signed volume (positive for a closed mesh oriented outward).
 double signed_volume(const Mesh& mesh);
 
+/// Appends `from` to `to` (vertices after `to`'s, triangles re-indexed): one mesh of several.
+void append_mesh(Mesh& to, const Mesh& from);
+
 }  // namespace safehull
