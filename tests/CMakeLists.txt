@@ -49,4 +49,6 @@ safehull_test_module(decomposition safehull_decomposition Qhull::qhull_r fcl)
 # The coverage test reaches the internal hull and void search.
 target_include_directories(test_decomposition PRIVATE ${PROJECT_SOURCE_DIR}/decomposition/src)
 safehull_test_module(urdf safehull_urdf tinyxml2::tinyxml2 fcl)
+# The broad-phase test reaches the check's internal bounds.
+target_include_directories(test_urdf PRIVATE ${PROJECT_SOURCE_DIR}/urdf/src)
 safehull_test_module(cli)

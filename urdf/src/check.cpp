@@ -106,6 +106,18 @@ double box_gap(const Box& a, const Vec3& lo, const Vec3& hi) {
   return gap.norm();
 }
 
+// Lower bound of the distance between an element and a probe: the gap between their extents
+// along the line of their centres (see axis_gap).
+double probe_gap(const Element& e, const Probe& probe) {
+  Vec3 u = probe.pose.translation() - e.centre;
+  double length = u.norm();
+  if (!(length > 0)) return 0;
+  u /= length;
+  Vec3 local = probe.pose.linear().transpose() * u;
+  double reach = local.cwiseAbs().dot(probe.half) + probe.radius;
+  return u.dot(probe.pose.translation()) - reach - element_support(e, u);
+}
+
 // Solid distance from the probe to a link's geometry. Spheres are queried as their centre (a
 // zero-radius FCL sphere) minus the radius: exact, where GJK on a sphere is not. Elements are
 // visited nearest box first and skipped when their box is no nearer than the best distance so
@@ -127,13 +139,18 @@ Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_to
   Vec3 lo = centre - extent, hi = centre + extent;
   std::vector<std::pair<double, std::size_t>> order;
   order.reserve(geometry.elements.size());
-  for (std::size_t k = 0; k < geometry.elements.size(); ++k)
-    order.emplace_back(box_gap(geometry.elements[k].box, lo, hi) - probe.radius, k);
+  const double probe_reach = probe.half.norm() + probe.radius;
+  for (std::size_t k = 0; k < geometry.elements.size(); ++k) {
+    const Element& e = geometry.elements[k];
+    double sphere_gap = (centre - e.centre).norm() - e.radius - probe_reach;
+    order.emplace_back(std::max(box_gap(e.box, lo, hi) - probe.radius, sphere_gap), k);
+  }
   std::sort(order.begin(), order.end());
 
   for (const auto& [bound, k] : order) {
     if (bound >= out.distance) break;
     const Element& e = geometry.elements[k];
+    if (e.type == Element::Type::convex && probe_gap(e, probe) >= out.distance) continue;
     double d = 0;
     try {
       bool hit = false;
@@ -194,16 +211,38 @@ double pair_distance(const LinkGeometry& g, const Eigen::Isometry3d& pose, doubl
   auto start = std::chrono::steady_clock::now();
   std::vector<std::pair<double, std::pair<std::size_t, std::size_t>>> order;
   std::vector<Box> moved;
-  for (const Element& e : g.elements) moved.push_back(transformed(e.box, pose));
+  std::vector<Vec3> centres;
+  // Extents along the line between the two links' centres: one pass per element bounds every
+  // pair (the copy's element b starts at low[b], the link's element a ends at high[a]).
+  Vec3 centre = 0.5 * (g.box.min + g.box.max);
+  Vec3 axis = pose * centre - centre;
+  if (axis.norm() > 0) axis.normalize();
+  Vec3 local_axis = pose.linear().transpose() * axis;
+  std::vector<double> high, low;
+  for (const Element& e : g.elements) {
+    moved.push_back(transformed(e.box, pose));
+    centres.push_back(pose * e.centre);
+    high.push_back(element_support(e, axis));
+    low.push_back(axis.dot(pose.translation()) - element_support(e, -local_axis));
+  }
   for (std::size_t a = 0; a < g.elements.size(); ++a)
-    for (std::size_t b = 0; b < g.elements.size(); ++b)
-      order.push_back({box_gap(g.elements[a].box, moved[b].min, moved[b].max), {a, b}});
+    for (std::size_t b = 0; b < g.elements.size(); ++b) {
+      const Element& ea = g.elements[a];
+      const Element& eb = g.elements[b];
+      double sphere_gap = (ea.centre - centres[b]).norm() - ea.radius - eb.radius;
+      double box = box_gap(ea.box, moved[b].min, moved[b].max);
+      order.push_back({std::max({box, sphere_gap, low[b] - high[a]}), {a, b}});
+    }
   std::sort(order.begin(), order.end());
   double best = std::numeric_limits<double>::infinity();
   for (const auto& [bound, ab] : order) {
     if (bound >= best) break;
     const Element& ea = g.elements[ab.first];
     const Element& eb = g.elements[ab.second];
+    if (ea.type == Element::Type::convex && eb.type == Element::Type::convex) {
+      Vec3 axis = centres[ab.second] - ea.centre;
+      if (axis.norm() > 0 && axis_gap(ea, eb, pose, axis.normalized()) >= best) continue;
+    }
     try {
       // Contact first: BVH-BVH distance on overlapping meshes explores every overlapping pair
       // of boxes, and a planner asks "in collision?" before "how far?".

@@ -49,7 +49,25 @@ struct Element {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< element frame -> link frame
   std::shared_ptr<const SolidMesh> solid;  ///< BVH meshes that are closed: the inside test
   Box box;  ///< link frame, holds the element: a broad phase, as planners have one
+  /// Link frame, a sphere that holds the element: unlike the box it stays tight under rotation,
+  /// so it bounds link-link distances well where moved boxes are loose.
+  Vec3 centre = Vec3::Zero();
+  double radius = 0;
+  /// Convex elements: their vertices in the link frame, for a support-plane lower bound of a
+  /// distance (the gap between the two shapes' extents along the line of their centres).
+  std::vector<Vec3> points;
 };
+
+/// Largest u.x over the points x of `e` (link frame): over its vertices for a convex element,
+/// over its bounding sphere otherwise.
+double element_support(const Element& e, const Vec3& u);
+
+/// Lower bound of the distance between `a` and `b` moved by `pose` (both in the link frame): the
+/// gap between their extents along the unit vector `axis`, 0 when they overlap along it. Cheap
+/// (one pass over each hull's vertices) and, along the line of their centres, far tighter than
+/// boxes or spheres, so most elements of a hull set are skipped before FCL runs GJK on them.
+double axis_gap(const Element& a, const Element& b, const Eigen::Isometry3d& pose,
+                const Vec3& axis);
 
 /// Surface point with outward normal, for probes placed near the surface.
 struct SurfaceSample {

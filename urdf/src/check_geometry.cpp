@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "check_detail.hpp"
 #include "safehull/error.hpp"
@@ -267,6 +268,16 @@ LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, b
     }
     for (const Triangle& t : surface.triangles)
       out.surface.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    e.centre = 0.5 * (e.box.min + e.box.max);
+    if (e.type == Element::Type::convex)
+      e.points.assign(out.surface.vertices.begin() + base, out.surface.vertices.end());
+    if (g.kind == Geometry::Kind::mesh) {
+      for (std::size_t k = std::size_t(base); k < out.surface.vertices.size(); ++k)
+        e.radius = std::max(e.radius, (out.surface.vertices[k] - e.centre).norm());
+    } else {
+      e.radius = 0.5 * (e.box.max - e.box.min).norm();  // a tessellation lies inside the shape
+    }
+    e.radius *= 1 + 1e-12;  // the sphere is a lower bound: round outward
     out.elements.push_back(std::move(e));
   }
   out.summary.elements = out.elements.size();
@@ -279,6 +290,21 @@ LinkGeometry build_link_geometry(const std::vector<GeometryElement>& elements, b
     out.cdf.push_back(total);
   }
   return out;
+}
+
+double element_support(const Element& e, const Vec3& u) {
+  if (e.points.empty()) return u.dot(e.centre) + e.radius * u.norm();
+  double best = -std::numeric_limits<double>::infinity();
+  for (const Vec3& p : e.points) best = std::max(best, u.dot(p));
+  return best;
+}
+
+double axis_gap(const Element& a, const Element& b, const Eigen::Isometry3d& pose,
+                const Vec3& axis) {
+  // The lowest point of the moved b along the axis: u.t - max over b of (-R^T u).x.
+  double low_b =
+      axis.dot(pose.translation()) - element_support(b, -(pose.linear().transpose() * axis));
+  return std::max(low_b - element_support(a, axis), 0.0);
 }
 
 SurfaceSample sample_surface(const LinkGeometry& geometry, double u0, double u1, double u2) {
