@@ -316,6 +316,25 @@ TEST_CASE("check: --reference visual measures against the visual meshes", "[chec
   CHECK(link_of(r, "a").worst_violation <= 2 * 0.009 * std::sqrt(3.0) + 1e-12);  // pairs: 2x
 }
 
+TEST_CASE("check: only the meshes checked must exist", "[check]") {
+  TempDir dir("safehull_test_check");
+  save_mesh(dir / "col.obj", test::box(Vec3(0.1, 0.1, 0.1), 3));
+  save_mesh(dir / "hull.obj", hull_box(Vec3::Constant(-0.051), Vec3::Constant(0.051)));
+  std::string original = dir / "o.urdf", conv = dir / "c.urdf";
+  // A stale visual (never shipped) in both robots: checking collisions does not read it.
+  write(original, urdf({{"a", {mesh_element("col.obj"), mesh_element("gone.dae", "visual")}}}));
+  write(conv, urdf({{"a", {mesh_element("hull.obj"), mesh_element("gone.dae", "visual")}}}));
+  CheckOptions o = quick(100);
+  CHECK(check_robot(original, conv, o).ok());
+  o.reference = CheckReference::visual;
+  try {
+    check_robot(original, conv, o);
+    FAIL("a missing reference mesh must be an error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("gone.dae") != std::string::npos);
+  }
+}
+
 TEST_CASE("check: bounds from a conversion report", "[check]") {
   BoxScene scene;
   const double grow = 0.002;
@@ -403,6 +422,16 @@ std::vector<SharedRobot> shared_robots() {
   std::string gripper = test::shared_path(
       "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/robotiq_arg2f_85_model.urdf");
   if (!gripper.empty()) out.push_back({"robotiq_2f85", gripper, {}});
+  // Its visuals name files that were never shipped: only the collisions can be read.
+  std::string stale = test::shared_path(
+      "meshes/edge_cases/robotiq_3f_stale_urdf/robotiq_3f_gripper_visualization/cfg/"
+      "robotiq-3f-gripper_articulated.urdf");
+  if (!stale.empty())
+    out.push_back({"robotiq_3f",
+                   stale,
+                   {{"robotiq_3f_gripper_visualization",
+                     test::shared_path("meshes/edge_cases/robotiq_3f_stale_urdf/"
+                                       "robotiq_3f_gripper_visualization")}}});
   return out;
 }
 

@@ -555,6 +555,24 @@ TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
   const std::string skip = attempt("skip", robot("<mesh filename=\"no/such.stl\"/>"), true);
   CHECK(skip.empty());
   CHECK(has(read(dir.path / "out_skip" / "r.urdf"), "no/such.stl"));
+  // A missing visual is only carried over when collisions are converted, with a warning; it is
+  // an error when the visuals are the source.
+  const std::string stale =
+      "<robot name=\"r\"><link name=\"arm\"><visual><geometry><mesh filename=\"gone.dae\"/>"
+      "</geometry></visual><collision><geometry><mesh filename=\"l.stl\"/></geometry>"
+      "</collision></link></robot>";
+  write(dir.path / "stale.urdf", stale);
+  ConversionReport carried =
+      convert_urdf((dir.path / "stale.urdf").string(), (dir.path / "out_stale").string());
+  REQUIRE(carried.warnings.size() == 1);
+  CHECK(has(carried.warnings[0], "gone.dae"));
+  CHECK(has(read(dir.path / "out_stale" / "r.urdf"), "gone.dae"));
+  ConvertOptions from_visual;
+  from_visual.source = ConvertSource::visual;
+  CHECK_THROWS_AS(convert_urdf((dir.path / "stale.urdf").string(),
+                               (dir.path / "out_stale_visual").string(), from_visual),
+                  Error);
+  CHECK(!fs::exists(dir.path / "out_stale_visual"));
   // The input is never overwritten: OUTPUT_DIR holding the input's own name is refused.
   write(dir.path / "self" / "r.urdf", robot("<mesh filename=\"../l.stl\"/>"));
   const std::string before = read(dir.path / "self" / "r.urdf");

@@ -416,15 +416,20 @@ CheckReport check_robot(const std::string& original_urdf, const std::string& con
   ResolveOptions resolve;
   resolve.package_paths = options.package_paths;
   resolve.use_environment = options.use_environment;
-  Robot original = read_robot(original_urdf, resolve);
-  // The converted robot's visuals are not checked: they may point at packages that do not
-  // resolve from where the conversion was written. Its collision meshes must all be there.
+  // Only the elements checked must resolve: the original's reference elements and the
+  // converted collisions. The rest may point at files that were never shipped (stale visuals are
+  // common) or at packages that do not resolve from where the conversion was written.
+  Robot original = read_robot(original_urdf, resolve, true);
   Robot converted = read_robot(converted_urdf, resolve, true);
-  for (const Link& link : converted.links)
-    for (const GeometryElement& e : link.collisions)
-      if (e.geometry.kind == Geometry::Kind::mesh && e.geometry.path.empty())
-        throw Error(converted_urdf, "link '" + link.name + "': collision mesh '" +
-                                        e.geometry.filename + "' not found");
+  auto require = [](const Robot& robot, bool visual) {
+    for (const Link& link : robot.links)
+      for (const GeometryElement& e : visual ? link.visuals : link.collisions)
+        if (e.geometry.kind == Geometry::Kind::mesh && e.geometry.path.empty())
+          throw Error(robot.path, "link '" + link.name + "': " + (visual ? "visual" : "collision") +
+                                      " mesh '" + e.geometry.filename + "' not found");
+  };
+  require(original, options.reference == CheckReference::visual);
+  require(converted, false);
   std::vector<std::pair<std::string, double>> bounds;
   if (!options.bound_report.empty()) bounds = read_bound_report(options.bound_report);
 

@@ -261,7 +261,11 @@ ConversionReport convert_urdf(const std::string& input_urdf, const std::string& 
             if (is_plain_relative(p.geometry.filename))
               relocated.push_back({mesh_child(e), p.geometry.path});
           } catch (const Error& err) {
-            if (!options.skip_missing) throw Error(input_urdf, p.where + ": " + err.problem());
+            // A mesh the conversion does not read (a visual, converting collisions) is only
+            // carried over: stale visual paths are common and do not affect the result.
+            bool read = std::string(kind) == "collision" || options.source == ConvertSource::visual;
+            if (read && !options.skip_missing)
+              throw Error(input_urdf, p.where + ": " + err.problem());
             report.warnings.push_back(p.where + ": " + err.problem() + "; kept as it is");
           }
         }

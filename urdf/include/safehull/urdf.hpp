@@ -48,6 +48,7 @@ struct ConvertOptions {
   double vertex_ratio = 0.2;
   unsigned jobs = 0;  ///< worker threads; 0: std::thread::hardware_concurrency
   /// A mesh that does not resolve or load is kept as it was (with a warning) instead of failing.
+  /// Visual meshes that the conversion does not read (source collision) are always treated so.
   bool skip_missing = false;
   /// Called with (meshes done, meshes total), serialised under a lock, from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
@@ -82,8 +83,8 @@ struct ConversionReport {
 /// Convert `input_urdf` into OUTPUT_DIR/<robot>.urdf and OUTPUT_DIR/meshes/<link>_<n>.obj (OBJ:
 /// exact coordinates, metres, one convex hull per file in hull mode). Mesh filenames of kept
 /// elements that were relative are rewritten relative to the new URDF so they name the same
-/// files. Throws Error (before anything is written) for broken XML, a missing mesh (unless
-/// skip_missing), a bad scale, unknown geometry, or an output that would overwrite an input.
+/// files. Throws Error (before anything is written) for broken XML, a missing mesh that the
+/// conversion reads (unless skip_missing), a bad scale, unknown geometry, or an output that would overwrite an input.
 ConversionReport convert_urdf(const std::string& input_urdf, const std::string& output_dir,
                               const ConvertOptions& options = {});
 
