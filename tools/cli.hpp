@@ -44,6 +44,7 @@ struct Command {
   const char* usage;                  ///< one line: arguments and options
   const char* summary;                ///< one line: what it does
   int (*run)(int argc, char** argv);  ///< argv[0] is the subcommand name
+  const char* help = nullptr;         ///< `safehull NAME --help`: the options, one per line
 };
 
 bool register_command(const Command& command);

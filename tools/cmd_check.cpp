@@ -200,9 +200,24 @@ int run_check(int argc, char** argv) {
 
 SAFEHULL_COMMAND(
     registered_check, "check",
-    "ORIGINAL.urdf CONVERTED.urdf [--reference collision|visual] [--probes N] "
+    "ORIGINAL.urdf CONVERTED.urdf [--reference collision|visual] [--probes N] [--pairs N] "
     "[--package-path NAME=DIR]... [--bound-report FILE] [--seed S] [--jobs N] [--json] "
     "[--no-times] [--quiet]",
-    "prove with FCL that the converted robot misses no contact of the original", run_check);
+    "prove with FCL that the converted robot misses no contact of the original", run_check,
+    "Each link of ORIGINAL is matched by name in CONVERTED; probes (spheres and boxes in and\n"
+    "around the link) and copies of the link are queried against both with FCL.\n\n"
+    "  --reference collision|visual  measure against the original's collision (default) or\n"
+    "                                visual elements\n"
+    "  --probes N                    probes per link (default 1000)\n"
+    "  --pairs N                     link-link queries per link (default 50)\n"
+    "  --package-path NAME=DIR       resolve package://NAME here first (repeatable)\n"
+    "  --bound-report FILE           `safehull urdf --report` file: compare the distance lost\n"
+    "                                with each link's reported bound\n"
+    "  --seed S                      probe seed (default 1); same seed, same probes\n"
+    "  --jobs N                      threads over links (default: all cores)\n"
+    "  --json                        machine-readable report on stdout\n"
+    "  --no-times                    leave times out (byte-identical reports)\n"
+    "  --quiet                       no table, no progress\n\n"
+    "Exit status: 0 no violation, 1 a violation or an error, 2 a bad command line.\n");
 
 }  // namespace safehull

@@ -148,10 +148,21 @@ int run_decompose(int argc, char** argv) {
 
 }  // namespace
 
-SAFEHULL_COMMAND(registered_decompose, "decompose",
-                 "INPUT OUTPUT [--max-hulls N] [--max-hull-vertices K] [--concavity D[%]] "
-                 "[--epsilon D[%]] [--split] [--json] [--quiet]",
-                 "bounding convex decomposition: convex hulls whose union contains the input",
-                 run_decompose);
+SAFEHULL_COMMAND(
+    registered_decompose, "decompose",
+    "INPUT OUTPUT [--max-hulls N] [--max-hull-vertices K] [--concavity D[%]] "
+    "[--epsilon D[%]] [--split] [--json] [--quiet]",
+    "bounding convex decomposition: convex hulls whose union contains the input", run_decompose,
+    "OUTPUT is an OBJ with one object per hull (o hull_0, ...), or with --split a\n"
+    "folder of one OBJ per hull. Open or broken input is first repaired or wrapped.\n\n"
+    "  --max-hulls N           at most N hulls (default 16)\n"
+    "  --max-hull-vertices K   at most K vertices per hull (default 32)\n"
+    "  --concavity D[%]        below the hull cap, merge while the concavity stays under D\n"
+    "                          (mesh units or % of the diagonal; default 2%)\n"
+    "  --epsilon D[%]          bounding mesh tolerance the hulls are built on\n"
+    "                          (default 0.5%)\n"
+    "  --split                 one file per hull\n"
+    "  --json                  hull count, vertices, bulge, volume ratio, time\n"
+    "  --quiet                 no progress\n");
 
 }  // namespace safehull

@@ -171,11 +171,25 @@ int run_mesh(int argc, char** argv) {
 
 }  // namespace
 
-SAFEHULL_COMMAND(registered_mesh, "mesh",
-                 "INPUT OUTPUT [--vertices N | --ratio R | --epsilon D[%]] [--inner] [--metric "
-                 "modified|classic] [--weld F] [--json] [--quiet]",
-                 "bounding mesh: one-sided simplification that contains (or, --inner, is contained "
-                 "by) the input",
-                 run_mesh);
+SAFEHULL_COMMAND(
+    registered_mesh, "mesh",
+    "INPUT OUTPUT [--vertices N | --ratio R | --epsilon D[%]] [--inner] [--metric "
+    "modified|classic] [--weld F] [--json] [--quiet]",
+    "bounding mesh: one-sided simplification that contains (or, --inner, is contained "
+    "by) the input",
+    run_mesh,
+    "Stops at the first of the given targets. OUTPUT: .obj, .off, .ply (exact\n"
+    "doubles) or .stl (float32, placed so the floats still contain the input).\n"
+    "Open or broken input is repaired, or wrapped, conservatively first.\n\n"
+    "  --vertices N            stop at N vertices\n"
+    "  --ratio R               stop at R times the input's vertices\n"
+    "  --epsilon D[%]          stop before a contraction costing more than D\n"
+    "                          (mesh units or % of the diagonal)\n"
+    "  --inner                 inner bounding mesh (needs a closed input)\n"
+    "  --metric modified|classic  the paper's edge quadric (default) or\n"
+    "                          Garland-Heckbert's\n"
+    "  --weld F                weld tolerance, fraction of the diagonal (default 1e-6)\n"
+    "  --json                  vertices, certified distance bound, repair report\n"
+    "  --quiet                 no progress\n");
 
 }  // namespace safehull

@@ -163,7 +163,25 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-SAFEHULL_COMMAND(cmd_urdf, "urdf", kUsage,
-                 "convert a robot's collision meshes into conservative hulls "
-                 "or bounding meshes",
-                 run);
+SAFEHULL_COMMAND(
+    cmd_urdf, "urdf", kUsage,
+    "convert a robot's collision meshes into conservative hulls "
+    "or bounding meshes",
+    run,
+    "Writes OUTPUT_DIR/NAME.urdf and OUTPUT_DIR/meshes/; everything but the\n"
+    "converted <collision> elements is kept as it was.\n\n"
+    "  --mode hulls|mesh        convex hulls (default) or one bounding mesh per mesh\n"
+    "  --source collision|visual  convert the collision meshes (default), or make each\n"
+    "                          link's collision contain its visual meshes\n"
+    "  --package-path NAME=DIR  resolve package://NAME here first (repeatable); then\n"
+    "                          ROS_PACKAGE_PATH and an upward search\n"
+    "  --package NAME           reference new meshes as package://NAME/meshes/...\n"
+    "  --epsilon D|D%           bounding mesh tolerance (default 1%)\n"
+    "  --max-hulls N            hulls per mesh at most (default 16)\n"
+    "  --max-hull-vertices K    vertices per hull at most (default 32)\n"
+    "  --vertex-ratio R         hulls keep at most R times a mesh's vertices, at\n"
+    "                          least 48 (default 0.2; 0: no budget)\n"
+    "  --jobs N                 threads (default: all cores)\n"
+    "  --report FILE            JSON: per link hulls, vertices, distance bound\n"
+    "  --skip-missing           keep a collision mesh that is missing as it was\n"
+    "  --quiet                  no progress, no summary\n");

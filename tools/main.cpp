@@ -29,6 +29,13 @@ int main(int argc, char** argv) {
     print_usage(stderr);
     return 2;
   }
+  for (int i = 2; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      const cli::Command& c = it->second;
+      std::printf("usage: safehull %s %s\n\n%s.\n\n%s", argv[1], c.usage, c.summary,
+                  c.help ? c.help : "");
+      return 0;
+    }
   try {
     return it->second.run(argc - 1, argv + 1);
   } catch (const cli::UsageError& e) {

@@ -132,3 +132,30 @@ TEST_CASE("safehull mesh: bad output paths fail cleanly and leave nothing", "[cl
   CHECK((box.min.array() <= 0.0).all());
   CHECK((box.max.array() >= 1.0).all());
 }
+
+TEST_CASE("cli: every command's --help exits 0 and explains every option of its usage", "[cli]") {
+  for (const char* command : {"mesh", "decompose", "urdf", "check"}) {
+    INFO(command);
+    const std::string line = "'" + binary() + "' " + command + " --help";
+    FILE* pipe = popen(line.c_str(), "r");
+    REQUIRE(pipe);
+    std::string out;
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;)
+      out.append(buffer, n);
+    const int status = pclose(pipe);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    const std::string usage_line = out.substr(0, out.find('\n'));
+    CHECK(usage_line.find(std::string("usage: safehull ") + command) == 0);
+    const std::string body = out.substr(usage_line.size());
+    // Every --option named in the usage line has a line of its own in the help.
+    for (std::size_t at = usage_line.find("--"); at != std::string::npos;
+         at = usage_line.find("--", at + 2)) {
+      std::size_t end = usage_line.find_first_of(" ]|", at);
+      const std::string option = usage_line.substr(at, end - at);
+      INFO(option);
+      CHECK(body.find("  " + option) != std::string::npos);
+    }
+  }
+}
