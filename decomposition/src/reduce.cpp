@@ -115,8 +115,11 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
+  bool exact = false;  // cost final, else a lower bound (the probes are not all made yet)
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
+  double bulge = 0.0;   // outside the solid, at the probes made so far
+  double weight = 1.0;  // of the growth in the cost
 };
 
 // A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
@@ -225,6 +228,34 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 
 }  // namespace
 
+// The probes of a collapse and its growth beyond the starting hull (a pass over all of that
+// hull's planes) are most of the reduction's time, and most collapses evaluated are never made
+// (a neighbour goes first and changes their star). So a collapse first gets a lower bound of
+// its cost, the bulge at its new vertex alone (the bulge is a maximum over probes that include
+// it, and the growth term is >= 0), and is finished only when that bound comes up among the
+// candidates of a round. Rounds then pick the same collapses, in the same order, as if every
+// candidate were finished.
+static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
+                   const std::vector<Plane>& original, const OutsideBound& outside) {
+  double bulge = c.bulge;
+  std::vector<int> rim;
+  for (int f : faces) {
+    const Triangle& t = cur.faces[f];
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (a == u || a == w) continue;
+      rim.push_back(a);
+      if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
+        bulge = std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
+    }
+  }
+  std::sort(rim.begin(), rim.end());
+  rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
+  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
+  c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
+  c.exact = true;
+}
+
 Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                          const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
@@ -239,8 +270,9 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   std::vector<std::int64_t> ids(cur.vertices.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
   std::int64_t next_id = static_cast<std::int64_t>(ids.size());
+  using Key = std::pair<std::int64_t, std::int64_t>;
   // Cached collapses by persistent edge, valid while both ends keep the same faces around them.
-  std::map<std::pair<std::int64_t, std::int64_t>, std::pair<std::uint64_t, Collapse>> cache;
+  std::map<Key, std::pair<std::uint64_t, Collapse>> cache;
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -270,18 +302,30 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         for (std::int64_t x : t) h = mix(h, static_cast<std::uint64_t>(x));
       signature[v] = h;
     }
+    auto star_of = [&](int u, int w) {
+      std::vector<int> faces = around[u];
+      faces.insert(faces.end(), around[w].begin(), around[w].end());
+      std::sort(faces.begin(), faces.end());
+      faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+      return faces;
+    };
     struct Option {
       double cost;
       int u, w;
-      Vec3 v;
+      Collapse* c;
+    };
+    // Cheapest first, ties by persistent edge: the order the round takes candidates in.
+    const auto later = [&](const Option& x, const Option& y) {
+      if (x.cost != y.cost) return x.cost > y.cost;
+      return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
     };
     std::vector<Option> options;
-    std::map<std::pair<std::int64_t, std::int64_t>, std::pair<std::uint64_t, Collapse>> next;
+    std::map<Key, std::pair<std::uint64_t, Collapse>> next;
     for (const Triangle& t : cur.faces)
       for (int k = 0; k < 3; ++k) {
         int u = t[k], w = t[(k + 1) % 3];
         if (ids[u] > ids[w]) std::swap(u, w);
-        const auto key = std::make_pair(ids[u], ids[w]);
+        const Key key(ids[u], ids[w]);
         if (next.count(key)) continue;
         const std::uint64_t sig = mix(signature[u], signature[w]);
         Collapse c;
@@ -289,66 +333,56 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         if (hit != cache.end() && hit->second.first == sig) {
           c = hit->second.second;
         } else {
-          std::vector<int> faces = around[u];
-          faces.insert(faces.end(), around[w].begin(), around[w].end());
-          std::sort(faces.begin(), faces.end());
-          faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+          const std::vector<int> faces = star_of(u, w);
           std::vector<Plane> star;
           std::vector<double> weight;
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
-          if (c.feasible) {
-            const double growth = std::max(0.0, plane_excess(original, c.v));
-            c.cost = growth;
-            if (outside) {
-              // What the user sees is how far the hull leaves the solid, not how far it grows:
-              // growth inside the solid is nearly free. Probed at the new vertex and at the
-              // edge midpoints and face centroids it will form with the star's rim.
-              double bulge = (*outside)(c.v);
-              std::vector<int> rim;
-              for (int f : faces) {
-                const Triangle& t = cur.faces[f];
-                for (int k = 0; k < 3; ++k) {
-                  const int a = t[k], b = t[(k + 1) % 3];
-                  if (a == u || a == w) continue;
-                  rim.push_back(a);
-                  if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
-                    bulge = std::max(
-                        bulge, (*outside)((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
-                }
-              }
-              std::sort(rim.begin(), rim.end());
-              rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
-              for (int a : rim)
-                bulge = std::max(bulge, (*outside)(0.5 * (c.v + cur.vertices[a]), bulge));
-              // The probes see the new faces only while v stays behind every other face; past
-              // one, the hull changes beyond the star, and the growth counts in full.
-              bool beyond = false;
-              for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
-                beyond = !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f)) &&
-                         planes[f].n.dot(c.v) > planes[f].d + tol;
-              c.cost = bulge + (beyond ? 1.0 : 0.3) * growth;
-            }
+          if (c.feasible && !outside) {
+            c.cost = std::max(0.0, plane_excess(original, c.v));
+            c.exact = true;
+          } else if (c.feasible) {
+            // What the user sees is how far the hull leaves the solid, not how far it grows:
+            // growth inside the solid is nearly free. Probed at the new vertex here, and at
+            // the edge midpoints and face centroids it will form with the star's rim when
+            // the bound comes up (finish).
+            c.bulge = (*outside)(c.v);
+            // The probes see the new faces only while v stays behind every other face; past
+            // one, the hull changes beyond the star, and the growth counts in full.
+            bool beyond = false;
+            for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
+              beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
+                       !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
+            c.weight = beyond ? 1.0 : 0.3;
+            c.cost = c.bulge;
           }
         }
-        next[key] = {sig, c};
-        if (c.feasible) options.push_back({c.cost, u, w, c.v});
+        Collapse& stored = (next[key] = {sig, c}).second;
+        if (c.feasible) options.push_back({c.cost, u, w, &stored});
       }
-    cache.swap(next);
+    cache.swap(next);  // map nodes keep their addresses: the options still point at them
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
-    std::sort(options.begin(), options.end(), [&](const Option& x, const Option& y) {
-      if (x.cost != y.cost) return x.cost < y.cost;
-      return std::make_pair(ids[x.u], ids[x.w]) < std::make_pair(ids[y.u], ids[y.w]);
-    });
+    std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
     // alone, so several are made per round (cheapest first), then the hull is rebuilt once.
     const std::size_t budget = std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
     std::vector<Vec3> added;
     // Only collapses nearly as cheap as the best join a round, so batching costs little quality.
-    const double limit = 1.5 * options[0].cost + 1e-9 * box.diagonal();
-    for (const Option& o : options) {
-      if (added.size() >= budget || (!added.empty() && o.cost > limit)) break;
+    double limit = std::numeric_limits<double>::infinity();
+    while (!options.empty() && added.size() < budget) {
+      std::pop_heap(options.begin(), options.end(), later);
+      Option o = options.back();
+      options.pop_back();
+      if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
+      if (!o.c->exact) {
+        finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, original, *outside);
+        o.cost = o.c->cost;
+        options.push_back(o);
+        std::push_heap(options.begin(), options.end(), later);
+        continue;
+      }
+      if (added.empty()) limit = 1.5 * o.cost + 1e-9 * box.diagonal();
       bool free = true;
       for (int x : {o.u, o.w})
         for (int f : around[x]) free = free && !face_used[f];
@@ -356,7 +390,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       for (int x : {o.u, o.w})
         for (int f : around[x]) face_used[f] = 1;
       gone[o.u] = gone[o.w] = 1;
-      added.push_back(o.v);
+      added.push_back(o.c->v);
     }
     std::vector<Vec3> points;
     std::vector<std::int64_t> point_ids;
