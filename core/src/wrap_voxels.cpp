@@ -6,7 +6,8 @@
 // Every point of a triangle lies in some closed cube of the grid, and that cube's test cannot
 // separate them, so the point lies in a marked cube. Cubes are only ever added afterwards, so the
 // solid's union of cubes contains every triangle, and the output surface is exactly its boundary
-// (the corners are the same floating-point grid coordinates that the test used).
+// (the corners are the same floating-point grid coordinates that the test used; wrap_surface.cpp
+// merges coplanar faces into rectangles, which covers the same points).
 //
 // Why it is a closed manifold: the boundary of a union of cubes is a 2-manifold exactly when the
 // set is well-composed (Latecki, "3D well-composed pictures", 1997): no 2x2 square of cells holds
@@ -18,10 +19,10 @@
 // boundary faces around the centre forming one cycle (checked exhaustively for all 256), so each
 // grid vertex is one surface vertex and each grid edge carries two faces.
 //
-// Then a flood fill from outside (6-connected through empty cells) fills everything it does not
-// reach, so closed regions become solid. Filling whole 6-connected empty components cannot create
-// a critical configuration: in any critical block every cell other than the two diagonal empties
-// is 6-adjacent to one of them, so it would have been filled with them.
+// Then a flood fill from outside (6-connected through empty cells, by runs along x) fills
+// everything it does not reach, so closed regions become solid. Filling whole 6-connected empty
+// components cannot create a critical configuration: in any critical block every cell other than
+// the two diagonal empties is 6-adjacent to one of them, so it would have been filled with them.
 //
 // Extra distance: every boundary face belongs to a marked cube or an added one (a cell filled by
 // the flood has all six neighbours filled). A point of a marked cube lies within its diagonal
@@ -39,26 +40,9 @@
 namespace safehull::detail {
 namespace {
 
-constexpr std::uint8_t kEmpty = 0, kMarked = 1, kOutside = 2, kAdded = 3;
-
-struct Grid {
-  Vec3 origin = Vec3::Zero();
-  double h = 0.0;
-  long n[3] = {0, 0, 0};
-  std::vector<std::uint8_t> cell;
-
-  double coord(int axis, long i) const { return origin[axis] + static_cast<double>(i) * h; }
-  std::size_t index(long x, long y, long z) const {
-    return static_cast<std::size_t>(x + n[0] * (y + n[1] * z));
-  }
-  void unindex(std::size_t id, long& x, long& y, long& z) const {
-    x = static_cast<long>(id % static_cast<std::size_t>(n[0]));
-    const std::size_t r = id / static_cast<std::size_t>(n[0]);
-    y = static_cast<long>(r % static_cast<std::size_t>(n[1]));
-    z = static_cast<long>(r / static_cast<std::size_t>(n[1]));
-  }
-  bool filled(std::size_t id) const { return cell[id] == kMarked || cell[id] == kAdded; }
-};
+using Grid = VoxelGrid;
+constexpr std::uint8_t kEmpty = Grid::kEmpty, kMarked = Grid::kMarked, kOutside = Grid::kOutside,
+                       kAdded = Grid::kAdded;
 
 // Separating-axis test of a triangle (possibly a segment or a point) against an axis-aligned box
 // of half-sizes e around the origin: the 3 box normals, the triangle normal and the 9 edge cross
@@ -279,32 +263,29 @@ std::vector<std::pair<std::size_t, int>> make_well_composed(
 }
 
 // Marks every empty cell reachable from the grid's border (kept empty by construction) as
-// outside; empty cells left are enclosed and count as solid.
+// outside; empty cells left are enclosed and count as solid. Span fill: runs along x, each run
+// seeds the empty runs next to it in the four neighbouring rows.
 void flood_outside(Grid& g) {
-  std::vector<std::size_t> queue;
-  queue.push_back(0);
-  g.cell[0] = kOutside;
-  const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
-  for (std::size_t head = 0; head < queue.size(); ++head) {
-    const std::size_t id = queue[head];
-    long i[3];
-    g.unindex(id, i[0], i[1], i[2]);
-    for (int a = 0; a < 3; ++a) {
-      if (i[a] > 0 && g.cell[id - step[a]] == kEmpty) {
-        g.cell[id - step[a]] = kOutside;
-        queue.push_back(id - step[a]);
-      }
-      if (i[a] + 1 < g.n[a] && g.cell[id + step[a]] == kEmpty) {
-        g.cell[id + step[a]] = kOutside;
-        queue.push_back(id + step[a]);
-      }
+  const long n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
+  std::vector<std::array<long, 3>> stack{{0, 0, 0}};
+  while (!stack.empty()) {
+    const auto [x, y, z] = stack.back();
+    stack.pop_back();
+    std::uint8_t* row = &g.cell[g.index(0, y, z)];
+    if (row[x] != kEmpty) continue;
+    long x0 = x, x1 = x;
+    while (x0 > 0 && row[x0 - 1] == kEmpty) --x0;
+    while (x1 + 1 < n0 && row[x1 + 1] == kEmpty) ++x1;
+    std::fill(row + x0, row + x1 + 1, kOutside);
+    const long ny[4] = {y - 1, y + 1, y, y}, nz[4] = {z, z, z - 1, z + 1};
+    for (int k = 0; k < 4; ++k) {
+      if (ny[k] < 0 || ny[k] >= n1 || nz[k] < 0 || nz[k] >= n2) continue;
+      const std::uint8_t* other = &g.cell[g.index(0, ny[k], nz[k])];
+      for (long i = x0; i <= x1; ++i)
+        if (other[i] == kEmpty && (i == x0 || other[i - 1] != kEmpty))
+          stack.push_back({i, ny[k], nz[k]});
     }
   }
-}
-
-int find_root(std::vector<int>& parent, int v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
 }
 
 // Distance from p to triangle abc (closest point by Voronoi regions; segments and points too).
@@ -372,165 +353,6 @@ double added_face_bound(const Grid& g, const std::vector<std::size_t>& marked,
   return face;
 }
 
-// One boundary face: the cell side on plane `level` of axis `axis` at in-plane cell (u, v) along
-// axes (axis + 1) % 3 and (axis + 2) % 3, facing the positive side when `up`.
-struct Face {
-  int axis, up;
-  long level, v, u;
-  bool operator<(const Face& o) const {
-    if (axis != o.axis) return axis < o.axis;
-    if (up != o.up) return up < o.up;
-    if (level != o.level) return level < o.level;
-    return v != o.v ? v < o.v : u < o.u;
-  }
-  bool same_plane(const Face& o) const { return axis == o.axis && up == o.up && level == o.level; }
-};
-
-// Boundary faces between solid and outside cells, with the distance bound over the cells that
-// carry them.
-std::vector<Face> boundary_faces(const Grid& g, const std::vector<std::size_t>& marked,
-                                 const std::vector<int>& marker,
-                                 const std::vector<std::array<Vec3, 3>>& triangles,
-                                 const std::vector<std::pair<std::size_t, int>>& added,
-                                 double margin, double& bound) {
-  const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
-  const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
-  std::vector<Face> faces;
-  bound = 0.0;
-  auto faces_of = [&](std::size_t id, double cell_bound, int level) {
-    long i[3];
-    g.unindex(id, i[0], i[1], i[2]);
-    for (int a = 0; a < 3; ++a)
-      for (int s = 0; s < 2; ++s) {
-        const std::size_t nid = s ? id + std::size_t(step[a]) : id - std::size_t(step[a]);
-        if (g.cell[nid] != kOutside) continue;
-        bound = std::max(bound, level == 0 ? cell_bound
-                                           : added_face_bound(g, marked, marker, triangles, id, a,
-                                                              s, cell_bound, margin));
-        faces.push_back({a, s, i[a] + s, i[(a + 2) % 3], i[(a + 1) % 3]});
-      }
-  };
-  for (std::size_t id : marked) faces_of(id, std::sqrt(3.0) * hs, 0);
-  for (const auto& a : added) faces_of(a.first, (std::sqrt(6.0) + (a.second - 1)) * hs, a.second);
-  std::sort(faces.begin(), faces.end());
-  return faces;
-}
-
-// The surface of the faces, with coplanar faces merged into rectangles. A rectangle keeps every
-// grid point of its border (so neighbours never see a T-junction: every mesh edge is still a
-// unit grid segment with the same two sides as before) and is fanned from its centre; its
-// interior grid points disappear. Worth it only when w h > w + h; strips stay unit squares.
-// Shells are split by connectivity; vertices are numbered by first use, in face order.
-std::vector<Mesh> surface(const Grid& g, const std::vector<Face>& faces) {
-  const long vn[3] = {g.n[0] + 1, g.n[1] + 1, g.n[2] + 1};
-  std::unordered_map<std::int64_t, int> index;
-  index.reserve(faces.size());
-  std::vector<Vec3> vertices;
-  std::vector<Triangle> triangles;
-  auto grid_vertex = [&](const Face& f, long u, long v) {
-    long p[3];
-    p[f.axis] = f.level;
-    p[(f.axis + 1) % 3] = u;
-    p[(f.axis + 2) % 3] = v;
-    const std::int64_t key = p[0] + vn[0] * (p[1] + vn[1] * p[2]);
-    auto it = index.emplace(key, int(vertices.size()));
-    if (it.second) vertices.emplace_back(g.coord(0, p[0]), g.coord(1, p[1]), g.coord(2, p[2]));
-    return it.first->second;
-  };
-  std::vector<char> used(faces.size(), 0);
-  auto find = [&](std::size_t lo, std::size_t hi, const Face& f) -> long {
-    const auto it = std::lower_bound(faces.begin() + long(lo), faces.begin() + long(hi), f);
-    return (it != faces.begin() + long(hi) && !(f < *it)) ? long(it - faces.begin()) : -1;
-  };
-  for (std::size_t p0 = 0; p0 < faces.size();) {
-    std::size_t p1 = p0;
-    while (p1 < faces.size() && faces[p1].same_plane(faces[p0])) ++p1;
-    for (std::size_t i = p0; i < p1; ++i) {
-      if (used[i]) continue;
-      const Face& f = faces[i];
-      // Greedy: grow along u, then along v while the whole row is free.
-      long w = 1, h = 1;
-      std::vector<long> taken{long(i)};
-      for (;;) {
-        Face q = f;
-        q.u = f.u + w;
-        const long k = find(p0, p1, q);
-        if (k < 0 || used[k]) break;
-        taken.push_back(k);
-        ++w;
-      }
-      for (;;) {
-        std::vector<long> row;
-        Face q = f;
-        q.v = f.v + h;
-        for (long du = 0; du < w; ++du) {
-          q.u = f.u + du;
-          const long k = find(p0, p1, q);
-          if (k < 0 || used[k]) break;
-          row.push_back(k);
-        }
-        if (long(row.size()) < w) break;
-        taken.insert(taken.end(), row.begin(), row.end());
-        ++h;
-      }
-      const bool merge = w >= 2 && h >= 2 && w * h > w + h;
-      if (!merge) {  // keep only the first face; the others are taken again later
-        w = h = 1;
-        taken.resize(1);
-      }
-      for (long k : taken) used[k] = 1;
-      // Border counter-clockwise in (u, v), seen from +axis; reversed for faces facing -axis.
-      std::vector<int> ring;
-      for (long k = 0; k < w; ++k) ring.push_back(grid_vertex(f, f.u + k, f.v));
-      for (long k = 0; k < h; ++k) ring.push_back(grid_vertex(f, f.u + w, f.v + k));
-      for (long k = w; k > 0; --k) ring.push_back(grid_vertex(f, f.u + k, f.v + h));
-      for (long k = h; k > 0; --k) ring.push_back(grid_vertex(f, f.u, f.v + k));
-      if (!f.up) std::reverse(ring.begin(), ring.end());
-      if (!merge) {
-        triangles.push_back({ring[0], ring[1], ring[2]});
-        triangles.push_back({ring[0], ring[2], ring[3]});
-        continue;
-      }
-      const int c = int(vertices.size());
-      Vec3 centre;
-      centre[f.axis] = g.coord(f.axis, f.level);
-      const int ua = (f.axis + 1) % 3, va = (f.axis + 2) % 3;
-      centre[ua] = 0.5 * (g.coord(ua, f.u) + g.coord(ua, f.u + w));
-      centre[va] = 0.5 * (g.coord(va, f.v) + g.coord(va, f.v + h));
-      vertices.push_back(centre);
-      for (std::size_t k = 0; k < ring.size(); ++k)
-        triangles.push_back({c, ring[k], ring[(k + 1) % ring.size()]});
-    }
-    p0 = p1;
-  }
-
-  std::vector<int> parent(vertices.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const Triangle& t : triangles)
-    for (int k = 1; k < 3; ++k) parent[find_root(parent, t[k])] = find_root(parent, t[0]);
-  std::vector<int> shell_of_root(vertices.size(), -1), local(vertices.size(), -1);
-  std::vector<Mesh> shells;
-  for (const Triangle& t : triangles) {
-    const int r = find_root(parent, t[0]);
-    if (shell_of_root[r] < 0) {
-      shell_of_root[r] = int(shells.size());
-      shells.emplace_back();
-    }
-    Mesh& m = shells[shell_of_root[r]];
-    Triangle out;
-    for (int k = 0; k < 3; ++k) {
-      int& l = local[t[k]];
-      if (l < 0) {
-        l = int(m.vertices.size());
-        m.vertices.push_back(vertices[t[k]]);
-      }
-      out[k] = l;
-    }
-    m.triangles.push_back(out);
-  }
-  return shells;
-}
-
 }  // namespace
 
 VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
@@ -573,16 +395,23 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
     const std::vector<std::size_t> marked = mark(g, triangles, margin, marker);
     const auto added = make_well_composed(g, marked, marker, triangles, margin);
     flood_outside(g);
-    double bound = 0.0;
-    const std::vector<Face> faces =
-        boundary_faces(g, marked, marker, triangles, added, margin, bound);
+    // Every boundary face belongs to a marked or an added cell (module comment).
+    const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
+    const FaceBound bound_face = [&](std::size_t id, int axis, int up) {
+      if (g.cell[id] == kMarked) return std::sqrt(3.0) * hs;
+      const auto it = std::lower_bound(added.begin(), added.end(), std::make_pair(id, 0));
+      const double fallback = (std::sqrt(6.0) + (it->second - 1)) * hs;
+      return added_face_bound(g, marked, marker, triangles, id, axis, up, fallback, margin);
+    };
     // An added cell on the surface costs more than a marked one: if that breaks the budget, a
     // finer grid usually has no such cell there; try once more, then report the truth.
-    if (bound > budget * (1.0 + 1e-9) && !coarsened && attempt < 1) {
+    const bool retry = !coarsened && attempt < 1;
+    double bound = 0.0;
+    out.parts = voxel_surface(g, bound_face, retry ? budget * (1.0 + 1e-9) : INFINITY, bound);
+    if (bound > budget * (1.0 + 1e-9) && retry) {
       h *= budget / bound;
       continue;
     }
-    out.parts = surface(g, faces);
     out.extra_distance = bound;
     out.voxel_size = g.h;
     out.marked_voxels = marked.size();

@@ -384,6 +384,30 @@ TEST_CASE("repair: a 45k-triangle open multi-component mesh", "[repair][slow]") 
   require_promise(soup, r);
 }
 
+TEST_CASE("repair: timing of the 45k-triangle open soup", "[repair][.report]") {
+  Mesh soup;
+  for (int i = 0; i < 10; ++i) {
+    Mesh s = remove_if_centroid(icosphere(4, 0.6), [](const Vec3& c) { return c.z() > 0.5; });
+    soup = merged(soup, translated(s, Vec3(0.5 * (i % 5), 0.5 * (i / 5), 0.1 * i)));
+  }
+  std::vector<double> seconds;
+  RepairResult r;
+  for (int k = 0; k < 5; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    r = make_closed(soup);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  std::size_t out = 0;
+  for (const Mesh& p : r.parts) out += p.triangles.size();
+  std::printf(
+      "repair 45k open soup: %zu triangles -> %zu wrapper triangles, voxel %.4g, extra %.4f%% "
+      "of the diagonal, median of 5 %.3f s (%.3f-%.3f)\n",
+      soup.triangles.size(), out, r.report.voxel_size,
+      100 * r.report.extra_distance / own_diagonal(soup), seconds[2], seconds[0], seconds[4]);
+  require_promise(soup, r);
+}
+
 TEST_CASE("repair: every mesh in the shared data", "[repair][shared][slow]") {
   const std::string root = shared_data();
   if (root.empty()) {

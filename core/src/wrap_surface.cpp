@@ -1,0 +1,244 @@
+// The boundary of a well-composed union of grid cubes as a triangle mesh with few triangles.
+//
+// Faces: a cube side between a solid cell and an outside cell. Coplanar faces facing the same
+// way are merged greedily into rectangles; the surface (as a point set) is exactly the union of
+// the unit faces, so any distance bound per unit face holds for the merged mesh.
+//
+// No T-junctions, still a closed manifold: a rectangle's border keeps a grid point only when it
+// is a corner of some rectangle (its own or another's). Take a border segment pq between two
+// consecutive kept points of rectangle A. Each unit grid edge on pq carries exactly two unit
+// faces (well-composed), one of A's and one of some rectangle B whose side contains that edge.
+// Where the other rectangle changes from B to B' along pq, the grid point between them ends a
+// side of B, so it is a corner of B and would have been kept: one rectangle B lies across all of
+// pq, and its border also runs straight from p to q (p and q are corners or lie on B's side, so
+// B keeps them; nothing in between is a corner). So every mesh edge has exactly two polygons,
+// used in opposite directions (the unit faces are consistently oriented). A kept point is never
+// inside a rectangle (four coplanar faces around a point close its cycle of faces, so no other
+// rectangle reaches it), so the polygons around it are those of its unit faces, in the same
+// cyclic order: one disk per vertex, as for the unit faces. Dropped points lie inside a
+// rectangle or between two, and only disappear.
+//
+// Triangulation: a rectangle with only its four corners is two triangles; otherwise a fan from a
+// corner whose two sides hold no other point (no triangle degenerates: the fanned edges lie on
+// the other two sides), else a fan from the rectangle's centre.
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+
+#include "wrap_voxels.hpp"
+
+namespace safehull::detail {
+namespace {
+
+struct Rect {
+  int axis, up;
+  long level, u0, v0, u1, v1;  // cells [u0, u1) x [v0, v1) along axes (axis+1)%3, (axis+2)%3
+};
+
+// Greedy merge of the faces of one plane: `cells` lists them in scan order (`slow`-major), `mask`
+// (n_u x n_v, zero on entry and on exit) marks them; grows along the fast axis first.
+void merge_plane(const std::vector<std::array<long, 2>>& cells, bool u_fast, long nu,
+                 std::vector<std::uint8_t>& mask, int axis, int up, long level,
+                 std::vector<Rect>& out) {
+  for (const auto& c : cells) mask[std::size_t(c[0] + nu * c[1])] = 1;
+  auto free = [&](long u, long v) { return mask[std::size_t(u + nu * v)] != 0; };
+  for (const auto& c : cells) {
+    const long u = c[0], v = c[1];
+    if (!free(u, v)) continue;
+    long du = 1, dv = 1;
+    if (u_fast) {
+      while (free(u + du, v)) ++du;
+      for (;; ++dv) {
+        long k = 0;
+        while (k < du && free(u + k, v + dv)) ++k;
+        if (k < du) break;
+      }
+    } else {
+      while (free(u, v + dv)) ++dv;
+      for (;; ++du) {
+        long k = 0;
+        while (k < dv && free(u + du, v + k)) ++k;
+        if (k < dv) break;
+      }
+    }
+    for (long y = v; y < v + dv; ++y)
+      for (long x = u; x < u + du; ++x) mask[std::size_t(x + nu * y)] = 0;
+    out.push_back({axis, up, level, u, v, u + du, v + dv});
+  }
+}
+
+int find_root(std::vector<int>& parent, int v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+}  // namespace
+
+std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face, double give_up,
+                                double& bound) {
+  const long n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
+  const long step[3] = {1, n0, n0 * n1};
+  // Faces by plane (axis, up, level), each list in memory scan order of its cells.
+  const long maxn = std::max({n0, n1, n2}) + 1;
+  std::vector<std::vector<std::array<long, 2>>> planes(std::size_t(6 * maxn));
+  auto plane = [&](int a, int up, long level) -> auto& {
+    return planes[std::size_t((2 * a + up) * maxn + level)];
+  };
+  bound = 0.0;
+  long i[3];
+  for (i[2] = 0; i[2] + 1 < n2; ++i[2])
+    for (i[1] = 0; i[1] + 1 < n1; ++i[1]) {
+      std::size_t id = g.index(0, i[1], i[2]);
+      for (i[0] = 0; i[0] + 1 < n0; ++i[0], ++id) {
+        const bool out = g.cell[id] == VoxelGrid::kOutside;
+        for (int a = 0; a < 3; ++a) {
+          const std::size_t nid = id + std::size_t(step[a]);
+          const bool nout = g.cell[nid] == VoxelGrid::kOutside;
+          if (out == nout) continue;
+          const int b = (a + 1) % 3, c = (a + 2) % 3;
+          const int up = out ? 0 : 1;  // up: the solid cell is below the plane
+          bound = std::max(bound, bound_face(out ? nid : id, a, up));
+          plane(a, up, i[a] + 1).push_back({i[b], i[c]});
+        }
+      }
+    }
+  if (bound > give_up) return {};
+
+  std::vector<Rect> rects;
+  std::vector<std::uint8_t> mask;
+  for (int a = 0; a < 3; ++a) {
+    const long nu = g.n[(a + 1) % 3] + 1, nv = g.n[(a + 2) % 3] + 1;
+    mask.assign(std::size_t(nu * nv), 0);
+    // Scan order is z-major, then y, then x: u = x (axis 2) or y (axis 0) varies fastest,
+    // but for axis 1 (u = z, v = x) v does.
+    for (int up = 0; up < 2; ++up)
+      for (long level = 0; level < maxn; ++level) {
+        const auto& cells = plane(a, up, level);
+        if (!cells.empty()) merge_plane(cells, a != 1, nu, mask, a, up, level, rects);
+      }
+  }
+  planes.clear();
+  planes.shrink_to_fit();
+
+  // Kept points: rectangle corners, numbered in the order of their grid key.
+  const long vn[3] = {n0 + 1, n1 + 1, n2 + 1};
+  auto point_of = [](const Rect& r, long u, long v, long p[3]) {
+    p[r.axis] = r.level;
+    p[(r.axis + 1) % 3] = u;
+    p[(r.axis + 2) % 3] = v;
+  };
+  // Key with axis d varying fastest, so that the points of a grid line along d are contiguous.
+  auto key = [&](int d, const long p[3]) {
+    const int e = (d + 1) % 3, f = (d + 2) % 3;
+    return std::uint64_t(p[d]) +
+           std::uint64_t(vn[d]) *
+               (std::uint64_t(p[e]) + std::uint64_t(vn[e]) * std::uint64_t(p[f]));
+  };
+  std::vector<std::uint64_t> corners;
+  corners.reserve(4 * rects.size());
+  for (const Rect& r : rects)
+    for (int k = 0; k < 4; ++k) {
+      long p[3];
+      point_of(r, k & 1 ? r.u1 : r.u0, k & 2 ? r.v1 : r.v0, p);
+      corners.push_back(key(0, p));
+    }
+  std::sort(corners.begin(), corners.end());
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  std::vector<Vec3> vertices(corners.size());
+  std::array<std::vector<std::pair<std::uint64_t, int>>, 3> lines;  // (key along d, vertex)
+  for (std::size_t k = 0; k < corners.size(); ++k) {
+    long p[3];
+    p[0] = long(corners[k] % std::uint64_t(vn[0]));
+    p[1] = long((corners[k] / std::uint64_t(vn[0])) % std::uint64_t(vn[1]));
+    p[2] = long(corners[k] / std::uint64_t(vn[0] * vn[1]));
+    vertices[k] = Vec3(g.coord(0, p[0]), g.coord(1, p[1]), g.coord(2, p[2]));
+    for (int d = 0; d < 3; ++d) lines[d].emplace_back(key(d, p), int(k));
+  }
+  for (int d = 1; d < 3; ++d) std::sort(lines[d].begin(), lines[d].end());
+  std::vector<Triangle> triangles;
+  std::vector<int> ring;
+  std::array<int, 4> corner_at;    // ring position of each corner
+  std::array<bool, 4> side_plain;  // side k (from corner k) holds no other point
+  for (const Rect& r : rects) {
+    ring.clear();
+    const int b = (r.axis + 1) % 3, c = (r.axis + 2) % 3;
+    // Counter-clockwise in (u, v), seen from +axis: along +u, +v, -u, -v.
+    const long cu[4] = {r.u0, r.u1, r.u1, r.u0}, cv[4] = {r.v0, r.v0, r.v1, r.v1};
+    for (int s = 0; s < 4; ++s) {
+      long p[3], q[3];
+      point_of(r, cu[s], cv[s], p);
+      point_of(r, cu[(s + 1) % 4], cv[(s + 1) % 4], q);
+      const int d = (s % 2 == 0) ? b : c;
+      const std::uint64_t kp = key(d, p), kq = key(d, q);
+      const auto& line = lines[d];
+      const auto first = std::lower_bound(line.begin(), line.end(), std::make_pair(kp, -1));
+      corner_at[s] = int(ring.size());
+      ring.push_back(first->second);
+      const std::size_t before = ring.size();
+      if (kp < kq) {
+        for (auto it = first + 1; it->first < kq; ++it) ring.push_back(it->second);
+      } else {
+        auto it = std::lower_bound(line.begin(), line.end(), std::make_pair(kq, -1)) + 1;
+        const std::size_t from = ring.size();
+        for (; it->first < kp; ++it) ring.push_back(it->second);
+        std::reverse(ring.begin() + long(from), ring.end());
+      }
+      side_plain[s] = ring.size() == before;
+    }
+    const int n = int(ring.size());
+    auto at = [&](int k) { return ring[std::size_t(((k % n) + n) % n)]; };
+    auto emit = [&](int x, int y, int z) {
+      if (r.up)
+        triangles.push_back({x, y, z});
+      else
+        triangles.push_back({x, z, y});
+    };
+    if (n == 4) {
+      emit(at(0), at(1), at(2));
+      emit(at(0), at(2), at(3));
+      continue;
+    }
+    int fan = -1;
+    for (int s = 0; s < 4 && fan < 0; ++s)
+      if (side_plain[s] && side_plain[(s + 3) % 4]) fan = corner_at[s];
+    if (fan >= 0) {
+      for (int k = 1; k + 1 < n; ++k) emit(at(fan), at(fan + k), at(fan + k + 1));
+      continue;
+    }
+    const int centre = int(vertices.size());
+    Vec3 m;
+    m[r.axis] = g.coord(r.axis, r.level);
+    m[b] = 0.5 * (g.coord(b, r.u0) + g.coord(b, r.u1));
+    m[c] = 0.5 * (g.coord(c, r.v0) + g.coord(c, r.v1));
+    vertices.push_back(m);
+    for (int k = 0; k < n; ++k) emit(centre, at(k), at(k + 1));
+  }
+  // Shells by connectivity; vertices numbered by first use, in triangle order.
+  std::vector<int> parent(vertices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const Triangle& t : triangles)
+    for (int k = 1; k < 3; ++k) parent[find_root(parent, t[k])] = find_root(parent, t[0]);
+  std::vector<int> shell_of_root(vertices.size(), -1), local(vertices.size(), -1);
+  std::vector<Mesh> shells;
+  for (const Triangle& t : triangles) {
+    const int root = find_root(parent, t[0]);
+    if (shell_of_root[root] < 0) {
+      shell_of_root[root] = int(shells.size());
+      shells.emplace_back();
+    }
+    Mesh& m = shells[shell_of_root[root]];
+    Triangle out;
+    for (int k = 0; k < 3; ++k) {
+      int& l = local[t[k]];
+      if (l < 0) {
+        l = int(m.vertices.size());
+        m.vertices.push_back(vertices[t[k]]);
+      }
+      out[k] = l;
+    }
+    m.triangles.push_back(out);
+  }
+  return shells;
+}
+
+}  // namespace safehull::detail
