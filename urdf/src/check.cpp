@@ -143,14 +143,16 @@ Outcome evaluate(const LinkGeometry& geometry, const Probe& probe, double gjk_to
   for (std::size_t k = 0; k < geometry.elements.size(); ++k) {
     const Element& e = geometry.elements[k];
     double sphere_gap = (centre - e.centre).norm() - e.radius - probe_reach;
-    order.emplace_back(std::max(box_gap(e.box, lo, hi) - probe.radius, sphere_gap), k);
+    double gap = std::max(box_gap(e.box, lo, hi) - probe.radius, sphere_gap);
+    // A hull's own extent orders the hulls well, so the nearest usually comes first.
+    if (e.type == Element::Type::convex) gap = std::max(gap, probe_gap(e, probe));
+    order.emplace_back(gap, k);
   }
   std::sort(order.begin(), order.end());
 
   for (const auto& [bound, k] : order) {
     if (bound >= out.distance) break;
     const Element& e = geometry.elements[k];
-    if (e.type == Element::Type::convex && probe_gap(e, probe) >= out.distance) continue;
     double d = 0;
     try {
       bool hit = false;
