@@ -1,5 +1,8 @@
 // Bounding mesh against meshoptimizer's meshopt_simplify on the same in-memory input and target
-// (file I/O excluded), with contractions per second and peak memory per input triangle.
+// (file I/O excluded), with contractions per second, peak memory per input triangle and the
+// certified distance of the result (computed after the timed run, in % of the diagonal).
+// Arguments: 6 and 7 are the bumpy spheres (41k and 164k vertices) reduced to 1,000 vertices, 0
+// the closed bunny of the shared data (1.8k vertices) reduced to 400, as in the tests.
 //   ./build/bin/bench_bounding_mesh [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 #include <meshoptimizer.h>
@@ -11,6 +14,7 @@
 #include <string>
 
 #include "safehull/bounding_mesh.hpp"
+#include "safehull/distance.hpp"
 #include "safehull/io.hpp"
 
 using namespace safehull;
@@ -21,11 +25,16 @@ static std::string data_path(const std::string& relative) {
 }
 
 static const Mesh& bumpy(int level) {
-  static Mesh meshes[2];
-  Mesh& m = meshes[level - 6];
+  static Mesh meshes[3];
+  Mesh& m = meshes[level == 0 ? 2 : level - 6];
   if (m.triangles.empty())
-    m = load_mesh(data_path("meshes/bumpy/bumpy_s" + std::to_string(level) + ".off"));
+    m = load_mesh(level == 0 ? data_path("meshes/bunny/bunny.obj")
+                             : data_path("meshes/bumpy/bumpy_s" + std::to_string(level) + ".off"));
   return m;
+}
+
+static std::size_t target_vertices(int level) {
+  return level == 0 ? 400 : 1000;
 }
 
 static double peak_rss_bytes() {
@@ -40,7 +49,7 @@ static void BM_bounding_mesh(benchmark::State& state) {
   // only when bounding_mesh needs more.
   const double before = peak_rss_bytes();
   BoundingMeshOptions o;
-  o.target_vertices = 1000;
+  o.target_vertices = target_vertices(int(state.range(0)));
   o.certify_distance = false;
   BoundingMeshResult r;
   for (auto _ : state) {
@@ -54,6 +63,9 @@ static void BM_bounding_mesh(benchmark::State& state) {
   const double after = peak_rss_bytes();
   state.counters["peak_bytes_per_triangle"] = after / double(m.triangles.size());
   state.counters["peak_growth_per_triangle"] = (after - before) / double(m.triangles.size());
+  const double bound = one_sided_distance(r.mesh, m, 0.05).upper;
+  state.counters["distance_bound"] = bound;
+  state.counters["distance_pct_diag"] = 100.0 * bound / diagonal(m);
 }
 
 static void BM_meshopt_simplify(benchmark::State& state) {
@@ -65,8 +77,8 @@ static void BM_meshopt_simplify(benchmark::State& state) {
   for (const Triangle& t : m.triangles)
     indices.insert(indices.end(), {unsigned(t[0]), unsigned(t[1]), unsigned(t[2])});
   std::vector<unsigned> out(indices.size());
-  // meshopt targets an index count: 1,000 vertices of a closed mesh are about 2,000 triangles.
-  const std::size_t target_indices = 3 * 2 * 1000;
+  // meshopt targets an index count: n vertices of a closed mesh are about 2n triangles.
+  const std::size_t target_indices = 3 * 2 * target_vertices(int(state.range(0)));
   std::size_t n = 0;
   for (auto _ : state) {
     n = meshopt_simplify(out.data(), indices.data(), indices.size(), positions.data(),
@@ -76,6 +88,6 @@ static void BM_meshopt_simplify(benchmark::State& state) {
   state.counters["output_triangles"] = double(n / 3);
 }
 
-BENCHMARK(BM_bounding_mesh)->Arg(6)->Arg(7)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_meshopt_simplify)->Arg(6)->Arg(7)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_bounding_mesh)->Arg(6)->Arg(7)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_meshopt_simplify)->Arg(6)->Arg(7)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

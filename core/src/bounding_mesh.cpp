@@ -407,10 +407,7 @@ float Simplifier::unconstrained_bound(int edge) const {
   double mu;
   objective(edge, G, g, q, mu, mid);
   const double f = q(Vec3(G.inverse() * g));
-  if (!(f > 0)) return 0.0f;
-  float down = static_cast<float>(f);
-  if (double(down) > f) down = std::nextafter(down, 0.0f);
-  return down;
+  return f > 0 ? detail::key_below(f) : 0.0f;
 }
 
 Candidate Simplifier::evaluate(int edge) {
@@ -428,11 +425,10 @@ Candidate Simplifier::evaluate(int edge) {
     constraint_triangles_.push_back(t);
   };
   for_corners_around(u, add_plane);
+  // The only triangles around both ends are the edge's own two (the mesh stays manifold).
+  const int t0 = c / 3, t1 = opposite_[c] / 3;
   for_corners_around(w, [&](int corner) {
-    const int t = corner / 3;
-    if (corner_vertex_[3 * t] != u && corner_vertex_[3 * t + 1] != u &&
-        corner_vertex_[3 * t + 2] != u)
-      add_plane(corner);
+    if (corner / 3 != t0 && corner / 3 != t1) add_plane(corner);
   });
 
   Eigen::Matrix3d G;
@@ -468,7 +464,7 @@ void Simplifier::solve(int edge) {
   edge_flags_[edge] = kHasPoint | kExact;
   edge_point_[edge] = cand.x;
   edge_active_[edge] = {cand.active[0], cand.active[1], cand.active[2]};
-  heap_.set(edge, cand.cost);
+  heap_.set(edge, detail::key_above(cand.cost));
 }
 
 // Does the edge's last point satisfy the planes of the triangles changed by the contraction?
@@ -758,7 +754,7 @@ BoundingMeshResult Simplifier::run() {
   while (live_vertices_ > target) {
     if (heap_.empty()) break;
     const int edge = heap_.top();
-    const double cost = heap_.top_key();
+    const double cost = heap_.top_key();  // exact costs are rounded up: epsilon is kept
     if (cost > epsilon2) {
       result_.stop_reason = "epsilon";
       break;

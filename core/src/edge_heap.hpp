@@ -1,14 +1,31 @@
 // The bounding mesh's priority queue of edges (private to core).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
 namespace safehull::detail {
 
-// A binary min-heap of edges by key (ties by edge index, for determinism) that knows where each
+// A 4-ary min-heap of edges by key (ties by edge index, for determinism) that knows where each
 // edge sits, so that a key changes in place: no stale entries, one slot per live edge. A key is
 // either the edge's exact cost or a lower bound of it (see Simplifier::dirty in bounding_mesh.cpp).
+// The heap is walked at random places (the cheapest edges lie anywhere on the mesh), so its cost
+// is cache misses: float keys (8-byte entries) and four children a node (half the depth, the
+// children in one cache line) keep them few. The caller rounds keys (see key_above).
+/// The nearest float at or above x (an exact cost as a key: never below the cost).
+inline float key_above(double x) {
+  float f = static_cast<float>(x);
+  if (double(f) < x) f = std::nextafter(f, HUGE_VALF);
+  return f;
+}
+/// The nearest float at or below x (a lower bound as a key: still a lower bound).
+inline float key_below(double x) {
+  float f = static_cast<float>(x);
+  if (double(f) > x) f = std::nextafter(f, -HUGE_VALF);
+  return f;
+}
+
 class EdgeHeap {
  public:
   void reset(std::size_t edges) {
@@ -19,8 +36,8 @@ class EdgeHeap {
   bool empty() const { return heap_.empty(); }
   int top() const { return heap_[0].edge; }
   bool contains(int e) const { return pos_[e] >= 0; }
-  double top_key() const { return heap_[0].key; }
-  void set(int e, double key) {
+  float top_key() const { return heap_[0].key; }
+  void set(int e, float key) {
     if (pos_[e] >= 0 && heap_[pos_[e]].key == key) return;
     if (pos_[e] < 0) {
       pos_[e] = int(heap_.size());
@@ -45,7 +62,7 @@ class EdgeHeap {
 
  private:
   struct Entry {  // the key is kept inline: sifting reads neighbouring slots only
-    double key;
+    float key;
     int edge;
   };
   static bool less(const Entry& a, const Entry& b) {
@@ -57,9 +74,9 @@ class EdgeHeap {
   }
   void up(int i) {
     const Entry x = heap_[i];
-    while (i > 0 && less(x, heap_[(i - 1) / 2])) {
-      place(i, heap_[(i - 1) / 2]);
-      i = (i - 1) / 2;
+    while (i > 0 && less(x, heap_[(i - 1) / 4])) {
+      place(i, heap_[(i - 1) / 4]);
+      i = (i - 1) / 4;
     }
     place(i, x);
   }
@@ -67,9 +84,12 @@ class EdgeHeap {
     const Entry x = heap_[i];
     const int n = int(heap_.size());
     for (;;) {
-      int child = 2 * i + 1;
-      if (child >= n) break;
-      if (child + 1 < n && less(heap_[child + 1], heap_[child])) ++child;
+      const int first = 4 * i + 1;
+      if (first >= n) break;
+      int child = first;
+      const int last = first + 4 < n ? first + 4 : n;
+      for (int j = first + 1; j < last; ++j)
+        if (less(heap_[j], heap_[child])) child = j;
       if (!less(heap_[child], x)) break;
       place(i, heap_[child]);
       i = child;

@@ -1,5 +1,6 @@
 // The bounding mesh's edge heap against a reference ordered set, under random updates.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -9,8 +10,8 @@ TEST_CASE("edge heap: same order as an ordered set under random set/remove", "[c
   const int n = 500;
   safehull::detail::EdgeHeap heap;
   heap.reset(n);
-  std::set<std::pair<double, int>> reference;
-  std::vector<double> key(n, -1.0);
+  std::set<std::pair<float, int>> reference;
+  std::vector<float> key(n, -1.0f);
   std::mt19937 rng(7);
   for (int step = 0; step < 20000; ++step) {
     const int e = static_cast<int>(rng() % n);
@@ -18,7 +19,7 @@ TEST_CASE("edge heap: same order as an ordered set under random set/remove", "[c
     if (op == 0) {  // remove
       heap.remove(e);
       if (key[e] >= 0) reference.erase({key[e], e});
-      key[e] = -1.0;
+      key[e] = -1.0f;
     } else if (op == 3 && !reference.empty()) {  // pop the top
       REQUIRE(!heap.empty());
       CHECK(heap.top() == reference.begin()->second);
@@ -26,9 +27,9 @@ TEST_CASE("edge heap: same order as an ordered set under random set/remove", "[c
       const int t = heap.top();
       heap.remove(t);
       reference.erase(reference.begin());
-      key[t] = -1.0;
+      key[t] = -1.0f;
     } else {  // set, ties are frequent (keys on a coarse grid)
-      const double k = static_cast<double>(rng() % 50);
+      const float k = static_cast<float>(rng() % 50);
       if (key[e] >= 0) reference.erase({key[e], e});
       heap.set(e, k);
       reference.insert({k, e});
@@ -40,4 +41,20 @@ TEST_CASE("edge heap: same order as an ordered set under random set/remove", "[c
       CHECK(heap.contains(x) == (key[x] >= 0));
     }
   }
+}
+
+TEST_CASE("edge heap: keys round to the safe side", "[core]") {
+  using safehull::detail::key_above;
+  using safehull::detail::key_below;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-30, 30);
+  for (int i = 0; i < 10000; ++i) {
+    const double x = std::exp(u(rng));
+    CHECK(double(key_above(x)) >= x);
+    CHECK(double(key_below(x)) <= x);
+    CHECK(double(key_above(x)) <= x * (1 + 2.5e-7));
+    CHECK(double(key_below(x)) >= x * (1 - 2.5e-7));
+  }
+  CHECK(key_above(0.0) == 0.0f);
+  CHECK(key_below(0.0) == 0.0f);
 }
