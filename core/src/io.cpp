@@ -178,9 +178,7 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
     drop_unreferenced(mesh);
   else
     mesh = load_with_assimp(path);
-  for (const Vec3& p : mesh.vertices)
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
-      throw Error(path, "vertex with a non-finite coordinate (NaN or infinity)");
+  check_coordinates(mesh, path);
   if (mesh.triangles.empty()) throw Error(path, "no triangles in the file");
   if (options.weld_tolerance >= 0.0) weld_vertices(mesh, options.weld_tolerance * diagonal(mesh));
   if (mesh.triangles.empty()) throw Error(path, "only degenerate triangles in the file");

@@ -1,7 +1,10 @@
 #include "safehull/mesh.hpp"
 
+#include "safehull/error.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <unordered_map>
@@ -31,6 +34,20 @@ Box bounding_box(const Mesh& mesh) {
 
 double diagonal(const Mesh& mesh) {
   return bounding_box(mesh).diagonal();
+}
+
+void check_coordinates(const Mesh& mesh, const std::string& file) {
+  for (const Vec3& p : mesh.vertices) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
+      throw Error(file, "vertex with a non-finite coordinate (NaN or infinity)");
+    const double largest = p.cwiseAbs().maxCoeff();
+    if (largest > kMaxCoordinate) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.3g", largest);
+      throw Error(file, std::string("vertex coordinate ") + text +
+                            " is beyond 1e18 in magnitude (a wrong scale or unit?)");
+    }
+  }
 }
 
 double signed_volume(const Mesh& mesh) {

@@ -316,6 +316,10 @@ TEST_CASE("load errors name the file", "[io][errors]") {
   const std::string inf_off = dir.file("inf.off");
   write_bytes(inf_off, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 -inf 0\n3 0 1 2\n");
   expect_error(inf_off, "non-finite");
+  // Finite but so large that products of coordinates could overflow: a wrong unit, refused.
+  const std::string huge = dir.file("huge.obj");
+  write_bytes(huge, "v 0 0 0\nv 1 0 0\nv 0 2e19 0\nf 1 2 3\n");
+  expect_error(huge, "beyond 1e18");
   const std::string lines = dir.file("lines.obj");
   write_bytes(lines, "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\np 1\n");
   expect_error(lines, "no triangles");

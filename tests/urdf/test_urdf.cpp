@@ -548,6 +548,9 @@ TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
   CHECK(has(missing, "no/such.stl"));
   CHECK(has(attempt("broken", "<robot name=\"r\"><link name=\"a\"></robot>"), "broken XML"));
   CHECK(has(attempt("scale", robot("<mesh filename=\"l.stl\" scale=\"1 1\"/>")), "scale"));
+  CHECK(has(attempt("huge", robot("<mesh filename=\"l.stl\" scale=\"1e300 1 1\"/>")), "l.stl"));
+  CHECK(has(attempt("huge2", robot("<mesh filename=\"l.stl\" scale=\"1e300 1 1\"/>")),
+            "beyond 1e18"));
   CHECK(has(attempt("unknown", robot("<capsule radius=\"1\" length=\"2\"/>")), "unknown geometry"));
   write(dir.path / "bad.stl", "this is not a mesh");
   CHECK(has(attempt("unreadable", robot("<mesh filename=\"bad.stl\"/>")), "bad.stl"));

@@ -241,6 +241,7 @@ Mesh load_geometry_mesh(const Geometry& geometry, const LoadOptions& options) {
   if (geometry.path.empty()) throw Error(geometry.filename, "mesh file not resolved");
   Mesh mesh = load_mesh(geometry.path, options);
   for (Vec3& v : mesh.vertices) v = v.cwiseProduct(geometry.scale);
+  check_coordinates(mesh, geometry.path);
   return mesh;
 }
 

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>  // cross(), used with Vec3 everywhere
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace safehull {
@@ -31,6 +32,14 @@ Box bounding_box(const Mesh& mesh);
 
 /// Length of the bounding-box diagonal: the unit of every relative tolerance in safehull.
 double diagonal(const Mesh& mesh);
+
+/// Largest coordinate magnitude safehull accepts. Its predicates and quadrics multiply up to
+/// four coordinates; beyond this they could overflow. (A robot in millimetres stays below 1e9.)
+constexpr double kMaxCoordinate = 1e18;
+
+/// Throws Error(file, ...) for a vertex coordinate that is NaN, infinite or beyond
+/// kMaxCoordinate in magnitude (a wrong scale or unit, usually).
+void check_coordinates(const Mesh& mesh, const std::string& file);
 
 /// Merge vertices closer than `tolerance` (absolute, mesh units), drop triangles that become
 /// degenerate (two equal indices) and unreferenced vertices. Deterministic: the surviving
