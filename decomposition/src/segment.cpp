@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <numeric>
 #include <queue>
+#include <unordered_map>
 
 #include "decompose_internal.hpp"
 #include "solid.hpp"
@@ -93,7 +94,19 @@ class Segmenter {
   unsigned stamp_ = 0;
   std::vector<Vec3> scratch_points_;
   std::vector<int> scratch_ids_;
-  std::vector<int> scratch_hull_;
+  // The last exact evaluation of each pair, for its merge to reuse while both clusters are
+  // unchanged (a merge needs the same hull, faces and bulge its candidate was scored with).
+  struct Scored {
+    unsigned va = 0, vb = 0;
+    double concavity = 0.0;
+    std::vector<int> hull;
+    Cluster faces;  // only faces and bulge are used
+  };
+  std::unordered_map<std::uint64_t, Scored> scored_;
+  static std::uint64_t pair_key(int a, int b) {
+    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
+           static_cast<std::uint64_t>(std::max(a, b));
+  }
 };
 
 void Segmenter::connect(int a, int b, double shared) {
@@ -330,10 +343,14 @@ double Segmenter::aspect(const Cluster& A, const Cluster& B, double shared) cons
 Candidate Segmenter::evaluate(int a, int b, double shared) {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
-  const double c = concavity(a, b, &scratch_hull_);
+  Scored& keep = scored_[pair_key(a, b)];
+  keep.va = clusters_[std::min(a, b)].version;
+  keep.vb = clusters_[std::max(a, b)].version;
+  const double c = concavity(a, b, &keep.hull, &keep.faces);
+  keep.concavity = c;
   const double cost = c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
-  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, scratch_hull_.size(), false};
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), false};
 }
 
 // The hull of A u B contains both hulls, so a ray from a point of A leaves it no earlier than
@@ -356,7 +373,16 @@ void Segmenter::merge(int a, int b) {
     if (o == b) shared = s;
   std::vector<int> hull;
   Cluster merged;
-  A.concavity = concavity(a, b, &hull, &merged);
+  auto it = scored_.find(pair_key(a, b));
+  if (it != scored_.end() && it->second.va == clusters_[std::min(a, b)].version &&
+      it->second.vb == clusters_[std::max(a, b)].version) {
+    A.concavity = it->second.concavity;
+    hull = std::move(it->second.hull);
+    merged = std::move(it->second.faces);
+  } else {
+    A.concavity = concavity(a, b, &hull, &merged);
+  }
+  if (it != scored_.end()) scored_.erase(it);
   A.faces = std::move(merged.faces);
   A.bulge = merged.bulge;
   for (int t : B.triangles) owner_[t] = a;

@@ -134,8 +134,17 @@ OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(me
 }
 
 double OutsideBound::operator()(const Vec3& p, double floor) const {
+  if (exact_) {
+    // Near the surface (most probes) the distance search stops at the first triangle closer
+    // than the floor, sooner than the winding test; the answer, <= floor, is then allowed.
+    if (floor > 0.0) {
+      const double d = exact_->distance_above(p, floor);
+      if (d <= floor) return d;
+      return rays_[0].winding(p) >= 1 ? 0.0 : d;
+    }
+    return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor);
+  }
   if (rays_[0].winding(p) >= 1) return 0.0;
-  if (exact_) return exact_->distance_above(p, floor);
   double best = rays_[0].vertical_gap(p);
   if (best <= floor) return best;
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
