@@ -263,6 +263,11 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
         pieces.clear();
         pieces.push_back(ws.take());
         box_piece(c0, c0 + Vec3::Constant(step), pieces.back());
+        // Most cells lie in one hull whole: found first, they need no splitting by the others.
+        bool whole = false;
+        for (std::size_t q = 0; q < in_cell[cell].size() && !whole; ++q)
+          whole = inside_hull(pieces.back(), planes[in_cell[cell][q]], eps);
+        if (whole) continue;
         for (int h : in_cell[cell]) {
           next.clear();
           for (Piece& piece : pieces) {
