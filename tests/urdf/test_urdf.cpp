@@ -548,9 +548,15 @@ TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
   CHECK(has(missing, "no/such.stl"));
   CHECK(has(attempt("broken", "<robot name=\"r\"><link name=\"a\"></robot>"), "broken XML"));
   CHECK(has(attempt("scale", robot("<mesh filename=\"l.stl\" scale=\"1 1\"/>")), "scale"));
-  CHECK(has(attempt("huge", robot("<mesh filename=\"l.stl\" scale=\"1e300 1 1\"/>")), "l.stl"));
-  CHECK(has(attempt("huge2", robot("<mesh filename=\"l.stl\" scale=\"1e300 1 1\"/>")),
-            "beyond 1e18"));
+  // Numbers and scaled coordinates beyond 1e18 (a wrong scale or unit) are refused.
+  CHECK(has(attempt("huge", robot("<mesh filename=\"l.stl\" scale=\"1e300 1 1\"/>")), "1e300"));
+  write(dir.path / "big.obj",
+        "v 0 0 0\nv 1e10 0 0\nv 0 1e10 0\nv 0 0 1e10\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+  const std::string scaled =
+      attempt("scaled", robot("<mesh filename=\"big.obj\" scale=\"1e9 1 1\"/>"));
+  CHECK(has(scaled, "big.obj"));
+  CHECK(has(scaled, "beyond 1e18"));
+  CHECK(has(attempt("huge_box", robot("<box size=\"1e300 1 1\"/>")), "beyond 1e18"));
   CHECK(has(attempt("unknown", robot("<capsule radius=\"1\" length=\"2\"/>")), "unknown geometry"));
   write(dir.path / "bad.stl", "this is not a mesh");
   CHECK(has(attempt("unreadable", robot("<mesh filename=\"bad.stl\"/>")), "bad.stl"));

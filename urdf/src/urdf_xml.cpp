@@ -39,6 +39,8 @@ std::vector<double> parse_numbers(const char* text, std::size_t count, const std
     number >> v;
     if (number.fail() || !number.eof() || !std::isfinite(v))
       throw Error(file, where + ": '" + token + "' is not a number");
+    if (std::abs(v) > kMaxCoordinate)  // lengths squared and multiplied must stay finite
+      throw Error(file, where + ": '" + token + "' is beyond 1e18 in magnitude");
     out.push_back(v);
   }
   if (out.size() != count)
