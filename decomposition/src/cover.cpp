@@ -198,7 +198,8 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
                                                 const std::vector<std::vector<Plane>>& planes,
                                                 const std::vector<Box>& boxes, const Mesh& solid,
                                                 const VerticalRays& rays, int resolution,
-                                                double eps, double sliver) {
+                                                double eps, double sliver,
+                                                std::vector<char>* cells) {
   std::vector<std::vector<Vec3>> result;
   const Box box = bounding_box(solid);
   const Vec3 size = box.size();
@@ -251,6 +252,11 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
         for (int i = r0[0]; i <= r1[0]; ++i) surface[cell_index(i, j, k)] = 1;
   }
 
+  std::vector<char> only;
+  if (cells) {
+    if (cells->size() == in_cell.size()) only.swap(*cells);
+    cells->assign(in_cell.size(), 0);
+  }
   Workspace ws;
   std::vector<Piece> pieces, next, outs;
   for (int k = 0; k < n[2]; ++k)
@@ -258,6 +264,7 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
       for (int i = 0; i < n[0]; ++i) {
         const Vec3 c0 = lo + step * Vec3(i, j, k);
         const std::size_t cell = cell_index(i, j, k);
+        if (!only.empty() && !only[cell]) continue;
         if (!surface[cell] && rays.winding(c0 + step * Vec3(0.5123, 0.4877, 0.5031)) < 1) continue;
         for (Piece& p : pieces) ws.give(std::move(p));
         pieces.clear();
@@ -312,6 +319,7 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
           });
           vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
           result.push_back(std::move(vs));
+          if (cells) (*cells)[cell] = 1;
         }
       }
   return result;

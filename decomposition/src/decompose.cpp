@@ -194,10 +194,19 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // Interior voids go, piece by piece, to the hull that must grow least to take them. The new
   // hull is that of the old one and the pieces, so hulls only grow: what they cover stays
   // covered, and one repair pass fills every void found.
+  // A later search then only needs the grid cells that held voids, as long as every hull
+  // rebuilt since was rebuilt from a point set holding its previous vertices (so it contains
+  // the previous hull); any other rebuild may uncover something anywhere: a full search.
+  std::vector<char> holds(n, 0);  // points[c] holds the vertices of hulls[c]
+  std::vector<char> void_cells;   // cells that held voids at the last search
+  bool grown_only = false;        // every hull rebuilt since that search contains its old self
   auto cover_voids = [&](std::vector<char>& touched) {
     if (options.interior_resolution <= 0) return std::size_t{0};
-    const std::vector<std::vector<Vec3>> voids = detail::uncovered_pieces(
-        set.hulls, set.planes, set.boxes, input, rays, options.interior_resolution, tol, sliver);
+    if (!grown_only) void_cells.clear();
+    const std::vector<std::vector<Vec3>> voids =
+        detail::uncovered_pieces(set.hulls, set.planes, set.boxes, input, rays,
+                                 options.interior_resolution, tol, sliver, &void_cells);
+    grown_only = true;
     std::vector<char> kept(n, 0);
     for (const std::vector<Vec3>& piece : voids) {
       const std::size_t c = set.nearest(piece);
@@ -206,6 +215,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
         // the new hull small, so the reduction that follows is quick and stays local.
         set.points[c] = set.hulls[c].vertices;
         kept[c] = 1;
+        holds[c] = 1;
       }
       set.points[c].insert(set.points[c].end(), piece.begin(), piece.end());
       touched[c] = 1;
@@ -222,6 +232,8 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   for (int pass = 0; pass < 8 && !verified; ++pass) {
     for (std::size_t c = 0; c < n; ++c) {
       if (!dirty[c]) continue;
+      if (!holds[c]) grown_only = false;
+      holds[c] = 0;
       Polytope full = detail::solid_hull(set.points[c], set.thickness);
       Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
       // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
@@ -238,7 +250,8 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
       set.points[c].insert(set.points[c].end(), ps.begin(), ps.end());
       dirty[c] = 1;
     };
-    for (const Mesh* m : {&input, &target})
+    for (const Mesh* m : {&input, &target}) {
+      if (m == &target && &target == &input) break;
       for (const Triangle& t : m->triangles) {
         const std::vector<Vec3> ps = {m->vertices[t[0]], m->vertices[t[1]], m->vertices[t[2]]};
         bool ok = false;
@@ -247,6 +260,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
                set.contains(c, ps[2], 2 * tol);
         if (!ok) repair(ps);
       }
+    }
     // The void search needs the surface inside the hulls; a pass that had to repair triangles
     // checks the interior on the next one. Voids are looked for among the reduced hulls, which
     // are larger than the clusters' hulls and have few faces: fewer voids, found faster.

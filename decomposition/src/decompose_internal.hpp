@@ -53,11 +53,15 @@ class VerticalRays;
 /// `planes`, boxes `boxes`) from `resolution` grid cells along the solid's longest side.
 /// Requires every triangle of `solid` to lie in some hull. `eps` is the plane tolerance; pieces
 /// thinner than `sliver` are ignored (each of their points lies within `sliver` of a hull).
+/// `cells`, when given, receives a mark for each grid cell that held a piece; given marks from
+/// an earlier call with the same solid and resolution, only the marked cells are searched (for
+/// hulls that have only grown since, no other cell can hold a piece).
 std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hulls,
                                                 const std::vector<std::vector<Plane>>& planes,
                                                 const std::vector<Box>& boxes, const Mesh& solid,
                                                 const VerticalRays& rays, int resolution,
-                                                double eps, double sliver);
+                                                double eps, double sliver,
+                                                std::vector<char>* cells = nullptr);
 
 /// Hull of `points` by Qhull (merged facets, triangulated): convex to Qhull's precision even
 /// for many nearly coplanar points. False when Qhull fails (fewer than 4 points, flat input).
