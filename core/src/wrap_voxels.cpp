@@ -101,9 +101,24 @@ std::array<std::uint8_t, 256> build_fix_table() {
   return table;
 }
 
-// Marks every cell whose (slightly grown) cube overlaps a triangle; returns the marked cells.
-std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles,
-                              double margin, std::vector<int>& marker) {
+// The marked cells, each with every triangle whose test marked it (the nearest one gives the
+// tightest distance bounds for cells added next to it).
+struct Marks {
+  std::vector<std::size_t> cells;  ///< sorted
+  std::vector<int> first;          ///< triangles of cells[k]: tris[first[k]] .. tris[first[k+1]-1]
+  std::vector<int> tris;
+
+  template <class F>
+  void for_each(std::size_t id, F&& f) const {
+    const auto it = std::lower_bound(cells.begin(), cells.end(), id);
+    if (it == cells.end() || *it != id) return;
+    const std::size_t k = std::size_t(it - cells.begin());
+    for (int j = first[k]; j < first[k + 1]; ++j) f(tris[std::size_t(j)]);
+  }
+};
+
+// Marks every cell whose (slightly grown) cube overlaps a triangle.
+Marks mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles, double margin) {
   std::vector<std::pair<std::size_t, int>> hits;
   for (std::size_t ti = 0; ti < triangles.size(); ++ti) {
     const auto& t = triangles[ti];
@@ -111,12 +126,13 @@ std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& t
     for (int a = 0; a < 3; ++a) {
       const double mn = std::min({t[0][a], t[1][a], t[2][a]});
       const double mx = std::max({t[0][a], t[1][a], t[2][a]});
-      lo[a] = std::max(1L, static_cast<long>(std::floor((mn - g.origin[a]) / g.h)) - 1);
-      hi[a] = std::min(g.n[a] - 2, static_cast<long>(std::floor((mx - g.origin[a]) / g.h)) + 1);
+      // Cell i, grown, spans [o + i h - margin, o + (i + 1) h + margin]; rounding in the
+      // division is far below the margin.
+      lo[a] = std::max(1L, long(std::floor((mn - 2.0 * margin - g.origin[a]) / g.h)));
+      hi[a] = std::min(g.n[a] - 2, long(std::floor((mx + 2.0 * margin - g.origin[a]) / g.h)));
     }
     auto test = [&](long x, long y, long z) {
       const std::size_t id = g.index(x, y, z);
-      if (g.cell[id] == kMarked) return;
       const long i[3] = {x, y, z};
       Vec3 c, e;
       for (int a = 0; a < 3; ++a) {
@@ -133,14 +149,20 @@ std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& t
     int a = 0;
     n.cwiseAbs().maxCoeff(&a);
     const double len = n.norm();
-    if (!(len > 0.0) || !(std::abs(n[a]) > 1e-3 * len)) {  // a point or a segment: every cell
+    // Nearly a segment (sine of the widest angle below 1e-6: its plane is not accurate to the
+    // margin) or a point: every cell of the box.
+    const double span = (t[1] - t[0]).norm() * (t[2] - t[0]).norm();
+    if (!(len > 1e-6 * span) || !(std::abs(n[a]) > 1e-3 * len)) {
       for (long z = lo[2]; z <= hi[2]; ++z)
         for (long y = lo[1]; y <= hi[1]; ++y)
           for (long x = lo[0]; x <= hi[0]; ++x) test(x, y, z);
       continue;
     }
     // Columns along the dominant normal axis: the plane crosses at most a few cells of each
-    // (|slope| <= 1); one cell more on each side covers rounding and the grown cubes.
+    // (|slope| <= 1). Over the column grown by the margin the plane moves at most 2 margin
+    // (|n_b|, |n_c| <= |n_a|) beyond its heights at the column's corners; the cube is grown by
+    // one more margin, and one more covers the rounding of the plane (well below it, as the
+    // triangle is not a sliver).
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const double d = n.dot(t[0]);
     for (long ib = lo[b]; ib <= hi[b]; ++ib)
@@ -152,8 +174,10 @@ std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& t
           amin = std::min(amin, xa);
           amax = std::max(amax, xa);
         }
-        const long a0 = std::max(lo[a], long(std::floor((amin - g.origin[a]) / g.h)) - 1);
-        const long a1 = std::min(hi[a], long(std::floor((amax - g.origin[a]) / g.h)) + 1);
+        const long a0 =
+            std::max(lo[a], long(std::floor((amin - 4.0 * margin - g.origin[a]) / g.h)));
+        const long a1 =
+            std::min(hi[a], long(std::floor((amax + 4.0 * margin - g.origin[a]) / g.h)));
         long i[3];
         i[b] = ib;
         i[c] = ic;
@@ -161,22 +185,26 @@ std::vector<std::size_t> mark(Grid& g, const std::vector<std::array<Vec3, 3>>& t
       }
   }
   std::sort(hits.begin(), hits.end());
-  std::vector<std::size_t> marked(hits.size());
-  marker.resize(hits.size());
+  Marks m;
+  m.tris.reserve(hits.size());
   for (std::size_t i = 0; i < hits.size(); ++i) {
-    marked[i] = hits[i].first;
-    marker[i] = hits[i].second;
+    if (i == 0 || hits[i].first != hits[i - 1].first) {
+      m.cells.push_back(hits[i].first);
+      m.first.push_back(int(i));
+    }
+    m.tris.push_back(hits[i].second);
   }
-  return marked;
+  m.first.push_back(int(hits.size()));
+  return m;
 }
 
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 // A bound for a whole cell: the distance to one triangle is convex, so over the cube it peaks at
 // a corner; any triangle that marked a neighbouring cell gives a valid bound.
-double cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
-                  const std::vector<int>& marker, const std::vector<std::array<Vec3, 3>>& triangles,
-                  std::size_t id, double fallback, double margin) {
+double cell_bound(const Grid& g, const Marks& marks,
+                  const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id,
+                  double fallback, double margin) {
   long i[3];
   g.unindex(id, i[0], i[1], i[2]);
   double best = fallback;
@@ -184,16 +212,16 @@ double cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
     for (long dy = -1; dy <= 1; ++dy)
       for (long dx = -1; dx <= 1; ++dx) {
         const std::size_t nid = g.index(i[0] + dx, i[1] + dy, i[2] + dz);
-        const auto it = std::lower_bound(marked.begin(), marked.end(), nid);
-        if (it == marked.end() || *it != nid) continue;
-        const auto& t = triangles[marker[std::size_t(it - marked.begin())]];
-        double worst = 0.0;
-        for (int k = 0; k < 8; ++k) {
-          const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
-                            g.coord(2, i[2] + (k >> 2)));
-          worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
-        }
-        best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
+        marks.for_each(nid, [&](int ti) {
+          const auto& t = triangles[std::size_t(ti)];
+          double worst = 0.0;
+          for (int k = 0; k < 8 && worst < best; ++k) {
+            const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
+                              g.coord(2, i[2] + (k >> 2)));
+            worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
+          }
+          best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
+        });
       }
   return best;
 }
@@ -201,12 +229,11 @@ double cell_bound(const Grid& g, const std::vector<std::size_t>& marked,
 // Fills cells until no 2x2x2 block is critical; returns the added cells with their face-distance
 // level to the nearest marked cell (an upper bound).
 std::vector<std::pair<std::size_t, int>> make_well_composed(
-    Grid& g, const std::vector<std::size_t>& seeds, const std::vector<int>& marker,
-    const std::vector<std::array<Vec3, 3>>& triangles, double margin) {
+    Grid& g, const Marks& marks, const std::vector<std::array<Vec3, 3>>& triangles, double margin) {
   static const std::array<std::uint8_t, 256> fix = build_fix_table();
   std::unordered_map<std::size_t, int> level;
   std::vector<std::pair<std::size_t, int>> added;
-  std::vector<std::size_t> work = seeds, next;
+  std::vector<std::size_t> work = marks.cells, next;
   const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
   while (!work.empty()) {
     next.clear();
@@ -237,7 +264,7 @@ std::vector<std::pair<std::size_t, int>> make_well_composed(
             const std::size_t cand =
                 base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
                                                 ((o >> 2) & 1) * step[2]);
-            const double cost = cell_bound(g, seeds, marker, triangles, cand, INFINITY, margin);
+            const double cost = cell_bound(g, marks, triangles, cand, INFINITY, margin);
             if (cost < cheapest || cheapest == INFINITY) cheapest = cost, cid = cand;
           }
           int best = 1 << 20;
@@ -309,11 +336,10 @@ double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, cons
 
 // A tighter bound for a face of an added cell: the distance to one triangle is convex, so over a
 // square it peaks at a corner, and any triangle that marked a cell nearby gives a valid bound.
-// The face is split into 2x2 squares, each bounded by its best triangle.
-double added_face_bound(const Grid& g, const std::vector<std::size_t>& marked,
-                        const std::vector<int>& marker,
+// Squares whose best triangle still exceeds `target` are split in four, three times at most.
+double added_face_bound(const Grid& g, const Marks& marks,
                         const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id, int axis,
-                        int up, double fallback, double margin) {
+                        int up, double fallback, double target, double margin) {
   long i[3];
   g.unindex(id, i[0], i[1], i[2]);
   std::vector<int> near;
@@ -322,35 +348,41 @@ double added_face_bound(const Grid& g, const std::vector<std::size_t>& marked,
       for (long dx = -2; dx <= 2; ++dx) {
         const long x = i[0] + dx, y = i[1] + dy, z = i[2] + dz;
         if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
-        const std::size_t nid = g.index(x, y, z);
-        const auto it = std::lower_bound(marked.begin(), marked.end(), nid);
-        if (it != marked.end() && *it == nid)
-          near.push_back(marker[std::size_t(it - marked.begin())]);
+        marks.for_each(g.index(x, y, z), [&](int t) { near.push_back(t); });
       }
   if (near.empty()) return fallback;
+  std::sort(near.begin(), near.end());
+  near.erase(std::unique(near.begin(), near.end()), near.end());
   const int b = (axis + 1) % 3, c = (axis + 2) % 3;
-  auto point = [&](int su, int sv) {  // su, sv in 0..2: half-cell steps across the face
+  const double b0 = g.coord(b, i[b]), b1 = g.coord(b, i[b] + 1);
+  const double c0 = g.coord(c, i[c]), c1 = g.coord(c, i[c] + 1);
+  auto point = [&](double su, double sv) {  // su, sv in [0, 1] across the face
     Vec3 p;
     p[axis] = g.coord(axis, i[axis] + up);
-    p[b] = su == 1 ? 0.5 * (g.coord(b, i[b]) + g.coord(b, i[b] + 1)) : g.coord(b, i[b] + su / 2);
-    p[c] = sv == 1 ? 0.5 * (g.coord(c, i[c]) + g.coord(c, i[c] + 1)) : g.coord(c, i[c] + sv / 2);
+    p[b] = su == 1.0 ? b1 : b0 + su * (b1 - b0);
+    p[c] = sv == 1.0 ? c1 : c0 + sv * (c1 - c0);
     return p;
   };
-  double face = 0.0;
-  for (int qu = 0; qu < 2; ++qu)
-    for (int qv = 0; qv < 2; ++qv) {
-      double best = fallback;
-      for (int t : near) {
-        const auto& tr = triangles[t];
-        double worst = 0.0;
-        for (int k = 0; k < 4; ++k)
-          worst = std::max(worst, point_triangle_distance(point(qu + (k & 1), qv + (k >> 1)), tr[0],
-                                                          tr[1], tr[2]));
-        best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
-      }
-      face = std::max(face, best);
+  auto square = [&](auto&& self, double su, double sv, double size, int depth) -> double {
+    double best = fallback;
+    for (int t : near) {
+      const auto& tr = triangles[std::size_t(t)];
+      double worst = 0.0;
+      for (int k = 0; k < 4 && worst < best; ++k)
+        worst = std::max(
+            worst, point_triangle_distance(point(su + (k & 1) * size, sv + (k >> 1) * size), tr[0],
+                                           tr[1], tr[2]));
+      best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
     }
-  return face;
+    if (best <= target || depth == 3) return best;
+    const double half = 0.5 * size;
+    double split = 0.0;
+    for (int k = 0; k < 4; ++k)
+      split =
+          std::max(split, self(self, su + (k & 1) * half, sv + (k >> 1) * half, half, depth + 1));
+    return std::min(best, split);
+  };
+  return square(square, 0.0, 0.0, 1.0, 0);
 }
 
 }  // namespace
@@ -391,30 +423,45 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
       coarsened = true;
     }
     g.cell.assign(static_cast<std::size_t>(g.n[0] * g.n[1] * g.n[2]), kEmpty);
-    std::vector<int> marker;
-    const std::vector<std::size_t> marked = mark(g, triangles, margin, marker);
-    const auto added = make_well_composed(g, marked, marker, triangles, margin);
-    flood_outside(g);
+    const Marks marks = mark(g, triangles, margin);
+    const auto added = make_well_composed(g, marks, triangles, margin);
     // Every boundary face belongs to a marked or an added cell (module comment).
     const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
     const FaceBound bound_face = [&](std::size_t id, int axis, int up) {
       if (g.cell[id] == kMarked) return std::sqrt(3.0) * hs;
       const auto it = std::lower_bound(added.begin(), added.end(), std::make_pair(id, 0));
       const double fallback = (std::sqrt(6.0) + (it->second - 1)) * hs;
-      return added_face_bound(g, marked, marker, triangles, id, axis, up, fallback, margin);
+      return added_face_bound(g, marks, triangles, id, axis, up, fallback, std::sqrt(3.0) * hs,
+                              margin);
     };
-    // An added cell on the surface costs more than a marked one: if that breaks the budget, a
-    // finer grid usually has no such cell there; try once more, then report the truth.
-    const bool retry = !coarsened && attempt < 1;
+    // An added cell on the surface can cost more than a marked one: if that breaks the budget,
+    // a finer grid usually has no such cell there; try twice more, then report the truth. The
+    // faces of added cells next to empty cells include all that will be on the surface, so a
+    // grid that fails is usually known before the flood fill.
+    const bool retry = !coarsened && attempt < 2;
+    const double limit = budget * (1.0 + 1e-9);
     double bound = 0.0;
-    out.parts = voxel_surface(g, bound_face, retry ? budget * (1.0 + 1e-9) : INFINITY, bound);
-    if (bound > budget * (1.0 + 1e-9) && retry) {
-      h *= budget / bound;
+    if (retry) {
+      const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
+      for (const auto& a : added)
+        for (int axis = 0; axis < 3; ++axis)
+          for (int up = 0; up < 2; ++up) {
+            const std::size_t nid =
+                up ? a.first + std::size_t(step[axis]) : a.first - std::size_t(step[axis]);
+            if (g.cell[nid] == kEmpty) bound = std::max(bound, bound_face(a.first, axis, up));
+          }
+    }
+    if (bound <= limit) {
+      flood_outside(g);
+      out.parts = voxel_surface(g, bound_face, retry ? limit : INFINITY, bound);
+    }
+    if (bound > limit && retry) {
+      h *= 0.97 * budget / bound;  // the bound scales with h; a little slack to land below
       continue;
     }
     out.extra_distance = bound;
     out.voxel_size = g.h;
-    out.marked_voxels = marked.size();
+    out.marked_voxels = marks.cells.size();
     out.fixed_voxels = added.size();
     return out;
   }
