@@ -120,41 +120,40 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   planes.clear();
   planes.shrink_to_fit();
 
-  // Kept points: rectangle corners, numbered in the order of their grid key.
+  // Kept points: rectangle corners, one bit per grid point, numbered in grid order (the rank of
+  // their bit).
   const long vn[3] = {n0 + 1, n1 + 1, n2 + 1};
-  auto point_of = [](const Rect& r, long u, long v, long p[3]) {
+  const long vstep[3] = {1, vn[0], vn[0] * vn[1]};
+  const std::size_t points = std::size_t(vn[0] * vn[1] * vn[2]);
+  std::vector<std::uint64_t> bits((points + 63) / 64, 0);
+  auto point_index = [&](const Rect& r, long u, long v) {
+    long p[3];
     p[r.axis] = r.level;
     p[(r.axis + 1) % 3] = u;
     p[(r.axis + 2) % 3] = v;
+    return std::size_t(p[0] + vn[0] * (p[1] + vn[1] * p[2]));
   };
-  // Key with axis d varying fastest, so that the points of a grid line along d are contiguous.
-  auto key = [&](int d, const long p[3]) {
-    const int e = (d + 1) % 3, f = (d + 2) % 3;
-    return std::uint64_t(p[d]) +
-           std::uint64_t(vn[d]) *
-               (std::uint64_t(p[e]) + std::uint64_t(vn[e]) * std::uint64_t(p[f]));
-  };
-  std::vector<std::uint64_t> corners;
-  corners.reserve(4 * rects.size());
   for (const Rect& r : rects)
     for (int k = 0; k < 4; ++k) {
-      long p[3];
-      point_of(r, k & 1 ? r.u1 : r.u0, k & 2 ? r.v1 : r.v0, p);
-      corners.push_back(key(0, p));
+      const std::size_t id = point_index(r, k & 1 ? r.u1 : r.u0, k & 2 ? r.v1 : r.v0);
+      bits[id >> 6] |= std::uint64_t(1) << (id & 63);
     }
-  std::sort(corners.begin(), corners.end());
-  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
-  std::vector<Vec3> vertices(corners.size());
-  std::array<std::vector<std::pair<std::uint64_t, int>>, 3> lines;  // (key along d, vertex)
-  for (std::size_t k = 0; k < corners.size(); ++k) {
-    long p[3];
-    p[0] = long(corners[k] % std::uint64_t(vn[0]));
-    p[1] = long((corners[k] / std::uint64_t(vn[0])) % std::uint64_t(vn[1]));
-    p[2] = long(corners[k] / std::uint64_t(vn[0] * vn[1]));
-    vertices[k] = Vec3(g.coord(0, p[0]), g.coord(1, p[1]), g.coord(2, p[2]));
-    for (int d = 0; d < 3; ++d) lines[d].emplace_back(key(d, p), int(k));
+  std::vector<std::uint32_t> rank(bits.size() + 1, 0);
+  std::vector<Vec3> vertices;
+  for (std::size_t w = 0; w < bits.size(); ++w) {
+    rank[w + 1] = rank[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+    for (std::uint64_t m = bits[w]; m; m &= m - 1) {
+      const std::size_t id = 64 * w + std::size_t(__builtin_ctzll(m));
+      const long x = long(id % std::size_t(vn[0])), yz = long(id / std::size_t(vn[0]));
+      vertices.emplace_back(g.coord(0, x), g.coord(1, yz % vn[1]), g.coord(2, yz / vn[1]));
+    }
   }
-  for (int d = 1; d < 3; ++d) std::sort(lines[d].begin(), lines[d].end());
+  auto kept = [&](std::size_t id) { return (bits[id >> 6] >> (id & 63)) & 1; };
+  auto vertex_of = [&](std::size_t id) {
+    const std::uint64_t below = bits[id >> 6] & ((std::uint64_t(1) << (id & 63)) - 1);
+    return int(rank[id >> 6] + std::uint32_t(__builtin_popcountll(below)));
+  };
+
   std::vector<Triangle> triangles;
   std::vector<int> ring;
   std::array<int, 4> corner_at;    // ring position of each corner
@@ -165,23 +164,15 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
     // Counter-clockwise in (u, v), seen from +axis: along +u, +v, -u, -v.
     const long cu[4] = {r.u0, r.u1, r.u1, r.u0}, cv[4] = {r.v0, r.v0, r.v1, r.v1};
     for (int s = 0; s < 4; ++s) {
-      long p[3], q[3];
-      point_of(r, cu[s], cv[s], p);
-      point_of(r, cu[(s + 1) % 4], cv[(s + 1) % 4], q);
-      const int d = (s % 2 == 0) ? b : c;
-      const std::uint64_t kp = key(d, p), kq = key(d, q);
-      const auto& line = lines[d];
-      const auto first = std::lower_bound(line.begin(), line.end(), std::make_pair(kp, -1));
+      const std::size_t start = point_index(r, cu[s], cv[s]);
+      const long length = s % 2 == 0 ? r.u1 - r.u0 : r.v1 - r.v0;
+      const long stride = (s < 2 ? 1 : -1) * vstep[s % 2 == 0 ? b : c];
       corner_at[s] = int(ring.size());
-      ring.push_back(first->second);
+      ring.push_back(vertex_of(start));
       const std::size_t before = ring.size();
-      if (kp < kq) {
-        for (auto it = first + 1; it->first < kq; ++it) ring.push_back(it->second);
-      } else {
-        auto it = std::lower_bound(line.begin(), line.end(), std::make_pair(kq, -1)) + 1;
-        const std::size_t from = ring.size();
-        for (; it->first < kp; ++it) ring.push_back(it->second);
-        std::reverse(ring.begin() + long(from), ring.end());
+      for (long k = 1; k < length; ++k) {
+        const std::size_t id = std::size_t(long(start) + k * stride);
+        if (kept(id)) ring.push_back(vertex_of(id));
       }
       side_plain[s] = ring.size() == before;
     }
