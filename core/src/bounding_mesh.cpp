@@ -81,6 +81,7 @@ class Simplifier {
   Vec3 unit_normal_of_input(int t) const;
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
+  void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
   void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
   float unconstrained_bound(int edge) const;
   void solve(int edge);
@@ -141,6 +142,7 @@ class Simplifier {
   std::vector<HalfSpace> constraints_;  // scratch
   std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
+  std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
   struct CandidateBox {
     Vec3 lo, hi;
     bool ready;  // the plane of ref computed (on its first box overlap)
@@ -410,9 +412,60 @@ float Simplifier::unconstrained_bound(int edge) const {
   return f > 0 ? detail::key_below(f) : 0.0f;
 }
 
+// The corners around vertex(su) and around vertex(sw), each in the order of for_corners_around
+// from the given corner. The walks are chains of dependent loads at a random place of the mesh
+// (the heap's next edge lies anywhere): four of them at once, both ways round both fans, wait
+// for memory about a quarter as long.
+void Simplifier::walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw) {
+  auto forward = [&](int c) { return next_corner(opposite_[next_corner(c)]); };
+  auto backward = [&](int c) { return prev_corner(opposite_[prev_corner(c)]); };
+  fu.assign(1, su);
+  fw.assign(1, sw);
+  std::vector<int>&bu = scratch_back_u_, &bw = scratch_back_w_;
+  bu.clear();
+  bw.clear();
+  int au = su, zu = su, aw = sw, zw = sw;
+  bool open_u = true, open_w = true;
+  while (open_u || open_w) {
+    if (open_u) {
+      au = forward(au);
+      if (au == zu) {
+        open_u = false;
+      } else {
+        fu.push_back(au);
+        zu = backward(zu);
+        if (zu == au)
+          open_u = false;
+        else
+          bu.push_back(zu);
+      }
+    }
+    if (open_w) {
+      aw = forward(aw);
+      if (aw == zw) {
+        open_w = false;
+      } else {
+        fw.push_back(aw);
+        zw = backward(zw);
+        if (zw == aw)
+          open_w = false;
+        else
+          bw.push_back(zw);
+      }
+    }
+  }
+  fu.insert(fu.end(), bu.rbegin(), bu.rend());
+  fw.insert(fw.end(), bw.rbegin(), bw.rend());
+}
+
 Candidate Simplifier::evaluate(int edge) {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
+
+  // The objective's data is needed after the fans: fetch it while they are walked.
+  __builtin_prefetch(&vertex_quadric_[u]);
+  __builtin_prefetch(&vertex_quadric_[w]);
+  __builtin_prefetch(&edge_quadric_[edge]);
 
   // One constraint per triangle around u or w: x on the chosen side of its plane, with clearance.
   constraints_.clear();
@@ -424,10 +477,18 @@ Candidate Simplifier::evaluate(int edge) {
     constraints_.push_back(h);
     constraint_triangles_.push_back(t);
   };
-  for_corners_around(u, add_plane);
+  walk_two_fans(next_corner(c), prev_corner(c), fan_u_, fan_w_);
+  // In the order of for_corners_around (from vertex_corner_), as before the fans were walked in
+  // parallel: the same constraints in the same order give the same optimum.
+  auto emit = [&](const std::vector<int>& fan, int start, auto&& f) {
+    const std::size_t first = std::find(fan.begin(), fan.end(), start) - fan.begin();
+    for (std::size_t i = first; i < fan.size(); ++i) f(fan[i]);
+    for (std::size_t i = 0; i < first; ++i) f(fan[i]);
+  };
+  emit(fan_u_, vertex_corner_[u], add_plane);
   // The only triangles around both ends are the edge's own two (the mesh stays manifold).
   const int t0 = c / 3, t1 = opposite_[c] / 3;
-  for_corners_around(w, [&](int corner) {
+  emit(fan_w_, vertex_corner_[w], [&](int corner) {
     if (corner / 3 != t0 && corner / 3 != t1) add_plane(corner);
   });
 
@@ -565,16 +626,17 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   grid_.query(fan_lo - origin_, fan_hi - origin_, [&](int t) {
     if (triangle_mark_[t] == triangle_stamp_) return;
     triangle_mark_[t] = triangle_stamp_;
-    CandidateBox box;
-    for (int i = 0; i < 3; ++i) {
-      box.ref.id[i] = vertex(3 * t + i);
-      box.ref.p[i] = position_[box.ref.id[i]];
-    }
-    box.lo = box.ref.p[0].cwiseMin(box.ref.p[1]).cwiseMin(box.ref.p[2]);
-    box.hi = box.ref.p[0].cwiseMax(box.ref.p[1]).cwiseMax(box.ref.p[2]);
-    if ((box.lo.array() > fan_hi.array()).any() || (box.hi.array() < fan_lo.array()).any()) return;
+    // Most candidates miss the fan's box: test it before copying anything.
+    const int* tv = &corner_vertex_[3 * t];
+    const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
+    const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
+    if ((tlo.array() > fan_hi.array()).any() || (thi.array() < fan_lo.array()).any()) return;
+    CandidateBox& box = scratch_boxes_.emplace_back();
+    box.lo = tlo;
+    box.hi = thi;
     box.ready = false;
-    scratch_boxes_.push_back(box);
+    box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
+    for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
   });
   scratch_refs_.clear();  // the new triangles
   for (int c : scratch_triangles_) {
