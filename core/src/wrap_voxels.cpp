@@ -101,25 +101,39 @@ std::array<std::uint8_t, 256> build_fix_table() {
   return table;
 }
 
-// The marked cells, each with every triangle whose test marked it (the nearest one gives the
-// tightest distance bounds for cells added next to it).
+// The marked cells, and the triangles by buckets of kBucket^3 cells (each in every bucket its
+// cell range meets), to find the triangles near a cell for its distance bounds.
+constexpr long kBucket = 4;
 struct Marks {
   std::vector<std::size_t> cells;  ///< sorted
-  std::vector<int> first;          ///< triangles of cells[k]: tris[first[k]] .. tris[first[k+1]-1]
+  long nb[3] = {0, 0, 0};
+  std::vector<int> first;  ///< triangles of bucket k: tris[first[k]] .. tris[first[k+1]-1]
   std::vector<int> tris;
 
-  template <class F>
-  void for_each(std::size_t id, F&& f) const {
-    const auto it = std::lower_bound(cells.begin(), cells.end(), id);
-    if (it == cells.end() || *it != id) return;
-    const std::size_t k = std::size_t(it - cells.begin());
-    for (int j = first[k]; j < first[k + 1]; ++j) f(tris[std::size_t(j)]);
+  /// The triangles (sorted, once each) whose cell range meets cells lo..hi (inclusive).
+  void near(const long lo[3], const long hi[3], std::vector<int>& out) const {
+    out.clear();
+    long b0[3], b1[3];
+    for (int a = 0; a < 3; ++a) {
+      b0[a] = std::clamp(lo[a] / kBucket, 0L, nb[a] - 1);
+      b1[a] = std::clamp(hi[a] / kBucket, 0L, nb[a] - 1);
+    }
+    for (long z = b0[2]; z <= b1[2]; ++z)
+      for (long y = b0[1]; y <= b1[1]; ++y)
+        for (long x = b0[0]; x <= b1[0]; ++x) {
+          const std::size_t k = std::size_t(x + nb[0] * (y + nb[1] * z));
+          out.insert(out.end(), tris.begin() + first[k], tris.begin() + first[k + 1]);
+        }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
   }
 };
 
 // Marks every cell whose (slightly grown) cube overlaps a triangle.
 Marks mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles, double margin) {
-  std::vector<std::pair<std::size_t, int>> hits;
+  Marks m;
+  for (int a = 0; a < 3; ++a) m.nb[a] = (g.n[a] + kBucket - 1) / kBucket;
+  std::vector<std::pair<std::size_t, int>> in_bucket;
   for (std::size_t ti = 0; ti < triangles.size(); ++ti) {
     const auto& t = triangles[ti];
     long lo[3], hi[3];
@@ -133,6 +147,7 @@ Marks mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles, double ma
     }
     auto test = [&](long x, long y, long z) {
       const std::size_t id = g.index(x, y, z);
+      if (g.cell[id] == kMarked) return;
       const long i[3] = {x, y, z};
       Vec3 c, e;
       for (int a = 0; a < 3; ++a) {
@@ -143,8 +158,11 @@ Marks mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles, double ma
       const Vec3 v[3] = {t[0] - c, t[1] - c, t[2] - c};
       if (!triangle_box_overlap(v, e)) return;
       g.cell[id] = kMarked;
-      hits.emplace_back(id, int(ti));
     };
+    for (long z = lo[2] / kBucket; z <= hi[2] / kBucket; ++z)
+      for (long y = lo[1] / kBucket; y <= hi[1] / kBucket; ++y)
+        for (long x = lo[0] / kBucket; x <= hi[0] / kBucket; ++x)
+          in_bucket.emplace_back(std::size_t(x + m.nb[0] * (y + m.nb[1] * z)), int(ti));
     const Vec3 n = (t[1] - t[0]).cross(t[2] - t[0]);
     int a = 0;
     n.cwiseAbs().maxCoeff(&a);
@@ -184,45 +202,40 @@ Marks mark(Grid& g, const std::vector<std::array<Vec3, 3>>& triangles, double ma
         for (i[a] = a0; i[a] <= a1; ++i[a]) test(i[0], i[1], i[2]);
       }
   }
-  std::sort(hits.begin(), hits.end());
-  Marks m;
-  m.tris.reserve(hits.size());
-  for (std::size_t i = 0; i < hits.size(); ++i) {
-    if (i == 0 || hits[i].first != hits[i - 1].first) {
-      m.cells.push_back(hits[i].first);
-      m.first.push_back(int(i));
-    }
-    m.tris.push_back(hits[i].second);
-  }
-  m.first.push_back(int(hits.size()));
+  // Triangles by bucket, in triangle order within each (counting sort).
+  m.first.assign(std::size_t(m.nb[0] * m.nb[1] * m.nb[2]) + 1, 0);
+  for (const auto& e : in_bucket) ++m.first[e.first + 1];
+  for (std::size_t k = 1; k < m.first.size(); ++k) m.first[k] += m.first[k - 1];
+  m.tris.resize(in_bucket.size());
+  std::vector<int> fill(m.first.begin(), m.first.end() - 1);
+  for (const auto& e : in_bucket) m.tris[std::size_t(fill[e.first]++)] = e.second;
+  for (std::size_t id = 0; id < g.cell.size(); ++id)
+    if (g.cell[id] == kMarked) m.cells.push_back(id);
   return m;
 }
 
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 // A bound for a whole cell: the distance to one triangle is convex, so over the cube it peaks at
-// a corner; any triangle that marked a neighbouring cell gives a valid bound.
+// a corner; any triangle gives a valid bound, those near the cell tight ones.
 double cell_bound(const Grid& g, const Marks& marks,
                   const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id,
-                  double fallback, double margin) {
+                  double fallback, double margin, std::vector<int>& near) {
   long i[3];
   g.unindex(id, i[0], i[1], i[2]);
+  const long lo[3] = {i[0] - 1, i[1] - 1, i[2] - 1}, hi[3] = {i[0] + 1, i[1] + 1, i[2] + 1};
+  marks.near(lo, hi, near);
   double best = fallback;
-  for (long dz = -1; dz <= 1; ++dz)
-    for (long dy = -1; dy <= 1; ++dy)
-      for (long dx = -1; dx <= 1; ++dx) {
-        const std::size_t nid = g.index(i[0] + dx, i[1] + dy, i[2] + dz);
-        marks.for_each(nid, [&](int ti) {
-          const auto& t = triangles[std::size_t(ti)];
-          double worst = 0.0;
-          for (int k = 0; k < 8 && worst < best; ++k) {
-            const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
-                              g.coord(2, i[2] + (k >> 2)));
-            worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
-          }
-          best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
-        });
-      }
+  for (int ti : near) {
+    const auto& t = triangles[std::size_t(ti)];
+    double worst = 0.0;
+    for (int k = 0; k < 8 && worst < best; ++k) {
+      const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
+                        g.coord(2, i[2] + (k >> 2)));
+      worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
+    }
+    best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
+  }
   return best;
 }
 
@@ -234,6 +247,7 @@ std::vector<std::pair<std::size_t, int>> make_well_composed(
   std::unordered_map<std::size_t, int> level;
   std::vector<std::pair<std::size_t, int>> added;
   std::vector<std::size_t> work = marks.cells, next;
+  std::vector<int> near;
   const long step[3] = {1, g.n[0], g.n[0] * g.n[1]};
   while (!work.empty()) {
     next.clear();
@@ -264,7 +278,7 @@ std::vector<std::pair<std::size_t, int>> make_well_composed(
             const std::size_t cand =
                 base + static_cast<std::size_t>((o & 1) * step[0] + ((o >> 1) & 1) * step[1] +
                                                 ((o >> 2) & 1) * step[2]);
-            const double cost = cell_bound(g, marks, triangles, cand, INFINITY, margin);
+            const double cost = cell_bound(g, marks, triangles, cand, INFINITY, margin, near);
             if (cost < cheapest || cheapest == INFINITY) cheapest = cost, cid = cand;
           }
           int best = 1 << 20;
@@ -335,7 +349,7 @@ double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, cons
 }
 
 // A tighter bound for a face of an added cell: the distance to one triangle is convex, so over a
-// square it peaks at a corner, and any triangle that marked a cell nearby gives a valid bound.
+// square it peaks at a corner; any triangle gives a valid bound, those near the cell tight ones.
 // Squares whose best triangle still exceeds `target` are split in four, three times at most.
 double added_face_bound(const Grid& g, const Marks& marks,
                         const std::vector<std::array<Vec3, 3>>& triangles, std::size_t id, int axis,
@@ -343,16 +357,9 @@ double added_face_bound(const Grid& g, const Marks& marks,
   long i[3];
   g.unindex(id, i[0], i[1], i[2]);
   std::vector<int> near;
-  for (long dz = -2; dz <= 2; ++dz)
-    for (long dy = -2; dy <= 2; ++dy)
-      for (long dx = -2; dx <= 2; ++dx) {
-        const long x = i[0] + dx, y = i[1] + dy, z = i[2] + dz;
-        if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
-        marks.for_each(g.index(x, y, z), [&](int t) { near.push_back(t); });
-      }
+  const long lo[3] = {i[0] - 2, i[1] - 2, i[2] - 2}, hi[3] = {i[0] + 2, i[1] + 2, i[2] + 2};
+  marks.near(lo, hi, near);
   if (near.empty()) return fallback;
-  std::sort(near.begin(), near.end());
-  near.erase(std::unique(near.begin(), near.end()), near.end());
   const int b = (axis + 1) % 3, c = (axis + 2) % 3;
   const double b0 = g.coord(b, i[b]), b1 = g.coord(b, i[b] + 1);
   const double c0 = g.coord(c, i[c]), c1 = g.coord(c, i[c] + 1);
