@@ -37,7 +37,7 @@ struct Rect {
 
 // Greedy merge of the faces of one plane: `cells` lists them in scan order (`slow`-major), `mask`
 // (n_u x n_v, zero on entry and on exit) marks them; grows along the fast axis first.
-void merge_plane(const std::vector<std::array<long, 2>>& cells, bool u_fast, long nu,
+void merge_plane(const std::vector<std::array<int, 2>>& cells, bool u_fast, long nu,
                  std::vector<std::uint8_t>& mask, int axis, int up, long level,
                  std::vector<Rect>& out) {
   for (const auto& c : cells) mask[std::size_t(c[0] + nu * c[1])] = 1;
@@ -80,7 +80,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   const long step[3] = {1, n0, n0 * n1};
   // Faces by plane (axis, up, level), each list in memory scan order of its cells.
   const long maxn = std::max({n0, n1, n2}) + 1;
-  std::vector<std::vector<std::array<long, 2>>> planes(std::size_t(6 * maxn));
+  std::vector<std::vector<std::array<int, 2>>> planes(std::size_t(6 * maxn));
   auto plane = [&](int a, int up, long level) -> auto& {
     return planes[std::size_t((2 * a + up) * maxn + level)];
   };
@@ -98,7 +98,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
           const int b = (a + 1) % 3, c = (a + 2) % 3;
           const int up = out ? 0 : 1;  // up: the solid cell is below the plane
           bound = std::max(bound, bound_face(out ? nid : id, a, up));
-          plane(a, up, i[a] + 1).push_back({i[b], i[c]});
+          plane(a, up, i[a] + 1).push_back({int(i[b]), int(i[c])});
         }
       }
     }
@@ -139,9 +139,11 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
       bits[id >> 6] |= std::uint64_t(1) << (id & 63);
     }
   std::vector<std::uint32_t> rank(bits.size() + 1, 0);
-  std::vector<Vec3> vertices;
-  for (std::size_t w = 0; w < bits.size(); ++w) {
+  for (std::size_t w = 0; w < bits.size(); ++w)
     rank[w + 1] = rank[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+  std::vector<Vec3> vertices;
+  vertices.reserve(rank.back() + rects.size());
+  for (std::size_t w = 0; w < bits.size(); ++w) {
     for (std::uint64_t m = bits[w]; m; m &= m - 1) {
       const std::size_t id = 64 * w + std::size_t(__builtin_ctzll(m));
       const long x = long(id % std::size_t(vn[0])), yz = long(id / std::size_t(vn[0]));
@@ -155,6 +157,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   };
 
   std::vector<Triangle> triangles;
+  triangles.reserve(3 * rects.size());
   std::vector<int> ring;
   std::array<int, 4> corner_at;    // ring position of each corner
   std::array<bool, 4> side_plain;  // side k (from corner k) holds no other point
@@ -210,14 +213,25 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   for (const Triangle& t : triangles)
     for (int k = 1; k < 3; ++k) parent[find_root(parent, t[k])] = find_root(parent, t[0]);
   std::vector<int> shell_of_root(vertices.size(), -1), local(vertices.size(), -1);
-  std::vector<Mesh> shells;
-  for (const Triangle& t : triangles) {
-    const int root = find_root(parent, t[0]);
+  std::vector<int> shell_of(triangles.size());
+  std::vector<std::size_t> shell_triangles;
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    const int root = find_root(parent, triangles[i][0]);
     if (shell_of_root[root] < 0) {
-      shell_of_root[root] = int(shells.size());
-      shells.emplace_back();
+      shell_of_root[root] = int(shell_triangles.size());
+      shell_triangles.push_back(0);
     }
-    Mesh& m = shells[shell_of_root[root]];
+    shell_of[i] = shell_of_root[root];
+    ++shell_triangles[std::size_t(shell_of[i])];
+  }
+  std::vector<Mesh> shells(shell_triangles.size());
+  for (std::size_t k = 0; k < shells.size(); ++k) {
+    shells[k].triangles.reserve(shell_triangles[k]);
+    shells[k].vertices.reserve(shell_triangles[k] / 2 + 2);  // closed: V = T / 2 + 2 - 2 genus
+  }
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    const Triangle& t = triangles[i];
+    Mesh& m = shells[std::size_t(shell_of[i])];
     Triangle out;
     for (int k = 0; k < 3; ++k) {
       int& l = local[t[k]];
