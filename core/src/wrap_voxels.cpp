@@ -411,7 +411,10 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
   const double margin =
       1e-9 * (budget + extent + lo.cwiseAbs().maxCoeff() + hi.cwiseAbs().maxCoeff());
 
-  double h = (budget - 4.0 * margin) / std::sqrt(3.0);
+  // Marked faces cost h sqrt(3); added cells that reach the surface cost up to about 1.8 h on
+  // curved input even with the subdivided bound. Starting 4% finer than the marked faces allow
+  // leaves them room, which usually saves a second grid (a third of the time).
+  double h = 0.96 * (budget - 4.0 * margin) / std::sqrt(3.0);
   if (!(h > 0.0)) h = budget / std::sqrt(3.0);
   for (int attempt = 0;; ++attempt) {
     // Two empty layers below and at least one above the marked cells keep the border outside.
