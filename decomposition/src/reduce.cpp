@@ -20,64 +20,55 @@
 
 namespace safehull::detail {
 
-double plane_excess(const std::vector<Plane> &planes, const Vec3 &p) {
+double plane_excess(const std::vector<Plane>& planes, const Vec3& p) {
   double worst = -std::numeric_limits<double>::infinity();
-  for (const Plane &pl : planes)
-    worst = std::max(worst, pl.n.dot(p) - pl.d);
+  for (const Plane& pl : planes) worst = std::max(worst, pl.n.dot(p) - pl.d);
   return worst;
 }
 
-static Polytope from_hull(const std::vector<Vec3> &points, const Hull3 &hull) {
+static Polytope from_hull(const std::vector<Vec3>& points, const Hull3& hull) {
   Polytope out;
   std::vector<int> remap(points.size(), -1);
   for (int i : hull.vertices) {
     remap[i] = static_cast<int>(out.vertices.size());
     out.vertices.push_back(points[i]);
   }
-  for (const Triangle &t : hull.faces)
-    out.faces.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  for (const Triangle& t : hull.faces) out.faces.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
   return out;
 }
 
 // Principal axes of a point set (columns), deterministic for the same input.
-static Eigen::Matrix3d principal_axes(const std::vector<Vec3> &points) {
+static Eigen::Matrix3d principal_axes(const std::vector<Vec3>& points) {
   Vec3 mean = Vec3::Zero();
-  for (const Vec3 &p : points)
-    mean += p;
+  for (const Vec3& p : points) mean += p;
   mean /= static_cast<double>(points.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Vec3 &p : points)
-    cov += (p - mean) * (p - mean).transpose();
+  for (const Vec3& p : points) cov += (p - mean) * (p - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
   Eigen::Matrix3d axes = solver.eigenvectors();
-  if (axes.determinant() < 0)
-    axes.col(0) = -axes.col(0);
+  if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
   return axes;
 }
 
-Polytope solid_hull(const std::vector<Vec3> &points, double thickness) {
+Polytope solid_hull(const std::vector<Vec3>& points, double thickness) {
   Hull3 hull = convex_hull(points, hull_epsilon(points));
-  if (hull.dimension == 3)
-    return from_hull(points, hull);
-  if (hull.dimension < 0)
-    return {};
+  if (hull.dimension == 3) return from_hull(points, hull);
+  if (hull.dimension < 0) return {};
   // Thicken along the principal directions in which the set is thinner than
   // `thickness`: the offsets go both ways, so the thickened hull contains the
   // points.
   std::vector<Vec3> base;
-  for (int i : hull.vertices)
-    base.push_back(points[i]);
+  for (int i : hull.vertices) base.push_back(points[i]);
   const Eigen::Matrix3d axes = principal_axes(base);
   std::vector<Vec3> grown = base;
   for (int a = 0; a < 3; ++a) {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const Vec3 &p : base) {
+    for (const Vec3& p : base) {
       const double s = axes.col(a).dot(p);
       lo = std::min(lo, s);
       hi = std::max(hi, s);
     }
-    if (hi - lo >= thickness)
-      continue;
+    if (hi - lo >= thickness) continue;
     const std::size_t n = grown.size();
     for (std::size_t i = 0; i < n; ++i) {
       grown.push_back(grown[i] + thickness * axes.col(a));
@@ -90,24 +81,20 @@ Polytope solid_hull(const std::vector<Vec3> &points, double thickness) {
 
 // Bounding polytope along fixed directions: the principal box (8 vertices) or,
 // for fewer vertices, a tetrahedron whose four planes support the points.
-static Polytope bounding_shape(const std::vector<Vec3> &points,
-                               std::size_t max_vertices) {
+static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_vertices) {
   const Eigen::Matrix3d axes = principal_axes(points);
   std::vector<Vec3> normals;
   if (max_vertices >= 8) {
-    for (int a = 0; a < 3; ++a)
-      normals.push_back(axes.col(a)), normals.push_back(-axes.col(a));
+    for (int a = 0; a < 3; ++a) normals.push_back(axes.col(a)), normals.push_back(-axes.col(a));
   } else {
     const double s = 1.0 / std::sqrt(3.0);
-    for (const Vec3 &d :
-         {Vec3(s, s, s), Vec3(s, -s, -s), Vec3(-s, s, -s), Vec3(-s, -s, s)})
+    for (const Vec3& d : {Vec3(s, s, s), Vec3(s, -s, -s), Vec3(-s, s, -s), Vec3(-s, -s, s)})
       normals.push_back(axes * d);
   }
   std::vector<double> offsets;
-  for (const Vec3 &n : normals) {
+  for (const Vec3& n : normals) {
     double d = -std::numeric_limits<double>::infinity();
-    for (const Vec3 &p : points)
-      d = std::max(d, n.dot(p));
+    for (const Vec3& p : points) d = std::max(d, n.dot(p));
     offsets.push_back(d);
   }
   std::vector<Vec3> corners;
@@ -117,15 +104,12 @@ static Polytope bounding_shape(const std::vector<Vec3> &points,
       for (int k = j + 1; k < m; ++k) {
         Eigen::Matrix3d M;
         M.row(0) = normals[i], M.row(1) = normals[j], M.row(2) = normals[k];
-        if (std::abs(M.determinant()) < 1e-6)
-          continue;
+        if (std::abs(M.determinant()) < 1e-6) continue;
         const Vec3 x = M.inverse() * Vec3(offsets[i], offsets[j], offsets[k]);
         bool inside = true;
         for (int f = 0; f < m && inside; ++f)
-          inside = normals[f].dot(x) <=
-                   offsets[f] + 1e-9 * (std::abs(offsets[f]) + 1.0);
-        if (inside)
-          corners.push_back(x);
+          inside = normals[f].dot(x) <= offsets[f] + 1e-9 * (std::abs(offsets[f]) + 1.0);
+        if (inside) corners.push_back(x);
       }
   return from_hull(corners, convex_hull(corners, hull_epsilon(corners)));
 }
@@ -134,12 +118,11 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
-  bool exact =
-      false; // cost final, else a lower bound (the probes are not all made yet)
+  bool exact = false;  // cost final, else a lower bound (the probes are not all made yet)
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
-  double bulge = 0.0;  // outside the solid, at the probes made so far
-  double weight = 1.0; // of the growth in the cost
+  double bulge = 0.0;   // outside the solid, at the probes made so far
+  double weight = 1.0;  // of the growth in the cost
 };
 
 // A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by
@@ -152,21 +135,22 @@ struct Collapse {
 // hull vertices of high valence (a cone's apex has dozens of faces) made that
 // the decomposition's bottleneck.
 struct HalfSpace {
-  Vec3 n; // unit
+  Vec3 n;  // unit
   double d;
 };
 
-int sign_of(double x) { return (x > 0.0) - (x < 0.0); }
+int sign_of(double x) {
+  return (x > 0.0) - (x < 0.0);
+}
 
 // On the line q + s r (r unit), |s| <= bound, under h[0..count).
-bool lp_line(const Vec3 &q, const Vec3 &r, const Vec3 &c, const HalfSpace *h,
-             int count, double tol, double bound, Vec3 &v) {
+bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace* h, int count, double tol,
+             double bound, Vec3& v) {
   double lo = -bound, hi = bound;
   for (int j = 0; j < count; ++j) {
-    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q); // a s >= b
+    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q);  // a s >= b
     if (std::abs(a) < 1e-12) {
-      if (b > tol)
-        return false;
+      if (b > tol) return false;
       continue;
     }
     if (a > 0.0)
@@ -174,10 +158,8 @@ bool lp_line(const Vec3 &q, const Vec3 &r, const Vec3 &c, const HalfSpace *h,
     else
       hi = std::min(hi, b / a);
   }
-  if (lo > hi + tol)
-    return false;
-  if (lo > hi)
-    lo = hi = 0.5 * (lo + hi);
+  if (lo > hi + tol) return false;
+  if (lo > hi) lo = hi = 0.5 * (lo + hi);
   const int g = sign_of(c.dot(r));
   const double s = g > 0 ? lo : (g < 0 ? hi : std::clamp(0.0, lo, hi));
   v = q + s * r;
@@ -185,56 +167,45 @@ bool lp_line(const Vec3 &q, const Vec3 &r, const Vec3 &c, const HalfSpace *h,
 }
 
 // On the plane of `p`, under h[0..count).
-bool lp_plane(const HalfSpace &p, const Vec3 &c, const HalfSpace *h, int count,
-              double tol, double bound, Vec3 &v) {
+bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, double tol,
+              double bound, Vec3& v) {
   const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
   v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
   for (int j = 0; j < count; ++j) {
-    if (h[j].n.dot(v) >= h[j].d - tol)
-      continue;
+    if (h[j].n.dot(v) >= h[j].d - tol) continue;
     Vec3 dir = p.n.cross(h[j].n);
     const double len2 = dir.squaredNorm();
-    if (len2 < 1e-24)
-      return false; // parallel, and violated all over the plane
+    if (len2 < 1e-24) return false;  // parallel, and violated all over the plane
     const Vec3 q = (p.d * h[j].n.cross(dir) + h[j].d * dir.cross(p.n)) / len2;
     dir /= std::sqrt(len2);
-    if (!lp_line(q, dir, c, h, j, tol, bound, v))
-      return false;
+    if (!lp_line(q, dir, c, h, j, tol, bound, v)) return false;
   }
   return true;
 }
 
 // The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
-Collapse place(const std::vector<Plane> &star,
-               const std::vector<double> &weight, double tol) {
+Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
   Collapse best;
   const int m = static_cast<int>(star.size());
-  if (m == 0)
-    return best;
+  if (m == 0) return best;
   // Centred on the star, in a box far larger than it that keeps every
   // sub-problem bounded.
   Vec3 centre = Vec3::Zero();
-  for (const Plane &pl : star)
-    centre += pl.d * pl.n;
+  for (const Plane& pl : star) centre += pl.d * pl.n;
   centre /= m;
   double scale = tol;
-  for (const Plane &pl : star)
-    scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
+  for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
   const double box = 1e3 * scale, bound = 1e6 * scale;
   std::vector<HalfSpace> h;
   h.reserve(static_cast<std::size_t>(m) + 6);
   for (int a = 0; a < 3; ++a)
-    for (double s : {1.0, -1.0})
-      h.push_back({s * Vec3::Unit(a), -box});
+    for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
   std::vector<int> order(m);
-  for (int i = 0; i < m; ++i)
-    order[i] = i;
+  for (int i = 0; i < m; ++i) order[i] = i;
   std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
-  for (int i = m - 1; i > 0; --i) { // Fisher-Yates with a fixed xorshift
+  for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
     state ^= state << 13, state ^= state >> 7, state ^= state << 17;
-    std::swap(
-        order[i],
-        order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
+    std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
   }
   Vec3 c = Vec3::Zero();
   for (int i : order) {
@@ -243,19 +214,15 @@ Collapse place(const std::vector<Plane> &star,
   }
   Vec3 v(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
   for (int i = 6; i < static_cast<int>(h.size()); ++i) {
-    if (h[i].n.dot(v) >= h[i].d - tol)
-      continue;
-    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v))
-      return best;
+    if (h[i].n.dot(v) >= h[i].d - tol) continue;
+    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return best;
   }
   // An optimum on the artificial box means the LP is unbounded there: no
   // collapse.
-  if (v.cwiseAbs().maxCoeff() > 0.5 * box)
-    return best;
+  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return best;
   v += centre;
-  for (const Plane &pl : star)
-    if (pl.n.dot(v) < pl.d - tol)
-      return best;
+  for (const Plane& pl : star)
+    if (pl.n.dot(v) < pl.d - tol) return best;
   best.feasible = true;
   best.v = v;
   return best;
@@ -266,7 +233,7 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
   return h;
 }
 
-} // namespace
+}  // namespace
 
 // The probes of a collapse and its growth beyond the starting hull (a pass over
 // all of that hull's planes) are most of the reduction's time, and most
@@ -276,54 +243,44 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 // growth term is >= 0), and is finished only when that bound comes up among the
 // candidates of a round. Rounds then pick the same collapses, in the same
 // order, as if every candidate were finished.
-static void finish(Collapse &c, const Polytope &cur,
-                   const std::vector<int> &faces, int u, int w,
-                   const std::vector<Plane> &original,
-                   const OutsideBound &outside) {
+static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
+                   const std::vector<Plane>& original, const OutsideBound& outside) {
   double bulge = c.bulge;
   std::vector<int> rim;
   for (int f : faces) {
-    const Triangle &t = cur.faces[f];
+    const Triangle& t = cur.faces[f];
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      if (a == u || a == w)
-        continue;
+      if (a == u || a == w) continue;
       rim.push_back(a);
-      if (b != u && b != w) // a rim edge: one new face, probed at its centroid
-        bulge = std::max(
-            bulge,
-            outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
+      if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
+        bulge = std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
     }
   }
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
-  for (int a : rim)
-    bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
+  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
   c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
   c.exact = true;
 }
 
-Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
-                         const OutsideBound *outside) {
+Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
+                         const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
-  if (start.vertices.size() <= max_vertices)
-    return start;
+  if (start.vertices.size() <= max_vertices) return start;
   const std::vector<Plane> original = face_planes(start.vertices, start.faces);
   Box box;
   box.min = box.max = start.vertices[0];
-  for (const Vec3 &p : start.vertices)
-    box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
-  const double tol =
-      1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
+  for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
+  const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
   Polytope cur = start;
   std::vector<std::int64_t> ids(cur.vertices.size());
-  for (std::size_t i = 0; i < ids.size(); ++i)
-    ids[i] = static_cast<std::int64_t>(i);
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
   std::int64_t next_id = static_cast<std::int64_t>(ids.size());
   using Key = std::pair<std::int64_t, std::int64_t>;
   struct KeyHash {
-    std::size_t operator()(const Key &k) const {
+    std::size_t operator()(const Key& k) const {
       return static_cast<std::size_t>(
           mix(static_cast<std::uint64_t>(k.first) * 0x9e3779b97f4a7c15ull,
               static_cast<std::uint64_t>(k.second)));
@@ -332,20 +289,18 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
   // Cached collapses by persistent edge, valid while both ends keep the same
   // faces around them. Only looked up, never iterated: the hash order does not
   // reach the result.
-  using Cache =
-      std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
+  using Cache = std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
   Cache cache;
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
     std::vector<std::vector<int>> around(nv);
     for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
-      for (int k = 0; k < 3; ++k)
-        around[cur.faces[f][k]].push_back(f);
+      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
     const std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<double> area(cur.faces.size());
     for (std::size_t f = 0; f < cur.faces.size(); ++f) {
-      const Triangle &t = cur.faces[f];
+      const Triangle& t = cur.faces[f];
       area[f] = 0.5 * (cur.vertices[t[1]] - cur.vertices[t[0]])
                           .cross(cur.vertices[t[2]] - cur.vertices[t[0]])
                           .norm();
@@ -355,16 +310,15 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
     for (int v = 0; v < nv; ++v) {
       faces.clear();
       for (int f : around[v]) {
-        std::array<std::int64_t, 3> t = {
-            ids[cur.faces[f][0]], ids[cur.faces[f][1]], ids[cur.faces[f][2]]};
+        std::array<std::int64_t, 3> t = {ids[cur.faces[f][0]], ids[cur.faces[f][1]],
+                                         ids[cur.faces[f][2]]};
         std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
         faces.push_back(t);
       }
       std::sort(faces.begin(), faces.end());
       std::uint64_t h = 1469598103934665603ull;
-      for (const auto &t : faces)
-        for (std::int64_t x : t)
-          h = mix(h, static_cast<std::uint64_t>(x));
+      for (const auto& t : faces)
+        for (std::int64_t x : t) h = mix(h, static_cast<std::uint64_t>(x));
       signature[v] = h;
     }
     auto star_of = [&](int u, int w) {
@@ -377,27 +331,23 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
     struct Option {
       double cost;
       int u, w;
-      Collapse *c;
+      Collapse* c;
     };
     // Cheapest first, ties by persistent edge: the order the round takes
     // candidates in.
-    const auto later = [&](const Option &x, const Option &y) {
-      if (x.cost != y.cost)
-        return x.cost > y.cost;
-      return std::make_pair(ids[x.u], ids[x.w]) >
-             std::make_pair(ids[y.u], ids[y.w]);
+    const auto later = [&](const Option& x, const Option& y) {
+      if (x.cost != y.cost) return x.cost > y.cost;
+      return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
     };
     std::vector<Option> options;
     Cache next;
     next.reserve(cur.faces.size() * 3 / 2);
-    for (const Triangle &t : cur.faces)
+    for (const Triangle& t : cur.faces)
       for (int k = 0; k < 3; ++k) {
         int u = t[k], w = t[(k + 1) % 3];
-        if (ids[u] > ids[w])
-          std::swap(u, w);
+        if (ids[u] > ids[w]) std::swap(u, w);
         const Key key(ids[u], ids[w]);
-        if (next.count(key))
-          continue;
+        if (next.count(key)) continue;
         const std::uint64_t sig = mix(signature[u], signature[w]);
         Collapse c;
         auto hit = cache.find(key);
@@ -407,8 +357,7 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
           const std::vector<int> faces = star_of(u, w);
           std::vector<Plane> star;
           std::vector<double> weight;
-          for (int f : faces)
-            star.push_back(planes[f]), weight.push_back(area[f]);
+          for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, plane_excess(original, c.v));
@@ -426,26 +375,22 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
             bool beyond = false;
             for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
               beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
-                       !std::binary_search(faces.begin(), faces.end(),
-                                           static_cast<int>(f));
+                       !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
             c.weight = beyond ? 1.0 : 0.3;
             c.cost = c.bulge;
           }
         }
-        Collapse &stored = (next[key] = {sig, c}).second;
-        if (c.feasible)
-          options.push_back({c.cost, u, w, &stored});
+        Collapse& stored = (next[key] = {sig, c}).second;
+        if (c.feasible) options.push_back({c.cost, u, w, &stored});
       }
-    cache.swap(next); // map nodes keep their addresses: the options still point
-                      // at them
-    if (options.empty())
-      return bounding_shape(cur.vertices, max_vertices);
+    cache.swap(next);  // map nodes keep their addresses: the options still point
+                       // at them
+    if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces
     // the others leave alone, so several are made per round (cheapest first),
     // then the hull is rebuilt once.
-    const std::size_t budget =
-        std::max<std::size_t>(1, (nv - max_vertices) / 4);
+    const std::size_t budget = std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
     std::vector<Vec3> added;
     // Only collapses nearly as cheap as the best join a round, so batching
@@ -455,8 +400,7 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
       std::pop_heap(options.begin(), options.end(), later);
       Option o = options.back();
       options.pop_back();
-      if (!added.empty() && o.cost > limit)
-        break; // exact costs are no lower than bounds
+      if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
       if (!o.c->exact) {
         finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, original, *outside);
         o.cost = o.c->cost;
@@ -464,67 +408,53 @@ Polytope reduce_vertices(const Polytope &start, std::size_t max_vertices,
         std::push_heap(options.begin(), options.end(), later);
         continue;
       }
-      if (added.empty())
-        limit = 1.5 * o.cost + 1e-9 * box.diagonal();
+      if (added.empty()) limit = 1.5 * o.cost + 1e-9 * box.diagonal();
       bool free = true;
       for (int x : {o.u, o.w})
-        for (int f : around[x])
-          free = free && !face_used[f];
-      if (!free)
-        continue;
+        for (int f : around[x]) free = free && !face_used[f];
+      if (!free) continue;
       for (int x : {o.u, o.w})
-        for (int f : around[x])
-          face_used[f] = 1;
+        for (int f : around[x]) face_used[f] = 1;
       gone[o.u] = gone[o.w] = 1;
       added.push_back(o.c->v);
     }
     std::vector<Vec3> points;
     std::vector<std::int64_t> point_ids;
     for (int v = 0; v < nv; ++v)
-      if (!gone[v])
-        points.push_back(cur.vertices[v]), point_ids.push_back(ids[v]);
-    for (const Vec3 &v : added)
-      points.push_back(v), point_ids.push_back(next_id++);
+      if (!gone[v]) points.push_back(cur.vertices[v]), point_ids.push_back(ids[v]);
+    for (const Vec3& v : added) points.push_back(v), point_ids.push_back(next_id++);
     const Hull3 hull = convex_hull(points, hull_epsilon(points));
-    if (hull.dimension < 3)
-      return bounding_shape(cur.vertices, max_vertices);
+    if (hull.dimension < 3) return bounding_shape(cur.vertices, max_vertices);
     cur = from_hull(points, hull);
     ids.clear();
-    for (int i : hull.vertices)
-      ids.push_back(point_ids[i]);
+    for (int i : hull.vertices) ids.push_back(point_ids[i]);
   }
   return cur;
 }
 
-double grow_to_contain(Polytope &hull, const std::vector<Vec3> &points,
-                       double tol) {
-  if (hull.vertices.empty())
-    return 0.0;
+double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double tol) {
+  if (hull.vertices.empty()) return 0.0;
   Vec3 c = Vec3::Zero();
-  for (const Vec3 &v : hull.vertices)
-    c += v;
+  for (const Vec3& v : hull.vertices) c += v;
   c /= static_cast<double>(hull.vertices.size());
   double total = 0.0;
   for (int round = 0; round < 20; ++round) {
     const std::vector<Plane> planes = face_planes(hull.vertices, hull.faces);
     double need = 0.0;
-    for (const Vec3 &p : points)
-      for (const Plane &pl : planes) {
+    for (const Vec3& p : points)
+      for (const Plane& pl : planes) {
         const double excess = pl.n.dot(p) - pl.d;
         const double depth = pl.d - pl.n.dot(c);
-        if (excess > tol && depth > 0.0)
-          need = std::max(need, excess / depth);
+        if (excess > tol && depth > 0.0) need = std::max(need, excess / depth);
       }
-    if (need == 0.0)
-      return total;
+    if (need == 0.0) return total;
     // A little more than needed, so that the rounding of the scaled vertices
     // cannot undo it.
     const double s = need * 1.01 + 4.0 * std::numeric_limits<double>::epsilon();
-    for (Vec3 &v : hull.vertices)
-      v = c + (1.0 + s) * (v - c);
+    for (Vec3& v : hull.vertices) v = c + (1.0 + s) * (v - c);
     total = (1.0 + total) * (1.0 + s) - 1.0;
   }
   return total;
 }
 
-} // namespace safehull::detail
+}  // namespace safehull::detail
