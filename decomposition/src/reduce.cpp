@@ -1,14 +1,12 @@
 // Conservative hull reduction and repair: hulls only ever grow.
 //
-// Reduction is a progressive hull (Sander et al. 2000) on a convex polytope: an
-// edge (a, b) is collapsed to a point v on or outside the plane of every face
-// around a and b. The faces around v then enclose the faces they replace (each
-// tetrahedron (v, f) has v outside f, so the winding number grows or stays
-// everywhere, as in the bounding mesh), and the hull of the new vertex set
-// contains the old polytope. v minimises the added volume sum_f area_f (n_f.v -
-// d_f), a 3-variable linear programme solved exactly by enumerating the
-// vertices of its feasible region. The collapse made is the one whose v lies
-// least beyond the starting hull (its bulge).
+// Reduction is a progressive hull (Sander et al. 2000) on a convex polytope: an edge (a, b) is
+// collapsed to a point v on or outside the plane of every face around a and b. The faces around v
+// then enclose the faces they replace (each tetrahedron (v, f) has v outside f, so the winding
+// number grows or stays everywhere, as in the bounding mesh), and the hull of the new vertex set
+// contains the old polytope. v minimises the added volume sum_f area_f (n_f.v - d_f), a
+// 3-variable linear programme solved exactly by enumerating the vertices of its feasible region.
+// The collapse made is the one whose v lies least beyond the starting hull (its bulge).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -54,9 +52,8 @@ Polytope solid_hull(const std::vector<Vec3>& points, double thickness) {
   Hull3 hull = convex_hull(points, hull_epsilon(points));
   if (hull.dimension == 3) return from_hull(points, hull);
   if (hull.dimension < 0) return {};
-  // Thicken along the principal directions in which the set is thinner than
-  // `thickness`: the offsets go both ways, so the thickened hull contains the
-  // points.
+  // Thicken along the principal directions in which the set is thinner than `thickness`: the
+  // offsets go both ways, so the thickened hull contains the points.
   std::vector<Vec3> base;
   for (int i : hull.vertices) base.push_back(points[i]);
   const Eigen::Matrix3d axes = principal_axes(base);
@@ -79,8 +76,8 @@ Polytope solid_hull(const std::vector<Vec3>& points, double thickness) {
   return from_hull(grown, hull);
 }
 
-// Bounding polytope along fixed directions: the principal box (8 vertices) or,
-// for fewer vertices, a tetrahedron whose four planes support the points.
+// Bounding polytope along fixed directions: the principal box (8 vertices) or, for fewer
+// vertices, a tetrahedron whose four planes support the points.
 static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_vertices) {
   const Eigen::Matrix3d axes = principal_axes(points);
   std::vector<Vec3> normals;
@@ -125,15 +122,13 @@ struct Collapse {
   double weight = 1.0;  // of the growth in the cost
 };
 
-// A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by
-// Seidel's incremental algorithm (1991): add the constraints one at a time;
-// while the optimum so far satisfies the next one it stays optimal, otherwise
-// the new optimum lies on that constraint's plane, a 2D problem over the
-// constraints before it, solved the same way down to 1D. Expected time is
-// linear in the count for a random order (a fixed pseudo-random one here, so
-// results are deterministic), where trying every triple of planes is quartic:
-// hull vertices of high valence (a cone's apex has dozens of faces) made that
-// the decomposition's bottleneck.
+// A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
+// algorithm (1991): add the constraints one at a time; while the optimum so far satisfies the
+// next one it stays optimal, otherwise the new optimum lies on that constraint's plane, a 2D
+// problem over the constraints before it, solved the same way down to 1D. Expected time is
+// linear in the count for a random order (a fixed pseudo-random one here, so results are
+// deterministic), where trying every triple of planes is quartic: hull vertices of high valence
+// (a cone's apex has dozens of faces) made that the decomposition's bottleneck.
 struct HalfSpace {
   Vec3 n;  // unit
   double d;
@@ -188,8 +183,7 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
   Collapse best;
   const int m = static_cast<int>(star.size());
   if (m == 0) return best;
-  // Centred on the star, in a box far larger than it that keeps every
-  // sub-problem bounded.
+  // Centred on the star, in a box far larger than it that keeps every sub-problem bounded.
   Vec3 centre = Vec3::Zero();
   for (const Plane& pl : star) centre += pl.d * pl.n;
   centre /= m;
@@ -217,8 +211,7 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
     if (h[i].n.dot(v) >= h[i].d - tol) continue;
     if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return best;
   }
-  // An optimum on the artificial box means the LP is unbounded there: no
-  // collapse.
+  // An optimum on the artificial box means the LP is unbounded there: no collapse.
   if (v.cwiseAbs().maxCoeff() > 0.5 * box) return best;
   v += centre;
   for (const Plane& pl : star)
@@ -235,14 +228,13 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 
 }  // namespace
 
-// The probes of a collapse and its growth beyond the starting hull (a pass over
-// all of that hull's planes) are most of the reduction's time, and most
-// collapses evaluated are never made (a neighbour goes first and changes their
-// star). So a collapse first gets a lower bound of its cost, the bulge at its
-// new vertex alone (the bulge is a maximum over probes that include it, and the
-// growth term is >= 0), and is finished only when that bound comes up among the
-// candidates of a round. Rounds then pick the same collapses, in the same
-// order, as if every candidate were finished.
+// The probes of a collapse and its growth beyond the starting hull (a pass over all of that
+// hull's planes) are most of the reduction's time, and most collapses evaluated are never made
+// (a neighbour goes first and changes their star). So a collapse first gets a lower bound of
+// its cost, the bulge at its new vertex alone (the bulge is a maximum over probes that include
+// it, and the growth term is >= 0), and is finished only when that bound comes up among the
+// candidates of a round. Rounds then pick the same collapses, in the same order, as if every
+// candidate were finished.
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
                    const std::vector<Plane>& original, const OutsideBound& outside) {
   double bulge = c.bulge;
@@ -286,9 +278,8 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
               static_cast<std::uint64_t>(k.second)));
     }
   };
-  // Cached collapses by persistent edge, valid while both ends keep the same
-  // faces around them. Only looked up, never iterated: the hash order does not
-  // reach the result.
+  // Cached collapses by persistent edge, valid while both ends keep the same faces around them.
+  // Only looked up, never iterated: the hash order does not reach the result.
   using Cache = std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
   Cache cache;
 
@@ -333,8 +324,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       int u, w;
       Collapse* c;
     };
-    // Cheapest first, ties by persistent edge: the order the round takes
-    // candidates in.
+    // Cheapest first, ties by persistent edge: the order the round takes candidates in.
     const auto later = [&](const Option& x, const Option& y) {
       if (x.cost != y.cost) return x.cost > y.cost;
       return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
@@ -363,15 +353,13 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
             c.cost = std::max(0.0, plane_excess(original, c.v));
             c.exact = true;
           } else if (c.feasible) {
-            // What the user sees is how far the hull leaves the solid, not how
-            // far it grows: growth inside the solid is nearly free. Probed at
-            // the new vertex here, and at the edge midpoints and face centroids
-            // it will form with the star's rim when the bound comes up
-            // (finish).
+            // What the user sees is how far the hull leaves the solid, not how far it grows:
+            // growth inside the solid is nearly free. Probed at the new vertex here, and at
+            // the edge midpoints and face centroids it will form with the star's rim when
+            // the bound comes up (finish).
             c.bulge = (*outside)(c.v);
-            // The probes see the new faces only while v stays behind every
-            // other face; past one, the hull changes beyond the star, and the
-            // growth counts in full.
+            // The probes see the new faces only while v stays behind every other face; past
+            // one, the hull changes beyond the star, and the growth counts in full.
             bool beyond = false;
             for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
               beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
@@ -383,18 +371,15 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         Collapse& stored = (next[key] = {sig, c}).second;
         if (c.feasible) options.push_back({c.cost, u, w, &stored});
       }
-    cache.swap(next);  // map nodes keep their addresses: the options still point
-                       // at them
+    cache.swap(next);  // map nodes keep their addresses: the options still point at them
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
-    // Collapses whose stars share no face are independent: each replaces faces
-    // the others leave alone, so several are made per round (cheapest first),
-    // then the hull is rebuilt once.
+    // Collapses whose stars share no face are independent: each replaces faces the others leave
+    // alone, so several are made per round (cheapest first), then the hull is rebuilt once.
     const std::size_t budget = std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
     std::vector<Vec3> added;
-    // Only collapses nearly as cheap as the best join a round, so batching
-    // costs little quality.
+    // Only collapses nearly as cheap as the best join a round, so batching costs little quality.
     double limit = std::numeric_limits<double>::infinity();
     while (!options.empty() && added.size() < budget) {
       std::pop_heap(options.begin(), options.end(), later);
@@ -448,8 +433,7 @@ double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double t
         if (excess > tol && depth > 0.0) need = std::max(need, excess / depth);
       }
     if (need == 0.0) return total;
-    // A little more than needed, so that the rounding of the scaled vertices
-    // cannot undo it.
+    // A little more than needed, so that the rounding of the scaled vertices cannot undo it.
     const double s = need * 1.01 + 4.0 * std::numeric_limits<double>::epsilon();
     for (Vec3& v : hull.vertices) v = c + (1.0 + s) * (v - c);
     total = (1.0 + total) * (1.0 + s) - 1.0;
