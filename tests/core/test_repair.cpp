@@ -289,6 +289,66 @@ TEST_CASE("repair: a single triangle and a two-sided sheet are wrapped", "[repai
   require_promise(sheet, rs);
 }
 
+TEST_CASE("repair: the wrapper contains needles, slivers and axis-aligned triangles", "[repair]") {
+  // The voxel marking narrows its search by the triangle's plane; needles (nearly segments) and
+  // triangles in axis planes are where that could miss a cell.
+  Mesh soup;
+  Random rng(4242);
+  auto add = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+    const int base = int(soup.vertices.size());
+    soup.vertices.insert(soup.vertices.end(), {a, b, c});
+    soup.triangles.push_back({base, base + 1, base + 2});
+  };
+  const Vec3 lo(0, 0, 0), hi(1, 1, 1);
+  for (int i = 0; i < 80; ++i) {
+    const Vec3 a = rng.in_box(lo, hi), b = rng.in_box(lo, hi);
+    const Vec3 off = (b - a).cross(Vec3(0.3, 0.5, 0.8)).normalized();
+    add(a, b, a + rng.uniform() * (b - a) + std::pow(10.0, -rng.uniform(3, 12)) * off);
+  }
+  for (int i = 0; i < 60; ++i) {  // in planes x, y or z = const, some at round coordinates
+    const int axis = i % 3;
+    Vec3 a = rng.in_box(lo, hi), b = rng.in_box(lo, hi), c = rng.in_box(lo, hi);
+    const double level = i % 2 ? rng.uniform() : 0.125 * (i % 8);
+    a[axis] = b[axis] = c[axis] = level;
+    add(a, b, c);
+  }
+  for (int i = 0; i < 60; ++i) {  // small ones
+    const Vec3 a = rng.in_box(lo, hi);
+    add(a, a + 0.01 * rng.in_box(lo, hi), a + 0.01 * rng.in_box(lo, hi));
+  }
+  RepairOptions options;
+  options.wrapper_distance = 0.02;
+  const RepairResult r = make_closed(soup, options);
+  CHECK(r.report.components_wrapped > 0);
+  CHECK(r.report.extra_distance <= 0.02);
+  require_promise(soup, r);
+  // The edges and vertices themselves (the per-triangle samples rarely hit a needle's tip).
+  std::vector<Vec3> pts;
+  for (const Triangle& t : soup.triangles)
+    for (int k = 0; k < 3; ++k)
+      for (int s = 0; s <= 8; ++s)
+        pts.push_back(soup.vertices[t[k]] +
+                      (s / 8.0) * (soup.vertices[t[(k + 1) % 3]] - soup.vertices[t[k]]));
+  std::vector<std::vector<double>> winding;
+  for (const Mesh& part : r.parts) winding.push_back(winding_numbers(part, pts));
+  std::vector<Vec3> missed;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    bool in = false;
+    for (const auto& w : winding) in = in || w[i] >= 0.5;
+    if (!in) missed.push_back(pts[i]);
+  }
+  double worst = 0.0;  // on the surface (rounding) is fine
+  if (!missed.empty()) {
+    std::vector<double> nearest(missed.size(), INFINITY);
+    for (const Mesh& part : r.parts) {
+      const std::vector<double> d = surface_distances(part, missed);
+      for (std::size_t i = 0; i < d.size(); ++i) nearest[i] = std::min(nearest[i], d[i]);
+    }
+    for (double d : nearest) worst = std::max(worst, d);
+  }
+  CHECK(worst <= 1e-9);
+}
+
 TEST_CASE("repair: degenerate triangles are dropped only where kept triangles cover them",
           "[repair]") {
   Mesh cube = box(Vec3(1, 1, 1), 1);
