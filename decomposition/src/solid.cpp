@@ -103,15 +103,20 @@ std::vector<int> VerticalRays::column(double x, double y, const std::vector<doub
   return out;
 }
 
-double VerticalRays::vertical_gap(const Vec3& p) const {
+double VerticalRays::vertical_gap(const Vec3& p, double floor) const {
   double best = std::numeric_limits<double>::infinity();
   for (int t : cell(p.x(), p.y())) {
     const Triangle& tri = mesh_.triangles[t];
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
+    // A triangle wholly farther in z than the best crossing so far cannot beat it.
+    if (std::min({a.z(), b.z(), c.z()}) - p.z() >= best ||
+        p.z() - std::max({a.z(), b.z(), c.z()}) >= best)
+      continue;
     const Crossing x0 = cross(p.x(), p.y(), a, b, c);
     if (x0.sign != 0) best = std::min(best, std::abs(x0.z - p.z()));
+    if (best <= floor) break;
   }
   return best;
 }
@@ -145,11 +150,11 @@ double OutsideBound::operator()(const Vec3& p, double floor) const {
     return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor);
   }
   if (rays_[0].winding(p) >= 1) return 0.0;
-  double best = rays_[0].vertical_gap(p);
+  double best = rays_[0].vertical_gap(p, floor);
   if (best <= floor) return best;
-  best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x())));
+  best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x()), floor));
   if (best <= floor) return best;
-  best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y())));
+  best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y()), floor));
   return std::isfinite(best) ? best : diagonal_;
 }
 

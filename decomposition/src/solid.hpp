@@ -21,8 +21,9 @@ class VerticalRays {
   std::vector<int> column(double x, double y, const std::vector<double>& zs) const;
   /// Triangles whose footprint may contain (x, y).
   const std::vector<int>& cell(double x, double y) const;
-  /// Distance along the vertical through p to the nearest crossing (infinity if none).
-  double vertical_gap(const Vec3& p) const;
+  /// Distance along the vertical through p to the nearest crossing (infinity if none); once
+  /// one is found within `floor`, some value <= floor.
+  double vertical_gap(const Vec3& p, double floor = 0.0) const;
 
  private:
   const Mesh& mesh_;
