@@ -2,6 +2,8 @@
 // the solid outside the hulls, and nothing else.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include "checkers.hpp"
 #include "decompose_internal.hpp"
 #include "hull3d.hpp"
@@ -110,4 +112,48 @@ TEST_CASE("uncovered_pieces: a sphere cut into octant caps", "[decomposition]") 
   for (const Vec3& p : sample_interior(sphere, 4000, 3))
     missed += hulls.contains(p, 1e-9) || voids.contains(p, 1e-9) ? 0 : 1;
   CHECK(missed == 0);
+}
+
+TEST_CASE("uncovered_pieces: a search limited to the marked cells finds what the full one does",
+          "[decomposition]") {
+  const Mesh sphere = icosphere(3);
+  // Octant caps leave the centre uncovered; a hull that grows over part of it (but not all)
+  // must leave the limited search exactly the pieces a full search finds.
+  Hulls hulls;
+  for (int o = 0; o < 8; ++o) {
+    std::vector<Vec3> pts;
+    for (const Triangle& t : sphere.triangles) {
+      const Vec3 c = (sphere.vertices[t[0]] + sphere.vertices[t[1]] + sphere.vertices[t[2]]) / 3;
+      if ((c.x() > 0) == bool(o & 1) && (c.y() > 0) == bool(o & 2) && (c.z() > 0) == bool(o & 4))
+        for (int k : t) pts.push_back(sphere.vertices[k]);
+    }
+    hulls.add(pts);
+  }
+  const detail::VerticalRays rays(sphere);
+  std::vector<char> cells;
+  const auto first = detail::uncovered_pieces(hulls.hulls, hulls.planes, hulls.boxes, sphere, rays,
+                                              6, 1e-12, 1e-9, &cells);
+  REQUIRE(!first.empty());
+  REQUIRE(std::count(cells.begin(), cells.end(), 1) > 0);
+  // Grow the first octant's hull over the first piece only (hulls only grow, as in decompose).
+  std::vector<Vec3> grown = hulls.hulls[0].vertices;
+  grown.insert(grown.end(), first[0].begin(), first[0].end());
+  Hulls after;
+  after.add(grown);
+  for (std::size_t h = 1; h < hulls.hulls.size(); ++h) after.add(hulls.hulls[h].vertices);
+  std::vector<char> none;
+  const auto full = detail::uncovered_pieces(after.hulls, after.planes, after.boxes, sphere, rays,
+                                             6, 1e-12, 1e-9, &none);
+  const auto limited = detail::uncovered_pieces(after.hulls, after.planes, after.boxes, sphere,
+                                                rays, 6, 1e-12, 1e-9, &cells);
+  CHECK(full != first);  // the search sees the growth
+  CHECK(limited == full);
+  CHECK(cells == none);
+  // Covering every piece found leaves nothing for either search.
+  Hulls all = after;
+  for (const auto& piece : full) all.add(piece);
+  CHECK(detail::uncovered_pieces(all.hulls, all.planes, all.boxes, sphere, rays, 6, 1e-12, 1e-9,
+                                 &cells)
+            .empty());
+  CHECK(std::count(cells.begin(), cells.end(), 1) == 0);
 }
