@@ -31,18 +31,19 @@ namespace {
 
 struct Rect {
   int axis, up;
-  long level, u0, v0, u1, v1;  // cells [u0, u1) x [v0, v1) along axes (axis+1)%3, (axis+2)%3
+  int level, u0, v0, u1, v1;  // cells [u0, u1) x [v0, v1) along axes (axis+1)%3, (axis+2)%3
 };
 
 // Greedy merge of the faces of one plane: `cells` lists them in scan order (`slow`-major), `mask`
 // (n_u x n_v, zero on entry and on exit) marks them; grows along the fast axis first.
-void merge_plane(const std::vector<std::array<int, 2>>& cells, bool u_fast, long nu,
+using Cell2 = std::array<int, 2>;
+void merge_plane(const Cell2* begin, const Cell2* end, bool u_fast, long nu,
                  std::vector<std::uint8_t>& mask, int axis, int up, long level,
                  std::vector<Rect>& out) {
-  for (const auto& c : cells) mask[std::size_t(c[0] + nu * c[1])] = 1;
+  for (const Cell2* c = begin; c != end; ++c) mask[std::size_t((*c)[0] + nu * (*c)[1])] = 1;
   auto free = [&](long u, long v) { return mask[std::size_t(u + nu * v)] != 0; };
-  for (const auto& c : cells) {
-    const long u = c[0], v = c[1];
+  for (const Cell2* c = begin; c != end; ++c) {
+    const long u = (*c)[0], v = (*c)[1];
     if (!free(u, v)) continue;
     long du = 1, dv = 1;
     if (u_fast) {
@@ -62,7 +63,7 @@ void merge_plane(const std::vector<std::array<int, 2>>& cells, bool u_fast, long
     }
     for (long y = v; y < v + dv; ++y)
       for (long x = u; x < u + du; ++x) mask[std::size_t(x + nu * y)] = 0;
-    out.push_back({axis, up, level, u, v, u + du, v + dv});
+    out.push_back({axis, up, int(level), int(u), int(v), int(u + du), int(v + dv)});
   }
 }
 
@@ -77,33 +78,44 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
                                 double& bound) {
   const long n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
   const long step[3] = {1, n0, n0 * n1};
-  // Faces by plane (axis, up, level), each list in memory scan order of its cells.
+  // Faces by plane (axis, up, level), each list in memory scan order of its cells: counted in a
+  // first pass over the grid, stored in a second.
   const long maxn = std::max({n0, n1, n2}) + 1;
-  std::vector<std::vector<std::array<int, 2>>> planes(std::size_t(6 * maxn));
-  auto plane = [&](int a, int up, long level) -> auto& {
-    return planes[std::size_t((2 * a + up) * maxn + level)];
-  };
-  bound = 0.0;
-  long i[3];
-  for (i[2] = 0; i[2] + 1 < n2; ++i[2])
-    for (i[1] = 0; i[1] + 1 < n1; ++i[1]) {
-      std::size_t id = g.index(0, i[1], i[2]);
-      for (i[0] = 0; i[0] + 1 < n0; ++i[0], ++id) {
-        const bool out = g.cell[id] == VoxelGrid::kOutside;
-        for (int a = 0; a < 3; ++a) {
-          const std::size_t nid = id + std::size_t(step[a]);
-          const bool nout = g.cell[nid] == VoxelGrid::kOutside;
-          if (out == nout) continue;
-          const int b = (a + 1) % 3, c = (a + 2) % 3;
-          const int up = out ? 0 : 1;  // up: the solid cell is below the plane
-          bound = std::max(bound, bound_face(out ? nid : id, a, up));
-          plane(a, up, i[a] + 1).push_back({int(i[b]), int(i[c])});
+  auto for_each_face = [&](auto&& f) {
+    long i[3];
+    for (i[2] = 0; i[2] + 1 < n2; ++i[2])
+      for (i[1] = 0; i[1] + 1 < n1; ++i[1]) {
+        std::size_t id = g.index(0, i[1], i[2]);
+        for (i[0] = 0; i[0] + 1 < n0; ++i[0], ++id) {
+          const bool out = g.cell[id] == VoxelGrid::kOutside;
+          for (int a = 0; a < 3; ++a) {
+            const std::size_t nid = id + std::size_t(step[a]);
+            if (out == (g.cell[nid] == VoxelGrid::kOutside)) continue;
+            const int up = out ? 0 : 1;  // up: the solid cell is below the plane
+            f(out ? nid : id, a, up, std::size_t((2 * a + up) * maxn + i[a] + 1),
+              Cell2{int(i[(a + 1) % 3]), int(i[(a + 2) % 3])});
+          }
         }
       }
-    }
+  };
+  std::vector<std::size_t> start(std::size_t(6 * maxn) + 1, 0);
+  bound = 0.0;
+  for_each_face([&](std::size_t solid, int a, int up, std::size_t plane, const Cell2&) {
+    bound = std::max(bound, bound_face(solid, a, up));
+    ++start[plane + 1];
+  });
   if (bound > give_up) return {};
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<Cell2> cells(start.back());
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for_each_face([&](std::size_t, int, int, std::size_t plane, const Cell2& cell) {
+      cells[fill[plane]++] = cell;
+    });
+  }
 
   std::vector<Rect> rects;
+  rects.reserve(cells.size() / 2);
   std::vector<std::uint8_t> mask;
   for (int a = 0; a < 3; ++a) {
     const long nu = g.n[(a + 1) % 3] + 1, nv = g.n[(a + 2) % 3] + 1;
@@ -112,12 +124,14 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
     // but for axis 1 (u = z, v = x) v does.
     for (int up = 0; up < 2; ++up)
       for (long level = 0; level < maxn; ++level) {
-        const auto& cells = plane(a, up, level);
-        if (!cells.empty()) merge_plane(cells, a != 1, nu, mask, a, up, level, rects);
+        const std::size_t k = std::size_t((2 * a + up) * maxn + level);
+        if (start[k] < start[k + 1])
+          merge_plane(cells.data() + start[k], cells.data() + start[k + 1], a != 1, nu, mask, a, up,
+                      level, rects);
       }
   }
-  planes.clear();
-  planes.shrink_to_fit();
+  cells.clear();
+  cells.shrink_to_fit();
 
   // Kept points: rectangle corners, one bit per grid point, numbered in grid order (the rank of
   // their bit).

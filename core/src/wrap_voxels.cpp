@@ -226,14 +226,20 @@ double cell_bound(const Grid& g, const Marks& marks,
   const long lo[3] = {i[0] - 1, i[1] - 1, i[2] - 1}, hi[3] = {i[0] + 1, i[1] + 1, i[2] + 1};
   marks.near(lo, hi, near);
   double best = fallback;
+  Vec3 corners[8];
+  for (int k = 0; k < 8; ++k)
+    corners[k] = Vec3(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
+                      g.coord(2, i[2] + (k >> 2)));
   for (int ti : near) {
     const auto& t = triangles[std::size_t(ti)];
+    // The distance to the triangle's box is below the distance to the triangle: a cheap skip.
+    const Vec3 lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]), hi = t[0].cwiseMax(t[1]).cwiseMax(t[2]);
+    double below = 0.0;
+    for (const Vec3& p : corners) below = std::max(below, (p - p.cwiseMax(lo).cwiseMin(hi)).norm());
+    if (below >= best) continue;
     double worst = 0.0;
-    for (int k = 0; k < 8 && worst < best; ++k) {
-      const Vec3 corner(g.coord(0, i[0] + (k & 1)), g.coord(1, i[1] + ((k >> 1) & 1)),
-                        g.coord(2, i[2] + (k >> 2)));
-      worst = std::max(worst, point_triangle_distance(corner, t[0], t[1], t[2]));
-    }
+    for (int k = 0; k < 8 && worst < best; ++k)
+      worst = std::max(worst, point_triangle_distance(corners[k], t[0], t[1], t[2]));
     best = std::min(best, worst * (1.0 + 1e-12) + 2.0 * margin);
   }
   return best;
