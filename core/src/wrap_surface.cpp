@@ -67,6 +67,13 @@ void merge_plane(const Cell2* begin, const Cell2* end, bool u_fast, long nu,
   }
 }
 
+int popcount(std::uint64_t x) {  // portable: the builtin is a library call without -mpopcnt
+  x -= (x >> 1) & 0x5555555555555555ULL;
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  return int((x * 0x0101010101010101ULL) >> 56);
+}
+
 int find_root(std::vector<int>& parent, int v) {
   while (parent[v] != v) v = parent[v] = parent[parent[v]];
   return v;
@@ -153,7 +160,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
     }
   std::vector<std::uint32_t> rank(bits.size() + 1, 0);
   for (std::size_t w = 0; w < bits.size(); ++w)
-    rank[w + 1] = rank[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+    rank[w + 1] = rank[w] + std::uint32_t(popcount(bits[w]));
   std::vector<Vec3> vertices;
   vertices.reserve(rank.back());
   for (std::size_t w = 0; w < bits.size(); ++w) {
@@ -166,7 +173,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   auto kept = [&](std::size_t id) { return (bits[id >> 6] >> (id & 63)) & 1; };
   auto vertex_of = [&](std::size_t id) {
     const std::uint64_t below = bits[id >> 6] & ((std::uint64_t(1) << (id & 63)) - 1);
-    return int(rank[id >> 6] + std::uint32_t(__builtin_popcountll(below)));
+    return int(rank[id >> 6] + std::uint32_t(popcount(below)));
   };
 
   std::vector<Triangle> triangles;
@@ -226,6 +233,21 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
     ++shell_triangles[std::size_t(shell_of[i])];
   }
   std::vector<Mesh> shells(shell_triangles.size());
+  if (shells.size() == 1) {  // the common case: renumber in place
+    Mesh& m = shells[0];
+    m.vertices.reserve(vertices.size());
+    for (Triangle& t : triangles)
+      for (int& v : t) {
+        int& l = local[v];
+        if (l < 0) {
+          l = int(m.vertices.size());
+          m.vertices.push_back(vertices[v]);
+        }
+        v = l;
+      }
+    m.triangles = std::move(triangles);
+    return shells;
+  }
   for (std::size_t k = 0; k < shells.size(); ++k) {
     shells[k].triangles.reserve(shell_triangles[k]);
     shells[k].vertices.reserve(shell_triangles[k] / 2 + 2);  // closed: V = T / 2 + 2 - 2 genus
