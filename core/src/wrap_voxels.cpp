@@ -443,12 +443,17 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
     const auto added = make_well_composed(g, marks, triangles, margin);
     // Every boundary face belongs to a marked or an added cell (module comment).
     const double hs = g.h * (1.0 + 1e-12) + 2.0 * margin;
+    std::unordered_map<std::size_t, double> known;  // added faces' bounds, by 6 cell + side
     const FaceBound bound_face = [&](std::size_t id, int axis, int up) {
       if (g.cell[id] == kMarked) return std::sqrt(3.0) * hs;
+      const auto hit = known.find(6 * id + std::size_t(2 * axis + up));
+      if (hit != known.end()) return hit->second;
       const auto it = std::lower_bound(added.begin(), added.end(), std::make_pair(id, 0));
       const double fallback = (std::sqrt(6.0) + (it->second - 1)) * hs;
-      return added_face_bound(g, marks, triangles, id, axis, up, fallback, std::sqrt(3.0) * hs,
-                              margin);
+      const double b = added_face_bound(g, marks, triangles, id, axis, up, fallback,
+                                        std::sqrt(3.0) * hs, margin);
+      known.emplace(6 * id + std::size_t(2 * axis + up), b);
+      return b;
     };
     // An added cell on the surface can cost more than a marked one: if that breaks the budget,
     // a finer grid usually has no such cell there; try twice more, then report the truth. The
