@@ -444,9 +444,10 @@ std::vector<std::vector<int>> Segmenter::run() {
     }
     // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
     // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
-    if (count <= options_.max_clusters &&
-        (top.concavity > options_.concavity || top.hull_vertices > options_.max_hull_vertices))
-      break;
+    if (count <= options_.max_clusters && top.concavity > options_.concavity) break;
+    // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
+    // still merge (patches of a box whose jagged seams make one union's hull too big).
+    if (count <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices) continue;
     // Survivor: the larger cluster (fewer moves), ties to the lower index.
     int keep = top.a, gone = top.b;
     if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);

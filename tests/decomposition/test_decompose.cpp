@@ -124,6 +124,7 @@ std::vector<Named> shapes() {
           {"thin torus", torus(1.0, 0.05, 64, 8)},
           {"thin plate", thin_plate(2.0, 1.0, 0.02, 8)},
           {"hollow box", hollow_box(2.0, 1.2, 4), false},
+          {"open box", open_box(2.0, 1.2, 4), false},
           {"plate with holes", box_with_through_holes()},
           {"icosphere", icosphere(3), false},
           {"box", box(Vec3(1.0, 2.0, 0.5), 3)}};
@@ -148,6 +149,20 @@ TEST_CASE("decompose: generated shapes are contained, hulls valid, caps respecte
       else if (hulls == 64)
         CHECK(r.max_bulge <= 0.02 * D);
     }
+  }
+}
+
+TEST_CASE("decompose: a finely meshed box is one hull of its 8 corners", "[decomposition]") {
+  // Its clusters' seams are jagged, so some unions of patches have big hulls; that must not
+  // stop merges that end in the box itself. (At 8 vertices a hull every union of two of the
+  // last 4 patches is too big, and 4 hulls remain: known, still contained.)
+  const Mesh b = box(Vec3(1.0, 2.0, 0.5), 3);
+  for (const auto& [hulls, verts] : {std::pair<int, int>{16, 16}, {64, 64}, {8, 16}}) {
+    INFO(hulls << " hulls of " << verts << " vertices");
+    const DecomposeResult r = decompose(b, caps(hulls, verts));
+    REQUIRE(r.hulls.size() == 1);
+    CHECK(r.hulls[0].mesh.vertices.size() == 8);
+    CHECK(r.volume_ratio == Approx(1.0).epsilon(1e-9));
   }
 }
 

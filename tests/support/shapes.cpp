@@ -261,6 +261,12 @@ Mesh hollow_box(double outer, double inner, int subdivisions) {
   return lattice_solid(a, a, a, [](int i, int j, int k) { return !(i == 1 && j == 1 && k == 1); });
 }
 
+Mesh open_box(double outer, double inner, int subdivisions) {
+  require(inner > 0 && inner < outer && subdivisions >= 1, "open_box needs 0 < inner < outer");
+  Axis a = make_axis({-outer / 2, -inner / 2, inner / 2, outer / 2}, outer / subdivisions);
+  return lattice_solid(a, a, a, [](int i, int j, int k) { return !(i == 1 && j == 1 && k >= 1); });
+}
+
 Mesh translated(Mesh mesh, const Vec3& offset) {
   for (Vec3& v : mesh.vertices) v += offset;
   return mesh;

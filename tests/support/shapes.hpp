@@ -61,6 +61,8 @@ std::vector<std::string> fork_footprint();
 /// Cube of side `outer` with a centred cubic cavity of side `inner` (< outer): two nested shells,
 /// the inner one facing into the cavity. Volume: outer^3 - inner^3.
 Mesh hollow_box(double outer = 2.0, double inner = 1.0, int subdivisions = 4);
+/// An open box (a cup): `outer` cube with an `inner`-wide square well open at the top (+z).
+Mesh open_box(double outer = 2.0, double inner = 1.0, int subdivisions = 4);
 
 /// Helpers for building test scenes.
 Mesh translated(Mesh mesh, const Vec3& offset);
