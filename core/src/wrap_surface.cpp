@@ -18,8 +18,11 @@
 // cyclic order: one disk per vertex, as for the unit faces. Dropped points lie inside a
 // rectangle or between two, and only disappear.
 //
-// Triangulation: a rectangle whose border keeps n points becomes n - 2 triangles, none degenerate
-// and no new vertex (see the fans below).
+// Triangulation: a rectangle with only its four corners is two triangles; otherwise a fan from a
+// corner whose two sides hold no other point (no triangle degenerates: the fanned edges lie on
+// the other two sides), else a fan from the rectangle's centre. (Fanning every rectangle without
+// a centre, n - 2 triangles, gives 11% fewer triangles but slivers: the bounding mesh of the 45k
+// soup at 2000 vertices then has a 6.8% bound instead of 4.4%, and is no faster.)
 #include <algorithm>
 #include <cstdint>
 #include <numeric>
@@ -162,7 +165,7 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   for (std::size_t w = 0; w < bits.size(); ++w)
     rank[w + 1] = rank[w] + std::uint32_t(popcount(bits[w]));
   std::vector<Vec3> vertices;
-  vertices.reserve(rank.back());
+  vertices.reserve(rank.back() + rects.size());
   for (std::size_t w = 0; w < bits.size(); ++w) {
     for (std::uint64_t m = bits[w]; m; m &= m - 1) {
       const std::size_t id = 64 * w + std::size_t(__builtin_ctzll(m));
@@ -179,7 +182,8 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
   std::vector<Triangle> triangles;
   triangles.reserve(3 * rects.size());
   std::vector<int> ring;
-  std::array<int, 4> corner_at;  // ring position of each corner
+  std::array<int, 4> corner_at;    // ring position of each corner
+  std::array<bool, 4> side_plain;  // side k (from corner k) holds no other point
   for (const Rect& r : rects) {
     ring.clear();
     const int b = (r.axis + 1) % 3, c = (r.axis + 2) % 3;
@@ -191,10 +195,12 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
       const long stride = (s < 2 ? 1 : -1) * vstep[s % 2 == 0 ? b : c];
       corner_at[s] = int(ring.size());
       ring.push_back(vertex_of(start));
+      const std::size_t before = ring.size();
       for (long k = 1; k < length; ++k) {
         const std::size_t id = std::size_t(long(start) + k * stride);
         if (kept(id)) ring.push_back(vertex_of(id));
       }
+      side_plain[s] = ring.size() == before;
     }
     const int n = int(ring.size());
     auto at = [&](int k) { return ring[std::size_t(((k % n) + n) % n)]; };
@@ -204,16 +210,25 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
       else
         triangles.push_back({x, z, y});
     };
-    // Sides B, R, T, L start at ring positions c0 = 0, c1, c2, c3. The diagonal from corner 0
-    // to corner 2 splits the rectangle; in each half the opposite corner fans over one side but
-    // its last edge, and the last point before the corner between the two sides fans over the
-    // other side. No apex lies on the line of an edge it fans over, and the 2 + 2 fans tile the
-    // halves: n - 2 triangles, none degenerate.
-    const int c1 = corner_at[1], c2 = corner_at[2], c3 = corner_at[3];
-    for (int k = 0; k < c1 - 1; ++k) emit(at(c2), at(k), at(k + 1));
-    for (int k = c1; k < c2; ++k) emit(at(c1 - 1), at(k), at(k + 1));
-    for (int k = c2; k < c3 - 1; ++k) emit(at(0), at(k), at(k + 1));
-    for (int k = c3; k < n; ++k) emit(at(c3 - 1), at(k), at(k + 1));
+    if (n == 4) {
+      emit(at(0), at(1), at(2));
+      emit(at(0), at(2), at(3));
+      continue;
+    }
+    int fan = -1;
+    for (int s = 0; s < 4 && fan < 0; ++s)
+      if (side_plain[s] && side_plain[(s + 3) % 4]) fan = corner_at[s];
+    if (fan >= 0) {
+      for (int k = 1; k + 1 < n; ++k) emit(at(fan), at(fan + k), at(fan + k + 1));
+      continue;
+    }
+    const int centre = int(vertices.size());
+    Vec3 m;
+    m[r.axis] = g.coord(r.axis, r.level);
+    m[b] = 0.5 * (g.coord(b, r.u0) + g.coord(b, r.u1));
+    m[c] = 0.5 * (g.coord(c, r.v0) + g.coord(c, r.v1));
+    vertices.push_back(m);
+    for (int k = 0; k < n; ++k) emit(centre, at(k), at(k + 1));
   }
   // Shells by connectivity; vertices numbered by first use, in triangle order.
   std::vector<int> parent(vertices.size());
