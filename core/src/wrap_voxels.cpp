@@ -28,7 +28,10 @@
 // the flood has all six neighbours filled). A point of a marked cube lies within its diagonal
 // h*sqrt(3) of the triangle it touches; an added cell at face-distance L from a marked one lies
 // within h*sqrt(6) + (L - 1) h (the 1x1x2 box it forms with its marked neighbour, then one cell
-// per further step).
+// per further step). A surface face of an added cell usually gets less: the distance to any one
+// triangle is convex, so over a square of the face it is at most its largest corner distance to
+// that triangle; squares are split until a nearby triangle bounds them (added_face_bound). The
+// grid is refined and rebuilt when that still exceeds the budget.
 #include "wrap_voxels.hpp"
 
 #include <algorithm>
