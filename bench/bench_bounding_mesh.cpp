@@ -5,12 +5,15 @@
 // the closed bunny of the shared data (1.8k vertices) reduced to 400, as in the tests.
 //   ./build/bin/bench_bounding_mesh [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 #include <meshoptimizer.h>
 #include <sys/resource.h>
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <new>
 #include <string>
 
 #include "safehull/bounding_mesh.hpp"
@@ -18,6 +21,44 @@
 #include "safehull/io.hpp"
 
 using namespace safehull;
+
+// Live heap bytes, counted by replacing the global operator new/delete: the peak while
+// bounding_mesh runs is its own working set, whatever the loader or earlier runs left in the
+// process's peak RSS. (Eigen's fixed-size vectors and every std container allocate through new.)
+static std::atomic<std::size_t> g_live{0}, g_peak{0};
+
+static void* counted_alloc(std::size_t n) {
+  void* p = std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  const std::size_t live = g_live += malloc_usable_size(p);
+  std::size_t peak = g_peak.load();
+  while (live > peak && !g_peak.compare_exchange_weak(peak, live)) {
+  }
+  return p;
+}
+static void counted_free(void* p) {
+  if (!p) return;
+  g_live -= malloc_usable_size(p);
+  std::free(p);
+}
+void* operator new(std::size_t n) {
+  return counted_alloc(n);
+}
+void* operator new[](std::size_t n) {
+  return counted_alloc(n);
+}
+void operator delete(void* p) noexcept {
+  counted_free(p);
+}
+void operator delete[](void* p) noexcept {
+  counted_free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  counted_free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  counted_free(p);
+}
 
 static std::string data_path(const std::string& relative) {
   const char* env = std::getenv("SAFEHULL_SHARED_DATA");
@@ -48,6 +89,8 @@ static void BM_bounding_mesh(benchmark::State& state) {
   // The process peak before simplifying (libraries, the loaded mesh): the peak grows from here
   // only when bounding_mesh needs more.
   const double before = peak_rss_bytes();
+  const std::size_t heap_before = g_live.load();
+  g_peak = heap_before;
   BoundingMeshOptions o;
   o.target_vertices = target_vertices(int(state.range(0)));
   o.certify_distance = false;
@@ -61,8 +104,18 @@ static void BM_bounding_mesh(benchmark::State& state) {
   state.counters["output_vertices"] = double(r.mesh.vertices.size());
   state.counters["solves_per_contraction"] = double(r.evaluations) / double(r.contractions);
   const double after = peak_rss_bytes();
-  state.counters["peak_bytes_per_triangle"] = after / double(m.triangles.size());
-  state.counters["peak_growth_per_triangle"] = (after - before) / double(m.triangles.size());
+  const double nt = double(m.triangles.size());
+  state.counters["peak_bytes_per_triangle"] = after / nt;
+  state.counters["peak_growth_per_triangle"] = (after - before) / nt;
+  // The input mesh's own arrays (24 B a vertex, 12 B a triangle) plus what bounding_mesh adds:
+  // the memory simplifying this mesh needs, per input triangle.
+  const double input_bytes =
+      double(m.vertices.size() * sizeof(Vec3) + m.triangles.size() * sizeof(Triangle));
+  state.counters["growth_plus_input_per_triangle"] = (after - before + input_bytes) / nt;
+  // The same with the heap peak of bounding_mesh itself (counted allocations, from the live heap
+  // at its start), which no earlier peak of the process can hide.
+  state.counters["heap_peak_plus_input_per_triangle"] =
+      (double(g_peak.load() - heap_before) + input_bytes) / nt;
   const double bound = one_sided_distance(r.mesh, m, 0.05).upper;
   state.counters["distance_bound"] = bound;
   state.counters["distance_pct_diag"] = 100.0 * bound / diagonal(m);

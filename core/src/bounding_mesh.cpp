@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <utility>
 
 #include "constrained_minimizer.hpp"
 #include "edge_heap.hpp"
@@ -36,6 +37,7 @@ namespace {
 
 using detail::EdgeHeap;
 using detail::HalfSpace;
+using detail::PackedQuadric;
 using detail::Quadric;
 
 // Every third bit: one coordinate's share of a 63-bit Morton code.
@@ -96,6 +98,26 @@ class Simplifier {
   void update_plane(int t);
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
+  // Packed quadrics are anchored at their vertex, or their edge's midpoint (see PackedQuadric),
+  // and re-anchored whenever a contraction moves that point.
+  Vec3 vertex_anchor(int v) const { return position_[v] - origin_; }
+  Vec3 edge_anchor(int e) const {
+    const int c = edge_corner_[e];
+    return 0.5 * (position_[vertex(next_corner(c))] + position_[vertex(prev_corner(c))]) - origin_;
+  }
+  Quadric vertex_quadric(int v) const {
+    return vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
+  }
+  Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
+  Quadric* find_fan_quadric(int e) {
+    for (auto& [id, q] : fan_quadrics_)
+      if (id == e) return &q;
+    return nullptr;
+  }
+  // The cost quadric of contracting an edge: Q(u) + Q(w) - Q(u, w).
+  Quadric contraction_quadric(int e, int u, int w) const {
+    return vertex_quadric(u) + vertex_quadric(w) - edge_quadric(e);
+  }
 
   template <class F>
   void for_corners_around(int v, F&& f) const {
@@ -119,7 +141,8 @@ class Simplifier {
   std::vector<int> input_triangle_;  // input index of each triangle (internal order, see build)
   std::vector<int> corner_vertex_, opposite_, corner_edge_;
   std::vector<int> vertex_corner_;
-  std::vector<Quadric> vertex_quadric_, edge_quadric_;
+  // In float (see PackedQuadric): the edge quadrics alone took a third of the working set.
+  std::vector<PackedQuadric> vertex_quadric_, edge_quadric_;
   std::vector<int> edge_corner_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
@@ -149,7 +172,8 @@ class Simplifier {
     detail::TriangleRef ref;
   };
   std::vector<CandidateBox> scratch_boxes_;
-  std::vector<int> changed_triangles_;  // k's fan after a contraction
+  std::vector<int> changed_triangles_;                 // k's fan after a contraction
+  std::vector<std::pair<int, Quadric>> fan_quadrics_;  // unpacked around a contraction
   std::vector<detail::TriangleRef> scratch_refs_;
   BoundingMeshResult result_;
 };
@@ -294,43 +318,58 @@ void Simplifier::build() {
                           " joins several surface sheets (repair the mesh first)");
     ++live_vertices_;
   }
+  // Build-time arrays go before the working set is allocated: the peak is the main loop's.
+  std::vector<int>().swap(vertex_order);
+  std::vector<int>().swap(vertex_rank);
+  std::vector<int>().swap(corner_count);
   live_triangles_ = nt;
   live_edges_ = edge_corner_.size();
-  triangle_alive_.assign(nt, 1);
-  plane_.resize(nt);
-  for (std::size_t t = 0; t < nt; ++t) update_plane(int(t));
-  heap_.reset(edge_corner_.size());
-  edge_point_.assign(edge_corner_.size(), Vec3::Zero());
-  edge_active_.assign(edge_corner_.size(), {-1, -1, -1});
-  edge_flags_.assign(edge_corner_.size(), 0);
-  edge_floor_.assign(edge_corner_.size(), 0.0f);
-  mark_.assign(nv, 0);
-  triangle_mark_.assign(nt, 0);
+  const std::size_t ne = edge_corner_.size();
 
   // Quadrics. Items (triangle planes, edge bevels) are owned by the vertices that span them; a
   // vertex quadric sums the items it owns, an edge quadric those owned by both ends, so that the
-  // contraction update Q(k) + Q(r) - Q(k, r) counts each item once (inclusion-exclusion).
-  vertex_quadric_.assign(nv, Quadric{});
-  edge_quadric_.assign(edge_corner_.size(), Quadric{});
-  for (std::size_t t = 0; t < nt; ++t) {
-    const Quadric q = triangle_quadric(int(t));
-    for (int i = 0; i < 3; ++i) {
-      vertex_quadric_[corner_vertex_[3 * t + i]] += q;
-      edge_quadric_[corner_edge_[3 * t + i]] += q;
+  // contraction update Q(k) + Q(r) - Q(k, r) counts each item once (inclusion-exclusion). Sums are
+  // made in double and rounded to float once (the vertex sums in a temporary array).
+  {
+    std::vector<Vec3> normal(nt);
+    for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
+    auto plane_of = [&](int t) {
+      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_));
+    };
+    std::vector<Quadric> vertex_sum(nv);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Quadric q = plane_of(int(t));
+      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += q;
     }
-  }
-  if (options_.metric == Metric::modified) {
-    for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
+    edge_quadric_.resize(ne);
+    for (std::size_t e = 0; e < ne; ++e) {
       const int c = edge_corner_[e];
-      const int p = corner_vertex_[next_corner(c)], q = corner_vertex_[prev_corner(c)];
-      const Quadric b =
-          detail::bevel_quadric(unit_normal_of_input(c / 3), unit_normal_of_input(opposite_[c] / 3),
-                                position_[p] - origin_, position_[q] - origin_);
-      edge_quadric_[e] += b;
-      vertex_quadric_[p] += b;
-      vertex_quadric_[q] += b;
+      Quadric q = plane_of(c / 3) + plane_of(opposite_[c] / 3);
+      if (options_.metric == Metric::modified) {
+        const int p = corner_vertex_[next_corner(c)], w = corner_vertex_[prev_corner(c)];
+        const Quadric b = detail::bevel_quadric(normal[c / 3], normal[opposite_[c] / 3],
+                                                position_[p] - origin_, position_[w] - origin_);
+        q += b;
+        vertex_sum[p] += b;
+        vertex_sum[w] += b;
+      }
+      edge_quadric_[e] = PackedQuadric::pack(q, edge_anchor(int(e)), diagonal_);
     }
+    vertex_quadric_.resize(nv);
+    for (std::size_t v = 0; v < nv; ++v)
+      vertex_quadric_[v] = PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
   }
+
+  triangle_alive_.assign(nt, 1);
+  plane_.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t) update_plane(int(t));
+  heap_.reset(ne);
+  edge_point_.assign(ne, Vec3::Zero());
+  edge_active_.assign(ne, {-1, -1, -1});
+  edge_flags_.assign(ne, 0);
+  edge_floor_.assign(ne, 0.0f);
+  mark_.assign(nv, 0);
+  triangle_mark_.assign(nt, 0);
   rebuild_grid();
 }
 
@@ -390,7 +429,7 @@ void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, do
                            Vec3& mid) const {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
-  q = vertex_quadric_[u] + vertex_quadric_[w] - edge_quadric_[edge];
+  q = contraction_quadric(edge, u, w);
   G = q.A();
   mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
   mid = 0.5 * (position_[u] + position_[w]) - origin_;
@@ -701,7 +740,15 @@ void Simplifier::contract(int edge, const Vec3& x) {
   r_corners.clear();
   for_corners_around(r, [&](int cr) { r_corners.push_back(cr); });
 
-  vertex_quadric_[k] = vertex_quadric_[k] + vertex_quadric_[r] - edge_quadric_[edge];
+  vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r), x - origin_, diagonal_);
+  // Every edge around k or r gets a new end point, so a new anchor: unpack them while the old
+  // anchors are known, repack them once the fan is relinked.
+  fan_quadrics_.clear();
+  for (int v : {k, r})
+    for_corners_around(v, [&](int cc) {
+      const int e = corner_edge_[prev_corner(cc)];
+      fan_quadrics_.emplace_back(e, edge_quadric(e));
+    });
   // Close the gap each removed triangle leaves: its two other edges become one.
   auto close_triangle = [&](int t, int apex_corner) {
     int ck = -1, cr = -1;
@@ -716,8 +763,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
     opposite_[across_ra] = across_ka;
     opposite_[across_ka] = across_ra;
     corner_edge_[across_ra] = e_ka;
-    edge_quadric_[e_ka] += edge_quadric_[e_ra];
-    edge_quadric_[e_ka] -= triangle_quadric(t);
+    *find_fan_quadric(e_ka) += *find_fan_quadric(e_ra) - triangle_quadric(t);
     edge_corner_[e_ka] = across_ka;
     edge_corner_[e_ra] = -1;
     heap_.remove(e_ra);
@@ -742,6 +788,10 @@ void Simplifier::contract(int edge, const Vec3& x) {
   vertex_corner_[r] = -1;
   --live_vertices_;
   position_[k] = x;
+  for_corners_around(k, [&](int cc) {
+    const int e = corner_edge_[prev_corner(cc)];
+    edge_quadric_[e] = PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);
+  });
 
   update_grid_for_fan(k, true);
   for_corners_around(k, [&](int cc) { update_plane(cc / 3); });
@@ -843,7 +893,7 @@ BoundingMeshResult Simplifier::run() {
       heap_.remove(edge);
       continue;
     }
-    const Quadric q = vertex_quadric_[u] + vertex_quadric_[w] - edge_quadric_[edge];
+    const Quadric q = contraction_quadric(edge, u, w);
     max_cost = std::max(max_cost, q(x - origin_));
     contract(edge, x);
     ++result_.contractions;

@@ -57,6 +57,41 @@ struct Quadric {
   }
 };
 
+/// A quadric kept in float (40 bytes instead of 80), relative to an anchor point p near the
+/// planes it sums (a vertex, an edge's midpoint) and in units of a length `scale` (the mesh's
+/// diagonal): Q(x) = (x-p)^T A (x-p) - 2 b'^T (x-p) + c' with A unitless, b' / scale and
+/// c' / scale^2 stored. Relative to a nearby anchor, b' and c' are small, so rounding them to
+/// 6e-8 of their magnitude shifts the costs of nearby points by about 1e-7 of the local plane
+/// offsets squared, not of the mesh's size (relative to the mesh's centre a flat face's zero cost
+/// came out as noise of 1e-4 of the diagonal, squared). Costs evaluated from it are estimates for
+/// ordering contractions and for the epsilon stop, never the reported distance, which is
+/// certified exactly afterwards.
+struct PackedQuadric {
+  float a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0;
+  float b0 = 0, b1 = 0, b2 = 0;
+  float c = 0;
+
+  static PackedQuadric pack(const Quadric& q, const Eigen::Vector3d& p, double scale) {
+    const Eigen::Vector3d b = q.b() - q.A() * p;
+    const double s = 1.0 / scale;
+    PackedQuadric r;
+    r.a00 = float(q.a00), r.a01 = float(q.a01), r.a02 = float(q.a02);
+    r.a11 = float(q.a11), r.a12 = float(q.a12), r.a22 = float(q.a22);
+    r.b0 = float(b.x() * s), r.b1 = float(b.y() * s), r.b2 = float(b.z() * s);
+    r.c = float(q(p) * s * s);
+    return r;
+  }
+  Quadric unpack(const Eigen::Vector3d& p, double scale) const {
+    Quadric q;
+    q.a00 = a00, q.a01 = a01, q.a02 = a02, q.a11 = a11, q.a12 = a12, q.a22 = a22;
+    const Eigen::Vector3d br = Eigen::Vector3d(b0, b1, b2) * scale;
+    const Eigen::Vector3d b = q.A() * p + br;
+    q.b0 = b.x(), q.b1 = b.y(), q.b2 = b.z();
+    q.c = double(c) * (scale * scale) + 2.0 * br.dot(p) + p.dot(q.A() * p);
+    return q;
+  }
+};
+
 // The bevel term of Eq. 4 for an edge between unit normals n0 and n1: weight * (b.x - d)^2 with
 // b the unit bisector plane through the edge. The paper's alpha = <n0,n1> makes x^T Q(e) x bound
 // the squared distance to the edge's two half-planes for <n0,n1> >= 0, but not for sharp edges
