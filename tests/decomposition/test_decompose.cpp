@@ -252,8 +252,11 @@ TEST_CASE("decompose: the bunny", "[decomposition][shared]") {
 }
 
 TEST_CASE("decompose: table of statistics", "[.report]") {
-  std::printf("%-18s %6s %6s %6s %9s %8s %8s\n", "mesh", "tris", "hulls", "verts", "bulge%",
-              "volratio", "seconds");
+  // bulge%: DecomposeResult::max_bulge (hull vertices, edge midpoints, face centroids), which
+  // misses faces that dive into a cavity; certified%: certified_bulge, an upper bound of the
+  // whole hull surfaces' distance outside the solid (within 5% of the attained maximum).
+  std::printf("%-18s %6s %6s %6s %9s %10s %8s %8s\n", "mesh", "tris", "hulls", "verts", "bulge%",
+              "certified%", "volratio", "seconds");
   std::vector<Named> all = shapes();
   all.push_back({"icosphere 10k", icosphere(5)});
   all.push_back({"torus 10k", torus(1.0, 0.3, 160, 32)});
@@ -262,8 +265,10 @@ TEST_CASE("decompose: table of statistics", "[.report]") {
       const DecomposeOptions o = caps(hulls, verts);
       const DecomposeResult r = decompose(s.mesh, o);
       const Report rep = check(s.mesh, o, r);
-      std::printf("%-18s %6zu %6zu %6zu %9.3f %8.3f %8.3f  (%d/%d)\n", s.name,
+      const double certified = certified_bulge(r.hulls, s.mesh);
+      std::printf("%-18s %6zu %6zu %6zu %9.3f %10.3f %8.3f %8.3f  (%d/%d)\n", s.name,
                   s.mesh.triangles.size(), r.hulls.size(), rep.vertices,
-                  100.0 * r.max_bulge / diagonal(s.mesh), r.volume_ratio, r.seconds, hulls, verts);
+                  100.0 * r.max_bulge / diagonal(s.mesh), 100.0 * certified / diagonal(s.mesh),
+                  r.volume_ratio, r.seconds, hulls, verts);
     }
 }
