@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <unordered_map>
 
@@ -76,11 +77,13 @@ class Segmenter {
   double aspect(const Cluster& a, const Cluster& b, double shared) const;
   Candidate evaluate(int a, int b, double shared);
   Candidate bound(int a, int b, double shared) const;
+  bool bulges_past(const std::vector<int>& hull_ids, double limit);
   void merge(int a, int b);
 
   const Mesh& mesh_;
   SegmentOptions options_;
   OutsideBound outside_;
+  std::optional<OutsideBound> exact_;  // for checking merges below the cluster cap, built then
   double diagonal_ = 1.0;
   double total_area_ = 1.0;
   double small_face2_ = 0.0;
@@ -365,6 +368,35 @@ Candidate Segmenter::bound(int a, int b, double shared) const {
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, 0, true};
 }
 
+// Whether the hull of the vertices `hull_ids` reaches farther than `limit` outside the solid,
+// by exact distances on a barycentric grid over every face, spaced at most half the limit (the
+// distance outside is 1-Lipschitz, so a face's bulge is within that spacing of its samples).
+// The merge estimate samples only a few points of its new faces along lines, and a face that
+// dives through a wall into a cavity (the hull of a shell's corner patch) slips through it.
+bool Segmenter::bulges_past(const std::vector<int>& hull_ids, double limit) {
+  scratch_points_.clear();
+  for (int v : hull_ids) scratch_points_.push_back(mesh_.vertices[v]);
+  const Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+  if (hull.dimension < 3) return false;
+  if (!exact_) exact_.emplace(mesh_, true);
+  for (const Triangle& f : hull.faces) {
+    const Vec3& p0 = scratch_points_[f[0]];
+    const Vec3& p1 = scratch_points_[f[1]];
+    const Vec3& p2 = scratch_points_[f[2]];
+    const double longest = std::sqrt(
+        std::max({(p1 - p0).squaredNorm(), (p2 - p1).squaredNorm(), (p0 - p2).squaredNorm()}));
+    if (longest <= limit) continue;  // every point within `limit` of a surface vertex
+    const int n = std::min(16, static_cast<int>(std::ceil(2.0 * longest / limit)));
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) {
+        const Vec3 q = p0 + (p1 - p0) * (static_cast<double>(i) / n) +
+                       (p2 - p0) * (static_cast<double>(j) / n);
+        if ((*exact_)(q, limit) > limit) return true;
+      }
+  }
+  return false;
+}
+
 void Segmenter::merge(int a, int b) {
   Cluster& A = clusters_[a];
   Cluster& B = clusters_[b];
@@ -448,6 +480,12 @@ std::vector<std::vector<int>> Segmenter::run() {
     // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
     // still merge (patches of a box whose jagged seams make one union's hull too big).
     if (count <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices) continue;
+    // Below the cap a merge is optional: one whose hull verifiably leaves the solid by more
+    // than the threshold is skipped (its estimate came from a few points of its new faces).
+    if (count <= options_.max_clusters) {
+      auto it = scored_.find(pair_key(top.a, top.b));
+      if (it != scored_.end() && bulges_past(it->second.hull, options_.concavity)) continue;
+    }
     // Survivor: the larger cluster (fewer moves), ties to the lower index.
     int keep = top.a, gone = top.b;
     if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);

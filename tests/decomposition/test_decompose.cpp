@@ -210,6 +210,18 @@ TEST_CASE("decompose: more hulls fit a non-convex shape better", "[decomposition
   CHECK(many.max_bulge < 0.5 * one.max_bulge);
 }
 
+TEST_CASE("decompose: spare hulls are not spent on merges that dive into a cavity",
+          "[decomposition]") {
+  // The hull of a corner patch of a shell cuts through the wall into the cavity, though its
+  // vertices, edge midpoints and face centroids may all lie inside: measured by the certified
+  // bound, more hulls must bulge less than 16 into the hollow and the open box.
+  for (const Mesh& m : {hollow_box(2.0, 1.2, 4), open_box(2.0, 1.2, 4)}) {
+    const DecomposeResult few = decompose(m, caps(16, 16));
+    const DecomposeResult many = decompose(m, caps(64, 64));
+    CHECK(certified_bulge(many.hulls, m) < 0.9 * certified_bulge(few.hulls, m));
+  }
+}
+
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {
   Mesh open = box(Vec3(1, 1, 1), 1);
   open.triangles.pop_back();
