@@ -95,7 +95,7 @@ class Simplifier {
   void update_grid_for_fan(int k, bool insert);
   void rebuild_grid();
   void tri_box(int t, Vec3& lo, Vec3& hi) const;
-  void update_plane(int t);
+  HalfSpace plane(int t) const;
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
   // Packed quadrics are anchored at their vertex, or their edge's midpoint (see PackedQuadric),
@@ -152,7 +152,6 @@ class Simplifier {
   // Unconstrained minimum of the edge's current objective, rounded down to a float: still a lower
   // bound, in half the memory.
   std::vector<float> edge_floor_;
-  std::vector<HalfSpace> plane_;  // per triangle, see update_plane
   std::vector<std::uint8_t> triangle_alive_;
   std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
@@ -173,6 +172,7 @@ class Simplifier {
   };
   std::vector<CandidateBox> scratch_boxes_;
   std::vector<int> changed_triangles_;                 // k's fan after a contraction
+  std::vector<HalfSpace> changed_planes_;              // and their planes
   std::vector<std::pair<int, Quadric>> fan_quadrics_;  // unpacked around a contraction
   std::vector<detail::TriangleRef> scratch_refs_;
   BoundingMeshResult result_;
@@ -361,8 +361,6 @@ void Simplifier::build() {
   }
 
   triangle_alive_.assign(nt, 1);
-  plane_.resize(nt);
-  for (std::size_t t = 0; t < nt; ++t) update_plane(int(t));
   heap_.reset(ne);
   edge_point_.assign(ne, Vec3::Zero());
   edge_active_.assign(ne, {-1, -1, -1});
@@ -375,18 +373,16 @@ void Simplifier::build() {
 
 // The constraint of triangle t: x on the chosen side of its plane with the clearance margin_, in
 // centred coordinates (a zero-area triangle gets c = 0: it bounds no volume, its tetrahedron is
-// flat). Kept per triangle, since each plane serves every edge around its three corners.
-void Simplifier::update_plane(int t) {
+// flat). Computed when needed rather than kept per triangle: the three corners are loaded by
+// the fan walk anyway, and 32 bytes a triangle were a tenth of the working set.
+HalfSpace Simplifier::plane(int t) const {
   const Vec3& a = position_[corner_vertex_[3 * t]];
   Vec3 n =
       (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
   const double len = n.norm();
-  if (!(len > 0)) {
-    plane_[t] = {Vec3::Zero(), 0.0};
-    return;
-  }
+  if (!(len > 0)) return {Vec3::Zero(), 0.0};
   n *= sign_ / len;
-  plane_[t] = {n, n.dot(a - origin_) + margin_};
+  return {n, n.dot(a - origin_) + margin_};
 }
 
 void Simplifier::tri_box(int t, Vec3& lo, Vec3& hi) const {
@@ -511,7 +507,7 @@ Candidate Simplifier::evaluate(int edge) {
   constraint_triangles_.clear();
   auto add_plane = [&](int corner) {
     const int t = corner / 3;
-    const HalfSpace& h = plane_[t];
+    const HalfSpace h = plane(t);
     if (h.c.x() == 0 && h.c.y() == 0 && h.c.z() == 0) return;  // zero area: no constraint
     constraints_.push_back(h);
     constraint_triangles_.push_back(t);
@@ -573,10 +569,10 @@ bool Simplifier::satisfies_changed(int edge) const {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
   const Vec3 x = edge_point_[edge] - origin_;
-  for (int t : changed_triangles_) {
-    const int* tv = &corner_vertex_[3 * t];
+  for (std::size_t i = 0; i < changed_triangles_.size(); ++i) {
+    const int* tv = &corner_vertex_[3 * changed_triangles_[i]];
     if (tv[0] != u && tv[1] != u && tv[2] != u && tv[0] != w && tv[1] != w && tv[2] != w) continue;
-    const HalfSpace& h = plane_[t];
+    const HalfSpace& h = changed_planes_[i];
     if (!(h.c.dot(x) >= h.e)) return false;
   }
   return true;
@@ -794,7 +790,6 @@ void Simplifier::contract(int edge, const Vec3& x) {
   });
 
   update_grid_for_fan(k, true);
-  for_corners_around(k, [&](int cc) { update_plane(cc / 3); });
 
   // Every edge whose quadric or constraint set changed: those at k (new quadric) wait with their
   // new unconstrained bound; those at its ring vertices (the 2-ring) saw the planes of k's fan
@@ -802,9 +797,11 @@ void Simplifier::contract(int edge, const Vec3& x) {
   ++triangle_stamp_;
   const std::uint32_t changed_stamp = triangle_stamp_;
   changed_triangles_.clear();
+  changed_planes_.clear();
   for_corners_around(k, [&](int cc) {
     triangle_mark_[cc / 3] = changed_stamp;
     changed_triangles_.push_back(cc / 3);
+    changed_planes_.push_back(plane(cc / 3));
   });
   scratch_edges_.clear();
   for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
