@@ -389,12 +389,8 @@ DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relat
     heap.push(refiner.make(vertex[t[0]], vertex[t[1]], vertex[t[2]]));
 
   // Every piece's bound holds, so the largest one bounds the whole mesh at any moment: stopping
-  // at the work cap still returns a certified (if looser) value. The cap follows the size of
-  // `from`: where it coincides with `to` up to rounding (a flat part kept as it was), no bound
-  // converges to a relative tolerance of a near-zero distance, and a fixed cap of millions of
-  // queries cost seconds on a 26-triangle part. Typical results converge with 35-150 queries a
-  // triangle (bumpy sphere, bunny and demo links at 1,000-7,000 triangles).
-  const std::size_t max_queries = 100000 + 300 * from.triangles.size();
+  // at the work cap still returns a certified (if looser) value.
+  const std::size_t max_queries = 2000000 + 20 * from.triangles.size();
   while (!heap.empty()) {
     const Piece top = heap.top();
     const double lower = refiner.lower();
