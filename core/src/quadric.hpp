@@ -82,12 +82,16 @@ struct PackedQuadric {
     return r;
   }
   Quadric unpack(const Eigen::Vector3d& p, double scale) const {
+    // Expanding (x-p)^T A (x-p) - 2 b'^T (x-p) + c': b = A p + b', c = c' + 2 b'.p + p^T A p.
     Quadric q;
     q.a00 = a00, q.a01 = a01, q.a02 = a02, q.a11 = a11, q.a12 = a12, q.a22 = a22;
-    const Eigen::Vector3d br = Eigen::Vector3d(b0, b1, b2) * scale;
-    const Eigen::Vector3d b = q.A() * p + br;
-    q.b0 = b.x(), q.b1 = b.y(), q.b2 = b.z();
-    q.c = double(c) * (scale * scale) + 2.0 * br.dot(p) + p.dot(q.A() * p);
+    const double ap0 = q.a00 * p.x() + q.a01 * p.y() + q.a02 * p.z();
+    const double ap1 = q.a01 * p.x() + q.a11 * p.y() + q.a12 * p.z();
+    const double ap2 = q.a02 * p.x() + q.a12 * p.y() + q.a22 * p.z();
+    const double br0 = b0 * scale, br1 = b1 * scale, br2 = b2 * scale;
+    q.b0 = ap0 + br0, q.b1 = ap1 + br1, q.b2 = ap2 + br2;
+    q.c = double(c) * (scale * scale) + 2.0 * (br0 * p.x() + br1 * p.y() + br2 * p.z()) +
+          (ap0 * p.x() + ap1 * p.y() + ap2 * p.z());
     return q;
   }
 };
