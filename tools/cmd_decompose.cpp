@@ -75,9 +75,10 @@ int run_decompose(int argc, char** argv) {
       append_mesh(closed, part);
       BoundingMeshOptions bm;
       bm.epsilon = epsilon;
-      // Only epsilon stops the bounding mesh: a vertex target above the part's count would stop
-      // it before the first contraction.
-      const BoundingMeshResult r = bounding_mesh(part, bm);
+      // Only epsilon stops the bounding mesh (a vertex target above the part's count would stop
+      // it before the first contraction), except on a voxel wrapper: see options_for_part.
+      const BoundingMeshResult r =
+          bounding_mesh(part, options_for_part(bm, part.vertices.size(), mesh.vertices.size()));
       append_mesh(bounding, r.mesh);
       bound = std::max(bound, r.distance_bound);
     }

@@ -911,4 +911,15 @@ BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& o
   return Simplifier(input, options).run();
 }
 
+BoundingMeshOptions options_for_part(BoundingMeshOptions options, std::size_t part_vertices,
+                                     std::size_t input_vertices) {
+  const std::size_t cap = std::max<std::size_t>(2000, 2 * input_vertices);
+  if (part_vertices > cap) {
+    options.target_vertices = cap;
+    options.target_ratio = 0.0;
+    options.epsilon = std::numeric_limits<double>::infinity();
+  }
+  return options;
+}
+
 }  // namespace safehull

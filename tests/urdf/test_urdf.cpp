@@ -21,7 +21,9 @@
 
 #include "checkers.hpp"
 #include "safehull/error.hpp"
+#include "safehull/io.hpp"
 #include "safehull/urdf.hpp"
+#include "shapes.hpp"
 #include "shared_data.hpp"
 #include "temp_dir.hpp"
 
@@ -515,6 +517,38 @@ TEST_CASE("convert: document kept, primitives kept, names, mode mesh", "[urdf][c
     // The second link reuses the first link's identical mesh (same content and scale).
     CHECK(report.unique_meshes == 2);
   }
+}
+
+TEST_CASE("convert: an open mesh's wrapper is reduced to a vertex count, still containing it",
+          "[urdf][convert]") {
+  // An open cap of a sphere: repair wraps it in voxels (thousands of vertices), where the
+  // epsilon stop alone would keep most of them.
+  Mesh sphere = test::icosphere(2), cap;
+  cap.vertices = sphere.vertices;
+  for (const Triangle& t : sphere.triangles)
+    if (sphere.vertices[t[0]].z() + sphere.vertices[t[1]].z() + sphere.vertices[t[2]].z() < 1.0)
+      cap.triangles.push_back(t);
+  TempDir dir("safehull_test_urdf");
+  save_mesh((dir.path / "cap.obj").string(), cap);
+  write(dir.path / "r.urdf",
+        "<robot name=\"r\"><link name=\"a\"><collision><geometry><mesh filename=\"cap.obj\"/>"
+        "</geometry></collision></link></robot>");
+  ConvertOptions o;
+  o.mode = ConvertMode::mesh;
+  o.epsilon = 0.04;  // a 2% wrapper: small enough a test, still far more vertices than the cap
+  ConversionReport report =
+      convert_urdf((dir.path / "r.urdf").string(), (dir.path / "out").string(), o);
+  REQUIRE(report.links.size() == 1);
+  const Mesh welded = load_mesh((dir.path / "cap.obj").string());
+  Mesh out;
+  for (const auto& e : fs::directory_iterator(dir.path / "out" / "meshes"))
+    out = load_mesh(e.path().string());
+  INFO(welded.vertices.size() << " input vertices, " << out.vertices.size() << " output");
+  CHECK(out.vertices.size() <= std::max<std::size_t>(2000, 2 * welded.vertices.size()));
+  CHECK(analyse_topology(out).boundary_edges == 0);
+  const std::vector<Vec3> samples = test::sample_surface(welded, 3000, 5);
+  CHECK(test::max_distance_outside(out, samples) <= 1e-6 * diagonal(welded));
+  CHECK(report.links[0].distance_bound > 0);
 }
 
 TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {

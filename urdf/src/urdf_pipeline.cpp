@@ -36,7 +36,10 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   Mesh bounding;
   double bm_bound = 0.0;
   for (const Mesh& part : repaired.parts) {
-    BoundingMeshResult bm = bounding_mesh(part, bm_options);
+    // A wrapper of an open part is reduced to a vertex count (a 285-triangle open sphere: 54 s
+    // -> 12 s, same bound).
+    BoundingMeshResult bm = bounding_mesh(
+        part, options_for_part(bm_options, part.vertices.size(), original.vertices.size()));
     // Without a certificate, the paper's quadric bound is the honest fallback.
     bm_bound =
         std::max(bm_bound, bm.distance_bound >= 0 ? bm.distance_bound : bm.max_cost_distance);

@@ -60,6 +60,15 @@ struct BoundingMeshResult {
 /// mesh is not closed and manifold (run make_closed first for real-world input).
 BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options);
 
+/// Options for one part that make_closed returned for an input of `input_vertices`: `options`
+/// unchanged, except for a part with more than max(2000, 2 x input_vertices) vertices (only a
+/// voxel wrapper of open input gets there), which is reduced to that count with no epsilon stop.
+/// Why: the epsilon stop compares a sum of squared distances to every plane merged with
+/// epsilon^2, which a staircase inflates; it kept 90k vertices of a 285-triangle open sphere's
+/// wrapper. The result's distance bound stays certified either way.
+BoundingMeshOptions options_for_part(BoundingMeshOptions options, std::size_t part_vertices,
+                                     std::size_t input_vertices);
+
 /// Round every coordinate to float32 (for STL) without giving up the promise: each vertex that is
 /// not a float already moves, one at a time, to a float point strictly on the required side of the
 /// planes of all its triangles (a contraction of a zero-length edge, so the same argument holds).
