@@ -84,7 +84,8 @@ struct ConversionReport {
 /// exact coordinates, metres, one convex hull per file in hull mode). Mesh filenames of kept
 /// elements that were relative are rewritten relative to the new URDF so they name the same
 /// files. Throws Error (before anything is written) for broken XML, a missing mesh that the
-/// conversion reads (unless skip_missing), a bad scale, unknown geometry, or an output that would overwrite an input.
+/// conversion reads (unless skip_missing), a bad scale, unknown geometry, or an output that would
+/// overwrite an input.
 ConversionReport convert_urdf(const std::string& input_urdf, const std::string& output_dir,
                               const ConvertOptions& options = {});
 
