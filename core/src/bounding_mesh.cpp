@@ -459,35 +459,27 @@ void Simplifier::walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector
   std::vector<int>&bu = scratch_back_u_, &bw = scratch_back_w_;
   bu.clear();
   bw.clear();
+  // One step of a fan's walk: forward from its front end, backward from its back end, until
+  // the two meet.
+  auto step = [&](bool& open, int& front, int& back, std::vector<int>& ahead,
+                  std::vector<int>& behind) {
+    front = forward(front);
+    if (front == back) {
+      open = false;
+      return;
+    }
+    ahead.push_back(front);
+    back = backward(back);
+    if (back == front)
+      open = false;
+    else
+      behind.push_back(back);
+  };
   int au = su, zu = su, aw = sw, zw = sw;
   bool open_u = true, open_w = true;
   while (open_u || open_w) {
-    if (open_u) {
-      au = forward(au);
-      if (au == zu) {
-        open_u = false;
-      } else {
-        fu.push_back(au);
-        zu = backward(zu);
-        if (zu == au)
-          open_u = false;
-        else
-          bu.push_back(zu);
-      }
-    }
-    if (open_w) {
-      aw = forward(aw);
-      if (aw == zw) {
-        open_w = false;
-      } else {
-        fw.push_back(aw);
-        zw = backward(zw);
-        if (zw == aw)
-          open_w = false;
-        else
-          bw.push_back(zw);
-      }
-    }
+    if (open_u) step(open_u, au, zu, fu, bu);
+    if (open_w) step(open_w, aw, zw, fw, bw);
   }
   fu.insert(fu.end(), bu.rbegin(), bu.rend());
   fw.insert(fw.end(), bw.rbegin(), bw.rend());

@@ -77,9 +77,9 @@ TEST_CASE("uncovered_pieces: six face slabs leave exactly the inner cube", "[dec
             .empty());
 }
 
-TEST_CASE("uncovered_pieces: a sphere cut into octant caps", "[decomposition]") {
-  const Mesh sphere = icosphere(3);
-  // The hull of each octant's surface patch: their union misses a region about the centre.
+// The hull of each octant's surface patch of `sphere`: their union misses a region about the
+// centre.
+static Hulls octant_caps(const Mesh& sphere) {
   Hulls hulls;
   for (int o = 0; o < 8; ++o) {
     std::vector<Vec3> pts;
@@ -90,6 +90,13 @@ TEST_CASE("uncovered_pieces: a sphere cut into octant caps", "[decomposition]") 
     }
     hulls.add(pts);
   }
+  return hulls;
+}
+
+TEST_CASE("uncovered_pieces: a sphere cut into octant caps", "[decomposition]") {
+  const Mesh sphere = icosphere(3);
+  // The hull of each octant's surface patch: their union misses a region about the centre.
+  Hulls hulls = octant_caps(sphere);
   const detail::VerticalRays rays(sphere);
   const auto pieces = detail::uncovered_pieces(hulls.hulls, hulls.planes, hulls.boxes, sphere, rays,
                                                6, 1e-12, 1e-9);
@@ -119,16 +126,7 @@ TEST_CASE("uncovered_pieces: a search limited to the marked cells finds what the
   const Mesh sphere = icosphere(3);
   // Octant caps leave the centre uncovered; a hull that grows over part of it (but not all)
   // must leave the limited search exactly the pieces a full search finds.
-  Hulls hulls;
-  for (int o = 0; o < 8; ++o) {
-    std::vector<Vec3> pts;
-    for (const Triangle& t : sphere.triangles) {
-      const Vec3 c = (sphere.vertices[t[0]] + sphere.vertices[t[1]] + sphere.vertices[t[2]]) / 3;
-      if ((c.x() > 0) == bool(o & 1) && (c.y() > 0) == bool(o & 2) && (c.z() > 0) == bool(o & 4))
-        for (int k : t) pts.push_back(sphere.vertices[k]);
-    }
-    hulls.add(pts);
-  }
+  Hulls hulls = octant_caps(sphere);
   const detail::VerticalRays rays(sphere);
   std::vector<char> cells;
   const auto first = detail::uncovered_pieces(hulls.hulls, hulls.planes, hulls.boxes, sphere, rays,
