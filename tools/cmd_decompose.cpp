@@ -57,8 +57,8 @@ int run_decompose(int argc, char** argv) {
   const double diag = diagonal(mesh);
   if (args.has("--concavity"))
     options.concavity = cli::parse_length("--concavity", args.get("--concavity"), diag);
-  // Robot links: the bounding mesh strays at most 0.5% of the diagonal and keeps at most 3000
-  // vertices, so that the segmentation stays well under a second.
+  // Robot links: the bounding mesh the hulls are built on stays within about 0.5% of the
+  // diagonal (the quadric's estimate; the reported bulge is certified against the input).
   const double epsilon = args.has("--epsilon")
                              ? cli::parse_length("--epsilon", args.get("--epsilon"), diag)
                              : 0.005 * diag;

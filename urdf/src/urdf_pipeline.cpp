@@ -36,8 +36,8 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   Mesh bounding;
   double bm_bound = 0.0;
   for (const Mesh& part : repaired.parts) {
-    // A wrapper of an open part is reduced to a vertex count (a 285-triangle open sphere: 54 s
-    // -> 12 s, same bound).
+    // A voxel wrapper of an open part is reduced to a vertex count, not stopped on epsilon (see
+    // options_for_part); the bound below is certified either way.
     BoundingMeshResult bm = bounding_mesh(
         part, options_for_part(bm_options, part.vertices.size(), original.vertices.size()));
     // Without a certificate, the paper's quadric bound is the honest fallback.
