@@ -92,8 +92,10 @@ int run_decompose(int argc, char** argv) {
     throw Error(input, e.problem());
   }
   // The bulge against the input made closed: how far the hulls reach beyond the part itself.
-  const double bulge = hull_bulge(result.hulls, closed);
-  const double bulge_bound = certified_bulge(result.hulls, closed);
+  // The headline is the certified bound (the whole hull surfaces); the sample at hull vertices,
+  // edge midpoints and face centroids misses faces that dive into a cavity and is kept beside it.
+  const double bulge = certified_bulge(result.hulls, closed);
+  const double bulge_sampled = hull_bulge(result.hulls, closed);
 
   if (args.flag("--split")) {
     std::error_code ec;
@@ -126,7 +128,7 @@ int run_decompose(int argc, char** argv) {
     j.end_array()
         .value("max_bulge", bulge)
         .value("max_bulge_percent", 100.0 * bulge / diag)
-        .value("max_bulge_certified", bulge_bound)
+        .value("max_bulge_sampled", bulge_sampled)
         .value("bounding_mesh_bound", bound)
         .value("volume_ratio", result.volume_ratio)
         .value("interior_voids_filled", result.interior_uncovered)
