@@ -75,6 +75,7 @@ int run_decompose(int argc, char** argv) {
       append_mesh(closed, part);
       BoundingMeshOptions bm;
       bm.epsilon = epsilon;
+      bm.certify_tolerance = 1e-6 * diag;  // the containment tolerance, of the whole mesh
       // Only epsilon stops the bounding mesh (a vertex target above the part's count would stop
       // it before the first contraction), except on a voxel wrapper: see options_for_part.
       const BoundingMeshResult r =

@@ -77,6 +77,8 @@ int run_mesh(int argc, char** argv) {
   result.stop_reason = "target";
   for (const Mesh& part : repaired.parts) {
     BoundingMeshOptions part_options = options;
+    // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
+    part_options.certify_tolerance = 1e-6 * diag;
     // A vertex budget is shared in proportion to the parts' sizes.
     if (options.target_vertices > 0)
       part_options.target_vertices =

@@ -893,7 +893,8 @@ BoundingMeshResult Simplifier::run() {
   result_.mesh = extract();
   result_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (options_.certify_distance)
-    result_.distance_bound = one_sided_distance(result_.mesh, input_, 0.05).upper;
+    result_.distance_bound =
+        one_sided_distance(result_.mesh, input_, 0.05, {}, options_.certify_tolerance).upper;
   return result_;
 }
 

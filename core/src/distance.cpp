@@ -320,7 +320,65 @@ class Refiner {
       }
       best = std::min(best, worst);
     }
+    if (best <= 0.0) return best;
+    // A piece across the edge between two target triangles: neither alone is near all of it
+    // (a flat piece lying on a flat target is the common case; without this it would be split
+    // down to the absolute floor all along every target edge it crosses).
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const int t1 = candidates[i], t2 = candidates[j];
+        if (t1 < 0 || t2 < 0 || t1 == t2) continue;
+        double slack = 0.0;
+        if (!convex_pair(t1, t2, slack) || slack >= best) continue;
+        double worst = slack;
+        for (const Sample& s : p.corner) {
+          double d = s.t == t1 || s.t == t2 ? s.d : kInf;
+          for (int t : {t1, t2})
+            if (s.t != t && d > worst)
+              d = std::min(
+                  d, (closest_on_triangle(s.x, bvh_.a(t), bvh_.b(t), bvh_.c(t)) - s.x).norm());
+          worst = std::max(worst, d + slack);
+          if (worst >= best) break;
+        }
+        best = std::min(best, worst);
+      }
     return best;
+  }
+
+  // Triangles t1, t2 sharing an edge pq, with apexes r1, r2 on either side and a convex quad
+  // p r1 q r2 when r2 is projected by delta onto t1's plane: every point of the tetrahedron
+  // hull(t1, t2) is within 2 delta of t1 or t2 (delta to the projected quad, delta back from the
+  // projected t2 to t2). So d(., t1 u t2) <= d(., hull) + 2 delta, convex: largest at a corner of
+  // a piece, and d(corner, hull) <= d(corner, t1 u t2). `slack` receives 2 delta.
+  bool convex_pair(int t1, int t2, double& slack) const {
+    const Vec3 u[3] = {bvh_.a(t1), bvh_.b(t1), bvh_.c(t1)};
+    const Vec3 w[3] = {bvh_.a(t2), bvh_.b(t2), bvh_.c(t2)};
+    int shared_u[2], shared_w[2], k = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (u[i] == w[j]) {
+          if (k == 2) return false;  // three equal corners: degenerate
+          shared_u[k] = i, shared_w[k] = j, ++k;
+        }
+    if (k != 2) return false;
+    const Vec3& pp = u[shared_u[0]];
+    const Vec3& q = u[shared_u[1]];
+    const Vec3& r1 = u[3 - shared_u[0] - shared_u[1]];
+    const Vec3& r2 = w[3 - shared_w[0] - shared_w[1]];
+    const Vec3 normal = (u[1] - u[0]).cross(u[2] - u[0]);
+    const double len = normal.norm();
+    if (!(len > 0.0)) return false;
+    const Vec3 n = normal / len;
+    const double delta = n.dot(r2 - pp);
+    const Vec3 r2p = r2 - delta * n;
+    // r1 and r2 strictly on either side of line pq; p and q on either side of line r1 r2 (or on
+    // it).
+    const double s1 = n.dot((q - pp).cross(r1 - pp)), s2 = n.dot((q - pp).cross(r2p - pp));
+    if (!(s1 * s2 < 0.0)) return false;
+    const double o1 = n.dot((r2p - r1).cross(pp - r1)), o2 = n.dot((r2p - r1).cross(q - r1));
+    if (!(o1 * o2 <= 0.0)) return false;
+    slack = 2.0 * std::abs(delta) + rounding_;
+    return true;
   }
 
   Piece make(const Sample& a, const Sample& b, const Sample& c) {
@@ -347,7 +405,8 @@ class Refiner {
 }  // namespace
 
 DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relative_tolerance,
-                                  const std::function<bool(const Vec3&)>& inside) {
+                                  const std::function<bool(const Vec3&)>& inside,
+                                  double absolute_tolerance) {
   DistanceBounds result;
   if (from.triangles.empty()) return result;
   const int nv = static_cast<int>(from.vertices.size());
@@ -364,7 +423,7 @@ DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to, double relat
   const Box tbox = bounding_box(to);
   box.min = box.min.cwiseMin(tbox.min);
   box.max = box.max.cwiseMax(tbox.max);
-  const double floor_gap = 1e-9 * box.diagonal();
+  const double floor_gap = std::max(1e-9 * box.diagonal(), absolute_tolerance);
   // Rounding in the distance computations is far below this; adding it keeps `upper` an upper
   // bound of the exact value, not just of the computed one.
   // Coordinates far from the origin carry absolute rounding errors of their own magnitude.

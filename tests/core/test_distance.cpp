@@ -183,6 +183,60 @@ TEST_CASE("one-sided distance: flat offsets are bounded without endless subdivis
   CHECK(d.upper - d.lower <= 1e-3 * d.upper + 1e-9);
 }
 
+TEST_CASE("one-sided distance: pieces across the edge between two target triangles", "[distance]") {
+  // Two target triangles sharing the edge x = 0 and a flat triangle over them: neither target
+  // triangle alone is nearest to all of a piece across the edge, and in the valleys and the dart
+  // the farthest points lie inside the piece, not at its corners. Checked against dense samples
+  // taken without the code under test.
+  auto pair = [](const Vec3& r1, const Vec3& r2) {
+    Mesh m;
+    m.vertices = {Vec3(0, -1, 0), Vec3(0, 1, 0), r1, r2};
+    m.triangles = {{0, 1, 2}, {1, 0, 3}};
+    return m;
+  };
+  auto piece = [](double z, double y0) {
+    Mesh m;
+    m.vertices = {Vec3(-0.6, y0, z), Vec3(0.7, y0 + 0.1, z), Vec3(0.1, y0 + 1.0, z)};
+    m.triangles = {{0, 1, 2}};
+    return m;
+  };
+  const struct {
+    const char* name;
+    Mesh target;
+    Mesh from;
+  } cases[] = {
+      {"flat", pair(Vec3(-1, 0, 0), Vec3(1, 0, 0)), piece(0.01, -0.5)},
+      {"flat, on it", pair(Vec3(-1, 0, 0), Vec3(1, 0, 0)), piece(0.0, -0.5)},
+      {"valley", pair(Vec3(-1, 0, 0.2), Vec3(1, 0, 0.2)), piece(0.5, -0.5)},
+      {"shallow valley", pair(Vec3(-1, 0.1, 1e-3), Vec3(1, -0.2, 1e-3)), piece(0.5, -0.5)},
+      {"ridge", pair(Vec3(-1, 0, -0.2), Vec3(1, 0, -0.2)), piece(0.01, -0.5)},
+      {"nearly flat", pair(Vec3(-1, 0.1, 1e-7), Vec3(1, -0.2, -3e-7)), piece(0.01, -0.5)},
+      // Coplanar, apexes on either side, but p is a reflex corner: the notch below it is far
+      // from both triangles.
+      {"dart", pair(Vec3(-1, -1.5, 0), Vec3(1, -1.5, 0)), piece(0.01, -1.45)},
+  };
+  for (const auto& c : cases) {
+    INFO(c.name);
+    const DistanceBounds d = one_sided_distance(c.from, c.target, 1e-3);
+    CHECK(d.upper >= sampled_distance(c.from, c.target, 40000));
+    CHECK(d.upper - d.lower <= 1e-3 * d.upper + 1e-8);
+  }
+}
+
+TEST_CASE("one-sided distance: nearly coincident meshes certified to an absolute tolerance",
+          "[distance]") {
+  // A coarse plate on a fine one, 1e-7 larger: its faces lie on the fine plate's and cross its
+  // edges and vertices, where to certify 5% of 1e-7 pieces must shrink to 1e-9 (work cap); to
+  // 1e-5 absolute they need not. The bound must still hold and be within the tolerance.
+  const Mesh to = thin_plate(2, 2, 0.1, 12);
+  Mesh from = thin_plate(2, 2, 0.1, 3);
+  for (Vec3& v : from.vertices) v *= 1 + 1e-7;
+  const DistanceBounds d = one_sided_distance(from, to, 0.05, {}, 1e-5);
+  CHECK(d.upper >= sampled_distance(from, to, 20000));
+  CHECK(d.upper - d.lower <= 1e-5 + 1e-12);
+  CHECK(d.upper <= 1e-5 + 2e-7);
+}
+
 TEST_CASE("one-sided distance: a coarse cage around the 327k-triangle bumpy sphere",
           "[distance][slow]") {
   const std::string path = shared_path("meshes/bumpy/bumpy_s7.off");

@@ -33,6 +33,7 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   bm_options.side = Side::outer;
   bm_options.epsilon = epsilon;
   bm_options.certify_distance = true;
+  bm_options.certify_tolerance = 1e-6 * diag;  // the containment tolerance, of the whole mesh
   Mesh bounding;
   double bm_bound = 0.0;
   for (const Mesh& part : repaired.parts) {

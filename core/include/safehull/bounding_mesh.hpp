@@ -36,6 +36,11 @@ struct BoundingMeshOptions {
   bool float_vertices = false;
   /// Compute a certified upper bound of the one-sided distance result -> input after simplifying.
   bool certify_distance = true;
+  /// The certification stops refining once its bound is within this (mesh units) of a distance
+  /// attained (0: within 5%). Callers simplifying one part of a larger mesh pass a small fraction
+  /// of the whole mesh's diagonal: a part that barely moves has a tiny distance, which 5% of
+  /// would take endless refinement along every edge it crosses to certify.
+  double certify_tolerance = 0.0;
 };
 
 struct BoundingMeshResult {

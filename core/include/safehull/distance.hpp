@@ -37,12 +37,13 @@ struct DistanceBounds {
 };
 
 /// Branch and bound over the triangles of `from` (distance is 1-Lipschitz): refines until
-/// upper - lower <= relative_tolerance * upper (or an absolute floor of 1e-9 of the diagonal).
+/// upper - lower <= max(relative_tolerance * upper, absolute_tolerance, 1e-9 of the diagonal).
 /// With `inside`, an exact inside test of the closed surface `to`, points inside count 0: the
 /// result bounds how far `from` gets outside the solid (a piece counts 0 when its centre is
 /// inside and it lies in the ball about the centre that meets no surface).
 DistanceBounds one_sided_distance(const Mesh& from, const Mesh& to,
                                   double relative_tolerance = 0.05,
-                                  const std::function<bool(const Vec3&)>& inside = {});
+                                  const std::function<bool(const Vec3&)>& inside = {},
+                                  double absolute_tolerance = 0.0);
 
 }  // namespace safehull
