@@ -292,11 +292,14 @@ class Refiner {
     return s;
   }
 
-  // Two certified bounds of max over the piece of d(., target), the smaller one kept:
+  // Certified bounds of max over the piece of d(., target), the smallest one kept:
   //  - Lipschitz: d(y) <= d(c) + |y - c|, and |y - c| is largest at a corner;
-  //  - convexity: d(y) <= d(y, T) for any one target triangle T, and the distance to a convex
-  //    set is convex, so it is largest at a corner. Exact on flat offsets, where Lipschitz
-  //    bounds would need endless subdivision.
+  //  - convexity: d(y) <= min_i d(y, T_i) for the target triangles T_i nearest to the samples,
+  //    and each d(., T_i) is convex (the distance to a convex set), so below the affine
+  //    interpolation l_i of its corner values. max over the piece of min_i l_i is exact on flat
+  //    offsets and across creases of the target (a hull face over a concave edge), where
+  //    Lipschitz bounds would need endless subdivision;
+  //  - a convex union: two coplanar target triangles under a flat piece (below).
   double bound(const Piece& p) const {
     double lipschitz = 0.0;
     for (const Sample& s : p.corner) lipschitz = std::max(lipschitz, (s.x - p.centre.x).norm());
@@ -304,43 +307,87 @@ class Refiner {
     // piece is inside, and counts nothing.
     if (p.centre.inside && lipschitz + rounding_ < p.centre.d) return 0.0;
     double best = p.centre.d + lipschitz;
-    const int candidates[4] = {p.centre.t, p.corner[0].t, p.corner[1].t, p.corner[2].t};
-    for (int k = 0; k < 4; ++k) {
-      const int t = candidates[k];
-      if (t < 0 || (k > 0 && std::find(candidates, candidates + k, t) != candidates + k)) continue;
-      double worst = 0.0;
-      for (const Sample& s : p.corner) {
-        if (s.t == t) {
-          worst = std::max(worst, s.d);
-        } else {
-          const Vec3 q = closest_on_triangle(s.x, bvh_.a(t), bvh_.b(t), bvh_.c(t));
-          worst = std::max(worst, (q - s.x).norm());
-        }
-        if (worst >= best) break;
+    int candidates[4];
+    int m = 0;
+    for (int t : {p.centre.t, p.corner[0].t, p.corner[1].t, p.corner[2].t})
+      if (t >= 0 && std::find(candidates, candidates + m, t) == candidates + m) candidates[m++] = t;
+    double value[4][3];  // d(corner k, T_i)
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const Sample& s = p.corner[k];
+        const int t = candidates[i];
+        value[i][k] =
+            s.t == t ? s.d
+                     : (closest_on_triangle(s.x, bvh_.a(t), bvh_.b(t), bvh_.c(t)) - s.x).norm();
       }
-      best = std::min(best, worst);
-    }
+    best = std::min(best, max_of_min_affine(value, m));
     if (best <= 0.0) return best;
-    // A piece across the edge between two target triangles: neither alone is near all of it
-    // (a flat piece lying on a flat target is the common case; without this it would be split
-    // down to the absolute floor all along every target edge it crosses).
-    for (int i = 0; i < 4; ++i)
-      for (int j = i + 1; j < 4; ++j) {
-        const int t1 = candidates[i], t2 = candidates[j];
-        if (t1 < 0 || t2 < 0 || t1 == t2) continue;
+    // A flat piece on a flat target across the edge between two triangles: their union is
+    // convex, so the distance to it is, and it is 0 at every corner (the interpolation above is
+    // not: each l_i is positive where the piece leaves T_i).
+    for (int i = 0; i < m; ++i)
+      for (int j = i + 1; j < m; ++j) {
         double slack = 0.0;
-        if (!convex_pair(t1, t2, slack) || slack >= best) continue;
+        if (!convex_pair(candidates[i], candidates[j], slack) || slack >= best) continue;
         double worst = slack;
-        for (const Sample& s : p.corner) {
-          double d = s.t == t1 || s.t == t2 ? s.d : kInf;
-          for (int t : {t1, t2})
-            if (s.t != t && d > worst)
-              d = std::min(
-                  d, (closest_on_triangle(s.x, bvh_.a(t), bvh_.b(t), bvh_.c(t)) - s.x).norm());
-          worst = std::max(worst, d + slack);
-          if (worst >= best) break;
-        }
+        for (int k = 0; k < 3; ++k)
+          worst = std::max(worst, std::min(value[i][k], value[j][k]) + slack);
         best = std::min(best, worst);
+      }
+    return best;
+  }
+
+  // max over the triangle of min_i l_i, l_i(lambda) = sum_k lambda_k value[i][k] on barycentric
+  // coordinates lambda: a concave piecewise-linear function, largest at a vertex of its pieces,
+  // which is a corner, a point of an edge where two l_i are equal, or an inner point where three
+  // are. Each candidate is evaluated; the largest minimum wins.
+  static double max_of_min_affine(const double (*value)[3], int m) {
+    if (m == 0) return kInf;
+    auto min_at = [&](const double lambda[3]) {
+      double v = kInf;
+      for (int i = 0; i < m; ++i)
+        v = std::min(v,
+                     lambda[0] * value[i][0] + lambda[1] * value[i][1] + lambda[2] * value[i][2]);
+      return v;
+    };
+    double best = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      double lambda[3] = {0, 0, 0};
+      lambda[k] = 1;
+      best = std::max(best, min_at(lambda));
+    }
+    for (int i = 0; i < m; ++i)
+      for (int j = i + 1; j < m; ++j) {
+        for (int k = 0; k < 3; ++k) {
+          const int l = (k + 1) % 3;
+          const double fk = value[i][k] - value[j][k], fl = value[i][l] - value[j][l];
+          if (!(fk * fl < 0)) continue;  // no sign change along the edge k -> l
+          const double s = fk / (fk - fl);
+          double lambda[3] = {0, 0, 0};
+          lambda[k] = 1 - s;
+          lambda[l] = s;
+          best = std::max(best, min_at(lambda));
+        }
+        for (int h = j + 1; h < m; ++h) {
+          // l_i = l_j = l_h with lambda_2 = 1 - lambda_0 - lambda_1: two linear equations.
+          double a[2][2], b[2];
+          const int other[2] = {j, h};
+          for (int r = 0; r < 2; ++r) {
+            const int o = other[r];
+            const double d0 = value[i][0] - value[o][0], d1 = value[i][1] - value[o][1],
+                         d2 = value[i][2] - value[o][2];
+            a[r][0] = d0 - d2;
+            a[r][1] = d1 - d2;
+            b[r] = -d2;
+          }
+          const double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+          if (!(std::abs(det) > 0)) continue;  // parallel creases meet on the boundary, if at all
+          const double l0 = (b[0] * a[1][1] - a[0][1] * b[1]) / det;
+          const double l1 = (a[0][0] * b[1] - b[0] * a[1][0]) / det;
+          const double lambda[3] = {l0, l1, 1 - l0 - l1};
+          if (lambda[0] < 0 || lambda[1] < 0 || lambda[2] < 0) continue;
+          best = std::max(best, min_at(lambda));
+        }
       }
     return best;
   }

@@ -215,10 +215,26 @@ TEST_CASE("one-sided distance: pieces across the edge between two target triangl
       // from both triangles.
       {"dart", pair(Vec3(-1, -1.5, 0), Vec3(1, -1.5, 0)), piece(0.01, -1.45)},
   };
-  for (const auto& c : cases) {
-    INFO(c.name);
-    const DistanceBounds d = one_sided_distance(c.from, c.target, 1e-3);
-    CHECK(d.upper >= sampled_distance(c.from, c.target, 40000));
+  // A bowl of three faces under a piece whose corners lie over different faces: the farthest
+  // point is above the bowl's bottom, inside the piece (off its centre and edges), where three
+  // faces are equally near.
+  Mesh bowl, over_bowl;
+  bowl.vertices.push_back(Vec3::Zero());
+  for (int i = 0; i < 3; ++i) {
+    const double a = (90.0 + 120.0 * i) * M_PI / 180.0, b = a + M_PI / 3;
+    bowl.vertices.push_back(Vec3(std::cos(a), std::sin(a), 0.3));
+    over_bowl.vertices.push_back(Vec3(0.6 * std::cos(b) + 0.07, 0.6 * std::sin(b) + 0.03, 0.5));
+  }
+  bowl.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 1}};
+  over_bowl.triangles = {{0, 1, 2}};
+  std::vector<std::pair<const char*, std::pair<Mesh, Mesh>>> all;
+  for (const auto& c : cases) all.push_back({c.name, {c.target, c.from}});
+  all.push_back({"bowl", {bowl, over_bowl}});
+  for (const auto& [name, meshes] : all) {
+    INFO(name);
+    const auto& [target, from] = meshes;
+    const DistanceBounds d = one_sided_distance(from, target, 1e-3);
+    CHECK(d.upper >= sampled_distance(from, target, 40000));
     CHECK(d.upper - d.lower <= 1e-3 * d.upper + 1e-8);
   }
 }
