@@ -38,10 +38,23 @@ struct Cluster {
   double perimeter = 0.0;
   double concavity = 0.0;
   double bulge = 0.0;
+  // Whether every triangle lies in one plane n.x = d (CAD faces, flat lattice faces).
+  bool planar = false;
+  Vec3 plane_n = Vec3::Zero();
+  double plane_d = 0.0;
   std::vector<std::uint64_t> faces;  // ascending keys of the hull's faces (mesh vertex ids)
   unsigned version = 0;
   bool alive = true;
 };
+
+// Cost offset of every merge that is not a flat union within the threshold (see coplanar).
+constexpr double kPhase = 1e3;
+
+// Barycentric weights of the bulge samples of a new hull face (see Segmenter::concavity).
+constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
+                                         {0.6673, 0.1709, 0.1618},
+                                         {0.1583, 0.6691, 0.1726},
+                                         {0.1697, 0.1629, 0.6674}};
 
 struct Candidate {
   double cost;  // exact, or a lower bound while `bound`
@@ -71,13 +84,17 @@ class Segmenter {
  private:
   void build_graph();
   void add_virtual_edges(const std::vector<int>& component, int components);
+  void add_facing_edges(const std::vector<int>& component, int components,
+                        const std::vector<Box>& boxes);
   void connect(int a, int b, double shared);
   // Hull vertex ids of A u B and the concavity of A u B; returns false for an empty union.
   double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr);
   double aspect(const Cluster& a, const Cluster& b, double shared) const;
   Candidate evaluate(int a, int b, double shared);
   Candidate bound(int a, int b, double shared) const;
-  bool bulges_past(const std::vector<int>& hull_ids, double limit);
+  bool coplanar(const Cluster& a, const Cluster& b) const;
+  bool bulges_past(const std::vector<int>& hull_ids, const Vec3& normal, double limit);
+  double outside(const Vec3& p, double floor);
   void merge(int a, int b);
 
   const Mesh& mesh_;
@@ -102,6 +119,7 @@ class Segmenter {
   struct Scored {
     unsigned va = 0, vb = 0;
     double concavity = 0.0;
+    bool verified = false;  // a flat union whose hull bulges_past() cleared
     std::vector<int> hull;
     Cluster faces;  // only faces and bulge are used
   };
@@ -149,6 +167,9 @@ void Segmenter::build_graph() {
     c.hull = c.vertices;
     c.boundary = {{t, 0}, {t, 1}, {t, 2}};
     c.area = 0.5 * cross.norm();
+    c.planar = cross.norm() > 0.0;
+    c.plane_n = face_normals_[t];
+    c.plane_d = c.plane_n.dot(V[T[t][0]]);
     for (int k = 0; k < 3; ++k) {
       const int u = T[t][k], w = T[t][(k + 1) % 3];
       c.perimeter += (V[u] - V[w]).norm();
@@ -250,6 +271,60 @@ void Segmenter::add_virtual_edges(const std::vector<int>& component, int compone
     parent[find(a)] = find(b);
     connect(nearest_triangle(a, boxes[b]), nearest_triangle(b, boxes[a]), 0.0);
   }
+  add_facing_edges(component, components, boxes);
+}
+
+// Across a wall between two shells (a hollow part: the outer faces and the cavity's faces are
+// separate components): each triangle is joined to the nearest triangle of every other
+// component whose box it is near, when that triangle faces it across the solid. A wall slab's
+// hull is that of an outer face and the inner face behind it; without these edges the two
+// faces could only meet through one spanning-tree edge, and clusters of the outer shell alone
+// wrap its corners, whose hulls cut through the cavity.
+void Segmenter::add_facing_edges(const std::vector<int>& component, int components,
+                                 const std::vector<Box>& boxes) {
+  const auto& V = mesh_.vertices;
+  const auto& T = mesh_.triangles;
+  std::vector<std::vector<int>> members(components);
+  for (std::size_t t = 0; t < T.size(); ++t) members[component[t]].push_back(static_cast<int>(t));
+  std::vector<std::optional<MeshDistance>> near(components);
+  auto part = [&](int c) -> const MeshDistance& {
+    if (!near[c]) {
+      Mesh m;
+      std::unordered_map<int, int> index;
+      for (int t : members[c]) {
+        Triangle tri;
+        for (int k = 0; k < 3; ++k) {
+          const auto [it, added] = index.emplace(T[t][k], static_cast<int>(m.vertices.size()));
+          if (added) m.vertices.push_back(V[T[t][k]]);
+          tri[k] = it->second;
+        }
+        m.triangles.push_back(tri);
+      }
+      near[c].emplace(m);
+    }
+    return *near[c];
+  };
+  const double reach = options_.virtual_distance;
+  auto close = [&](const Box& a, const Box& b) {
+    const Vec3 d = (a.min - b.max).cwiseMax(b.min - a.max);
+    return d.cwiseMax(0.0).norm() <= reach;
+  };
+  for (int a = 0; a < components; ++a)
+    for (int b = 0; b < components; ++b) {
+      if (a == b || !close(boxes[a], boxes[b])) continue;
+      for (int t : members[a]) {
+        const Vec3& n = face_normals_[t];
+        const Vec3 c = (V[T[t][0]] + V[T[t][1]] + V[T[t][2]]) / 3.0;
+        if (n.isZero()) continue;
+        int hit = -1;
+        const Vec3 q = part(b).closest_point(c, &hit);
+        if (hit < 0) continue;
+        const int s = members[b][hit];
+        if ((q - c).dot(n) >= 0.0 || face_normals_[s].dot(n) >= 0.0) continue;
+        if (outside_(0.5 * (c + q)) > 0.0) continue;  // the segment starts through the solid
+        connect(t, s, 0.0);
+      }
+    }
 }
 
 // Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
@@ -324,9 +399,12 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     const double edge2 =
         std::max({(p1 - p0).squaredNorm(), (p2 - p1).squaredNorm(), (p0 - p2).squaredNorm()});
     if (edge2 <= small_face2_) continue;
-    const Vec3 c = (p0 + p1 + p2) / 3.0;
-    for (const Vec3& q : {c, Vec3((c + p0) / 2), Vec3((c + p1) / 2), Vec3((c + p2) / 2)})
-      bulge = std::max(bulge, outside_(q, bulge));
+    // The centroid and three points towards the corners, at barycentric weights no lattice
+    // edge passes through: on an edge of the mesh the line tests may count a crossing twice or
+    // not at all and report a point a diagonal away (the samples of a flat union of two grid
+    // triangles fell on the other diagonal of their square).
+    for (const auto& w : kSampleWeights)
+      bulge = std::max(bulge, outside(w[0] * p0 + w[1] * p1 + w[2] * p2, bulge));
   }
   if (store) {
     std::sort(keys.begin(), keys.end());
@@ -343,6 +421,17 @@ double Segmenter::aspect(const Cluster& A, const Cluster& B, double shared) cons
   return area > 0.0 ? perimeter * perimeter / (4.0 * M_PI * area) : 1e6;
 }
 
+// Both clusters in one plane: their union's hull is flat, and a flat union within the
+// threshold is taken before any merge across an edge (kPhase), so that each planar face of a
+// CAD part becomes one cluster before corners are wrapped. Patches that wrap a shell's edge
+// cost as little as patches of one face (their hulls stay inside the wall while small), and in
+// size order they grow into corner pieces whose hulls cut the cavity once they are large; whole
+// faces pair up into wall slabs instead (outer face, rim, inner face), whose hulls stay inside.
+bool Segmenter::coplanar(const Cluster& a, const Cluster& b) const {
+  return a.planar && b.planar && a.plane_n.dot(b.plane_n) >= 1.0 - 1e-12 &&
+         std::abs(a.plane_d - b.plane_d) <= 1e-9 * diagonal_;
+}
+
 Candidate Segmenter::evaluate(int a, int b, double shared) {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
@@ -351,7 +440,11 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
   keep.vb = clusters_[std::max(a, b)].version;
   const double c = concavity(a, b, &keep.hull, &keep.faces);
   keep.concavity = c;
-  const double cost = c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
+  // A flat union goes first only when verified: its few samples may all miss a hole it spans.
+  keep.verified = coplanar(A, B) && c <= options_.concavity &&
+                  !bulges_past(keep.hull, face_normals_[A.triangles[0]], options_.concavity);
+  const double phase = keep.verified ? 0.0 : kPhase;
+  const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), false};
 }
@@ -363,9 +456,21 @@ Candidate Segmenter::bound(int a, int b, double shared) const {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
   const double c = std::max(A.concavity, B.concavity);
-  const double cost = c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
+  const double phase = coplanar(A, B) ? 0.0 : kPhase;
+  const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, 0, true};
+}
+
+// The line bound of how far p lies outside, or the exact distance where no line through p
+// meets the surface cleanly (p on an edge of the mesh or beside a face it only grazes: the
+// thin sides of a flat union's hull along a shell's edge), which the line bound reports as a
+// diagonal away and would refuse every flat merge along the edges of a face.
+double Segmenter::outside(const Vec3& p, double floor) {
+  const double d = outside_(p, floor);
+  if (d < diagonal_) return d;
+  if (!exact_) exact_.emplace(mesh_, true);
+  return (*exact_)(p, floor);
 }
 
 // Whether the hull of the vertices `hull_ids` reaches farther than `limit` outside the solid,
@@ -373,10 +478,21 @@ Candidate Segmenter::bound(int a, int b, double shared) const {
 // distance outside is 1-Lipschitz, so a face's bulge is within that spacing of its samples).
 // The merge estimate samples only a few points of its new faces along lines, and a face that
 // dives through a wall into a cavity (the hull of a shell's corner patch) slips through it.
-bool Segmenter::bulges_past(const std::vector<int>& hull_ids, double limit) {
+// A flat hull (a coplanar union, `normal` its plane's) is thickened as in concavity(): its
+// polygon may span a hole of the face it lies in.
+bool Segmenter::bulges_past(const std::vector<int>& hull_ids, const Vec3& normal, double limit) {
   scratch_points_.clear();
   for (int v : hull_ids) scratch_points_.push_back(mesh_.vertices[v]);
-  const Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+  Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+  if (hull.dimension == 2) {
+    const double e = 1e-9 * diagonal_;
+    const std::size_t m = scratch_points_.size();
+    for (std::size_t i = 0; i < m; ++i) {
+      scratch_points_.push_back(scratch_points_[i] + e * normal);
+      scratch_points_[i] -= e * normal;
+    }
+    hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+  }
   if (hull.dimension < 3) return false;
   if (!exact_) exact_.emplace(mesh_, true);
   for (const Triangle& f : hull.faces) {
@@ -431,6 +547,7 @@ void Segmenter::merge(int a, int b) {
                  std::back_inserter(vertices));
   A.vertices = std::move(vertices);
   A.triangles.insert(A.triangles.end(), B.triangles.begin(), B.triangles.end());
+  A.planar = coplanar(A, B);
   A.area += B.area;
   A.perimeter = std::max(0.0, A.perimeter + B.perimeter - 2.0 * shared);
   A.neighbours.erase(std::remove_if(A.neighbours.begin(), A.neighbours.end(),
@@ -484,7 +601,9 @@ std::vector<std::vector<int>> Segmenter::run() {
     // than the threshold is skipped (its estimate came from a few points of its new faces).
     if (count <= options_.max_clusters) {
       auto it = scored_.find(pair_key(top.a, top.b));
-      if (it != scored_.end() && bulges_past(it->second.hull, options_.concavity)) continue;
+      if (it != scored_.end() && !it->second.verified &&
+          bulges_past(it->second.hull, face_normals_[A.triangles[0]], options_.concavity))
+        continue;
     }
     // Survivor: the larger cluster (fewer moves), ties to the lower index.
     int keep = top.a, gone = top.b;

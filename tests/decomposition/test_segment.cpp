@@ -1,0 +1,130 @@
+// The segmentation of walled parts: a hollow box, a cup, a plate with through holes. Their
+// clusters must be wall slabs (an outer face with the inner face behind it), whose hulls stay
+// inside the solid, not patches that wrap a corner and whose hulls cut through the cavity.
+// Every check measures the hulls against the solid with the independent checkers (winding
+// number, brute-force distance), never with the decomposition's own distance code.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "checkers.hpp"
+#include "decompose_internal.hpp"
+#include "safehull/decompose.hpp"
+#include "shapes.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+// Largest distance outside `solid` over `points` (0 for points inside or on it).
+double farthest_outside(const Mesh& solid, const std::vector<Vec3>& points) {
+  const WindingNumber winding(solid);
+  double worst = 0.0;
+  for (const Vec3& p : points)
+    if (winding(p) < 0.5) worst = std::max(worst, point_mesh_distance(solid, p));
+  return worst;
+}
+
+// Points of the convex hull of `points` without building it: convex combinations of four of
+// them, with random weights. Every one lies in the hull, and where the hull passes through a
+// cavity a fair share of them lands there.
+std::vector<Vec3> hull_points(const std::vector<Vec3>& points, std::size_t n, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, points.size() - 1);
+  std::exponential_distribution<double> weight(1.0);
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 p = Vec3::Zero();
+    double total = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const double w = weight(rng);
+      p += w * points[pick(rng)];
+      total += w;
+    }
+    out.push_back(p / total);
+  }
+  return out;
+}
+
+std::vector<std::vector<int>> clusters_of(const Mesh& mesh, std::size_t cap) {
+  detail::SegmentOptions so;
+  so.max_clusters = cap;
+  so.max_hull_vertices = cap;
+  so.concavity = 0.02 * diagonal(mesh);  // decompose's default
+  so.aspect_weight = 1e-4;
+  so.virtual_distance = so.concavity;
+  return detail::segment(mesh, so);
+}
+
+struct Walled {
+  const char* name;
+  Mesh mesh;
+};
+
+std::vector<Walled> walled() {
+  return {{"hollow box", hollow_box(2.0, 1.2, 4)},
+          {"open box", open_box(2.0, 1.2, 4)},
+          {"plate with holes", box_with_through_holes()}};
+}
+
+}  // namespace
+
+TEST_CASE("segment: walled parts split into clusters whose hulls stay in the solid",
+          "[decomposition]") {
+  for (const Walled& s : walled())
+    for (std::size_t cap : {16, 64}) {
+      INFO(s.name << " at a cap of " << cap);
+      const auto clusters = clusters_of(s.mesh, cap);
+      REQUIRE(!clusters.empty());
+      REQUIRE(clusters.size() <= cap);
+      // A partition of the triangles.
+      std::vector<int> owner(s.mesh.triangles.size(), -1);
+      for (std::size_t c = 0; c < clusters.size(); ++c)
+        for (int t : clusters[c]) {
+          REQUIRE(owner.at(t) == -1);
+          owner[t] = static_cast<int>(c);
+        }
+      CHECK(std::count(owner.begin(), owner.end(), -1) == 0);
+      // Each cluster's hull inside the solid: these shapes have wall slabs whose hulls do not
+      // leave it at all, and the clustering stops (well below either cap) before a merge that
+      // would bulge past its 2% threshold.
+      double worst = 0.0;
+      for (std::size_t c = 0; c < clusters.size(); ++c) {
+        std::vector<Vec3> points;
+        for (int t : clusters[c])
+          for (int v : s.mesh.triangles[t]) points.push_back(s.mesh.vertices[v]);
+        worst = std::max(worst, farthest_outside(s.mesh, hull_points(points, 400, 17 + c)));
+      }
+      CHECK(worst <= 1e-9 * diagonal(s.mesh));
+    }
+}
+
+TEST_CASE("segment: deterministic, also across separate shells", "[decomposition]") {
+  const Mesh m = hollow_box(2.0, 1.2, 4);  // two shells: joined by facing edges
+  CHECK(clusters_of(m, 16) == clusters_of(m, 16));
+  const Mesh two = merged(hollow_box(2.0, 1.2, 4), translated(torus(1.0, 0.3, 24, 8), {3, 0, 0}));
+  CHECK(clusters_of(two, 16) == clusters_of(two, 16));
+}
+
+TEST_CASE("decompose: walled parts meet the bulge targets", "[decomposition]") {
+  // Issue 4: at most 3% of the diagonal at 16 hulls of 16 vertices, 2% at 64 of 64. Hull
+  // surfaces sampled densely and measured against the solid independently (the certified
+  // bound, in the [.report] table, takes seconds where hulls lie on the surface).
+  for (const Walled& s : walled())
+    for (std::size_t cap : {16, 64}) {
+      INFO(s.name << " at " << cap << " hulls of " << cap << " vertices");
+      DecomposeOptions o;
+      o.max_hulls = cap;
+      o.max_hull_vertices = cap;
+      const DecomposeResult r = decompose(s.mesh, o);
+      const double target = (cap == 16 ? 0.03 : 0.02) * diagonal(s.mesh);
+      std::vector<Vec3> samples;
+      for (const ConvexHull& h : r.hulls) {
+        const std::vector<Vec3> on = sample_surface(h.mesh, 2000, 5);
+        samples.insert(samples.end(), on.begin(), on.end());
+        samples.insert(samples.end(), h.mesh.vertices.begin(), h.mesh.vertices.end());
+      }
+      CHECK(farthest_outside(s.mesh, samples) <= target);
+    }
+}
