@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <vector>
 
 #include "safehull/bounding_mesh.hpp"
 #include "safehull/decompose.hpp"
@@ -32,25 +33,32 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   BoundingMeshOptions bm_options;
   bm_options.side = Side::outer;
   bm_options.epsilon = epsilon;
-  bm_options.certify_distance = true;
-  bm_options.certify_tolerance = 1e-6 * diag;  // the containment tolerance, of the whole mesh
+  // Hulls are certified against the input themselves: the bounding mesh is certified only when
+  // it is the output (about half the time of a link, for a number nobody would read).
+  bm_options.certify_distance = false;
   Mesh bounding;
-  double bm_bound = 0.0;
+  std::vector<Mesh> bounding_parts;
   for (const Mesh& part : repaired.parts) {
     // A voxel wrapper of an open part is reduced to a vertex count, not stopped on epsilon (see
     // options_for_part); the bound below is certified either way.
     BoundingMeshResult bm = bounding_mesh(
         part, options_for_part(bm_options, part.vertices.size(), original.vertices.size()));
-    // Without a certificate, the paper's quadric bound is the honest fallback.
-    bm_bound =
-        std::max(bm_bound, bm.distance_bound >= 0 ? bm.distance_bound : bm.max_cost_distance);
     append_mesh(bounding, bm.mesh);
+    bounding_parts.push_back(std::move(bm.mesh));
   }
-  // Bounding mesh surface within bm_bound of the parts' surfaces, which lie within extra_distance
-  // of the input triangles: the triangle inequality certifies the sum.
-  result.distance_bound = repaired.report.extra_distance + bm_bound;
+  // Each bounding mesh part's surface within its certified bound of its part's surface, which
+  // lies within extra_distance of the input triangles: the triangle inequality certifies the sum.
+  auto certify_bounding_mesh = [&] {
+    double bound = 0.0;
+    for (std::size_t i = 0; i < bounding_parts.size(); ++i)
+      bound = std::max(bound, one_sided_distance(bounding_parts[i], repaired.parts[i], 0.05, {},
+                                                 1e-6 * diag)  // the containment tolerance
+                                  .upper);
+    return repaired.report.extra_distance + bound;
+  };
 
   if (options.mode == ConvertMode::mesh) {
+    result.distance_bound = certify_bounding_mesh();
     result.outputs.push_back(std::move(bounding));
   } else {
     DecomposeOptions d;
@@ -69,6 +77,7 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
       // A decomposition that cannot be verified is refused; the bounding mesh, already
       // certified, still keeps the promise, so the robot converts with that link as a mesh.
       result.warning = "convex decomposition failed (" + e.problem() + "); wrote the bounding mesh";
+      result.distance_bound = certify_bounding_mesh();
       result.outputs.push_back(std::move(bounding));
       result.seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
