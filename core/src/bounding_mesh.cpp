@@ -51,11 +51,13 @@ inline std::uint64_t spread_bits(std::uint64_t x) {
   return x;
 }
 
+// Corners are never negative here; the unsigned remainder is a few instructions shorter, and
+// these run in every fan walk.
 inline int next_corner(int c) {
-  return c % 3 == 2 ? c - 2 : c + 1;
+  return unsigned(c) % 3u == 2u ? c - 2 : c + 1;
 }
 inline int prev_corner(int c) {
-  return c % 3 == 0 ? c + 2 : c - 1;
+  return unsigned(c) % 3u == 0u ? c + 2 : c - 1;
 }
 
 struct Candidate {
@@ -69,6 +71,7 @@ struct Candidate {
 enum : std::uint8_t {
   kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum
   kExact = 2,     // ... and that optimum is still exact (the edge is in the heap with its cost)
+  kRefined = 4,   // the heap holds the edge's subset bound (see subset_bound)
 };
 
 class Simplifier {
@@ -86,6 +89,7 @@ class Simplifier {
   void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
   void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
   float unconstrained_bound(int edge) const;
+  float subset_bound(int edge);
   void solve(int edge);
   void dirty(int edge, std::uint32_t changed_stamp);
   bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
@@ -161,7 +165,7 @@ class Simplifier {
   std::size_t live_vertices_ = 0, live_triangles_ = 0, live_edges_ = 0;
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
-  std::vector<HalfSpace> constraints_;  // scratch
+  std::vector<HalfSpace> constraints_, subset_;  // scratch
   std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
@@ -269,27 +273,40 @@ void Simplifier::build() {
       half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
     }
     if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
-    std::sort(half.begin(), half.end(), [](const HalfEdge& a, const HalfEdge& b) {
-      return a.lo != b.lo ? a.lo < b.lo : a.hi != b.hi ? a.hi < b.hi : a.corner < b.corner;
-    });
+    // By lo with a counting sort (the corners stay ascending), then each lo's few entries by
+    // (hi, corner): the order of a full sort by (lo, hi, corner) at a fraction of its work.
+    std::vector<int> order(half.size());
+    {
+      std::vector<int> start(nv + 1, 0);
+      for (const HalfEdge& h : half) ++start[h.lo + 1];
+      for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+      std::vector<int> fill(start.begin(), start.end() - 1);
+      for (std::size_t c = 0; c < half.size(); ++c) order[fill[half[c].lo]++] = int(c);
+      for (std::size_t v = 0; v < nv; ++v)
+        std::sort(order.begin() + start[v], order.begin() + start[v + 1], [&](int a, int b) {
+          return half[a].hi != half[b].hi ? half[a].hi < half[b].hi : a < b;
+        });
+    }
+    auto at = [&](std::size_t i) -> const HalfEdge& { return half[order[i]]; };
     opposite_.assign(3 * nt, -1);
     corner_edge_.assign(3 * nt, -1);
     edge_corner_.reserve(3 * nt / 2);
     for (std::size_t i = 0; i < half.size();) {
       std::size_t j = i;
-      while (j < half.size() && half[j].lo == half[i].lo && half[j].hi == half[i].hi) ++j;
+      while (j < half.size() && at(j).lo == at(i).lo && at(j).hi == at(i).hi) ++j;
       if (j - i == 1) {
         ++open;
       } else if (j - i > 2) {
         ++nonmanifold;
-      } else if (half[i].forward == half[i + 1].forward) {
+      } else if (at(i).forward == at(i + 1).forward) {
         ++misoriented;
       } else {
         const int e = int(edge_corner_.size());
-        opposite_[half[i].corner] = half[i + 1].corner;
-        opposite_[half[i + 1].corner] = half[i].corner;
-        corner_edge_[half[i].corner] = corner_edge_[half[i + 1].corner] = e;
-        edge_corner_.push_back(half[i].corner);
+        const int a = at(i).corner, b = at(i + 1).corner;
+        opposite_[a] = b;
+        opposite_[b] = a;
+        corner_edge_[a] = corner_edge_[b] = e;
+        edge_corner_.push_back(a);
       }
       i = j;
     }
@@ -447,6 +464,45 @@ float Simplifier::unconstrained_bound(int edge) const {
   return f > 0 ? detail::key_below(f) : 0.0f;
 }
 
+// A lower bound of the edge's constrained cost, much tighter than the unconstrained one: the
+// optimum under a subset of its constraints, the planes of the triangles active at its last solve
+// (as they are now, if still alive and around an end) and of its own two triangles. A relaxation
+// never costs more than the problem. Most edges a contraction touches keep their active triangles
+// (their planes move a little), so their bound stays close to the cost and they wait in the heap,
+// often until a later change makes solving them moot; the unconstrained minimum, below the planes
+// that matter, is 2-20 times too low. Holds up to the pull, like the unconstrained bound.
+float Simplifier::subset_bound(int edge) {
+  const int c = edge_corner_[edge];
+  const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
+  subset_.clear();
+  int ids[5], n = 0;
+  auto add = [&](int t) {
+    if (t < 0 || !triangle_alive_[t]) return;
+    for (int j = 0; j < n; ++j)
+      if (ids[j] == t) return;
+    const int* tv = &corner_vertex_[3 * t];
+    if (tv[0] != u && tv[1] != u && tv[2] != u && tv[0] != w && tv[1] != w && tv[2] != w) return;
+    const HalfSpace h = plane(t);
+    if (h.c.x() == 0 && h.c.y() == 0 && h.c.z() == 0) return;
+    ids[n++] = t;
+    subset_.push_back(h);
+  };
+  for (int j = 0; j < 3; ++j) add(edge_active_[edge][j]);
+  add(c / 3);
+  add(opposite_[c] / 3);
+  if (n == 0) return edge_floor_[edge];
+  Eigen::Matrix3d G;
+  Vec3 g, mid;
+  Quadric q;
+  double mu;
+  objective(edge, G, g, q, mu, mid);
+  const detail::MinimizerResult m = detail::minimize_constrained(G, g, subset_);
+  if (!m.feasible) return edge_floor_[edge];
+  const double bound = q(m.x);
+  if (!(bound > 0)) return edge_floor_[edge];
+  return std::max(edge_floor_[edge], detail::key_below(bound));
+}
+
 // The corners around vertex(su) and around vertex(sw), each in the order of for_corners_around
 // from the given corner. The walks are chains of dependent loads at a random place of the mesh
 // (the heap's next edge lies anywhere): four of them at once, both ways round both fans, wait
@@ -481,8 +537,8 @@ void Simplifier::walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector
     if (open_u) step(open_u, au, zu, fu, bu);
     if (open_w) step(open_w, aw, zw, fw, bw);
   }
-  fu.insert(fu.end(), bu.rbegin(), bu.rend());
-  fw.insert(fw.end(), bw.rbegin(), bw.rend());
+  for (std::size_t i = bu.size(); i-- > 0;) fu.push_back(bu[i]);
+  for (std::size_t i = bw.size(); i-- > 0;) fw.push_back(bw[i]);
 }
 
 Candidate Simplifier::evaluate(int edge) {
@@ -860,7 +916,17 @@ BoundingMeshResult Simplifier::run() {
       result_.stop_reason = "epsilon";
       break;
     }
-    if (!(edge_flags_[edge] & kExact)) {  // a lower bound: now the exact cost is needed
+    if (!(edge_flags_[edge] & kExact)) {
+      // A lower bound: first the tighter subset bound, which often sends the edge back down the
+      // heap; then the exact cost.
+      if (!(edge_flags_[edge] & kRefined)) {
+        edge_flags_[edge] |= kRefined;
+        const float bound = subset_bound(edge);
+        if (bound > cost) {
+          heap_.set(edge, bound);
+          continue;
+        }
+      }
       solve(edge);
       continue;
     }

@@ -104,10 +104,11 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
                                   : k == 2 ? polish<2>(Gi, g, active_c, active, constraints)
                                            : polish<3>(Gi, g, active_c, active, constraints);
         bool feasible = polished.allFinite();
-        for (int i = 0; feasible && i < n; ++i)
-          if (constraints[i].c.dot(polished) - constraints[i].e <
-              -1000 * violation_tolerance(constraints[i], polished))
-            feasible = false;
+        for (int i = 0; feasible && i < n; ++i) {
+          // The tolerance (two square roots) only for a constraint that is not plainly met.
+          const double s = constraints[i].c.dot(polished) - constraints[i].e;
+          if (s < 0 && s < -1000 * violation_tolerance(constraints[i], polished)) feasible = false;
+        }
         if (feasible) x = polished;
       }
       MinimizerResult result{true, x, {-1, -1, -1}};

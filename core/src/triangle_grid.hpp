@@ -49,9 +49,11 @@ class TriangleGrid {
 
  private:
   static std::int64_t clamp_cell(double v) {
-    // 21 bits a coordinate; far-away coordinates share border cells, which stays correct.
-    const double c = std::floor(v);
-    return std::int64_t(std::max(-1048575.0, std::min(1048575.0, c)));
+    // 21 bits a coordinate; far-away coordinates share border cells, which stays correct. Clamped
+    // first, then floored by truncation (std::floor is a library call without SSE4.1).
+    const double c = std::max(-1048575.0, std::min(1048575.0, v));
+    const std::int64_t i = std::int64_t(c);
+    return i - (double(i) > c);
   }
   template <class F>
   void for_cells(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
