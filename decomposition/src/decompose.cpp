@@ -5,6 +5,8 @@
 //     vertices; the cluster's hull contains them, hence the triangle (convexity). Reduction only
 //     grows a hull, and grow_to_contain then scales it about an interior point until every point
 //     of its set is inside to within 1e-12 of the diagonal, measured on the final coordinates.
+//     A cluster's set may also hold a point inside the solid behind it (inner_apex): a larger
+//     set only grows the hull, and the hull then reaches into the solid, which costs no bulge.
 //  2. Original triangles (when `original` differs from `input`, e.g. the mesh inside its bounding
 //     mesh): a triangle whose three vertices are not in one hull has them added to the point set
 //     of the hull they are nearest to, so it lies in that hull by the same argument.
@@ -127,6 +129,83 @@ std::vector<Vec3> hull_samples(const Mesh& hull) {
 
 }  // namespace
 
+namespace detail {
+
+// Probes of the faces of the hull of `points` (only those through point `q` when q >= 0):
+// centroids and edge midpoints; the largest outside distance, or some value above `floor` as
+// soon as one exceeds it.
+static double apex_bulge(const std::vector<Vec3>& points, int q, const OutsideBound& outside,
+                         double floor) {
+  const Hull3 hull = convex_hull(points, hull_epsilon(points));
+  if (hull.dimension < 3) return std::numeric_limits<double>::infinity();
+  double worst = floor;
+  for (const Triangle& t : hull.faces) {
+    if (q >= 0 && t[0] != q && t[1] != q && t[2] != q) continue;
+    const Vec3 &a = points[t[0]], &b = points[t[1]], &c = points[t[2]];
+    for (const Vec3& p :
+         {Vec3((a + b + c) / 3.0), Vec3(0.5 * (a + b)), Vec3(0.5 * (b + c)), Vec3(0.5 * (c + a))}) {
+      worst = std::max(worst, outside(p, worst));
+      if (q >= 0 && worst > floor) return worst;
+    }
+  }
+  return worst;
+}
+
+bool inner_apex(const Mesh& mesh, const std::vector<int>& triangles, const OutsideBound& outside,
+                Vec3& apex) {
+  Vec3 normal = Vec3::Zero(), centre = Vec3::Zero();
+  double area = 0.0;
+  std::vector<Vec3> corners;
+  Box box;
+  box.min = box.max = mesh.vertices[mesh.triangles[triangles[0]][0]];
+  for (int t : triangles) {
+    const Vec3 &a = mesh.vertices[mesh.triangles[t][0]], &b = mesh.vertices[mesh.triangles[t][1]],
+               &c = mesh.vertices[mesh.triangles[t][2]];
+    const Vec3 n = (b - a).cross(c - a);
+    normal += n;
+    area += n.norm();
+    centre += n.norm() * (a + b + c) / 3.0;
+    for (const Vec3* v : {&a, &b, &c}) {
+      corners.push_back(*v);
+      box.min = box.min.cwiseMin(*v), box.max = box.max.cwiseMax(*v);
+    }
+  }
+  // A cluster that turns around (nearly closed) has no side to be behind.
+  if (!(area > 0.0) || normal.norm() < 0.25 * area) return false;
+  normal.normalize();
+  centre /= area;
+  const double L = box.diagonal();
+  // Depths along the inward normal up to where the line leaves the solid; of those up to
+  // half way through, the deepest whose faces stay in.
+  std::vector<double> depths;
+  for (double s = 0.125 * L; s <= 4.0 * L; s *= 1.4) {
+    if (outside(centre - s * normal) > 0.0) break;
+    depths.push_back(s);
+  }
+  if (depths.empty()) return false;
+  const double through = depths.back();
+  const Hull3 hull = convex_hull(corners, hull_epsilon(corners));
+  if (hull.dimension < 3) return false;
+  std::vector<Vec3> points;
+  for (int i : hull.vertices) points.push_back(corners[i]);
+  // How far the cluster's own hull leaves the solid, probed the same way (the apex's faces
+  // then may do as much).
+  const double own = std::max(apex_bulge(points, -1, outside, 0.0), 1e-4 * L);
+  const int q = static_cast<int>(points.size());
+  points.emplace_back();
+  for (auto it = depths.rbegin(); it != depths.rend(); ++it) {
+    if (*it > 0.5 * through + 1e-12 * L) continue;
+    points.back() = centre - *it * normal;
+    if (apex_bulge(points, q, outside, own) <= own) {
+      apex = points.back();
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace detail
+
 double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
   const detail::VerticalRays rays(closed);
   std::vector<Vec3> samples;
@@ -168,6 +247,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   so.virtual_distance = so.concavity;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so);
 
+  const detail::OutsideBound outside(input);
   HullSet set;
   const std::size_t n = clusters.size();
   set.points.resize(n);
@@ -183,13 +263,14 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
           seen[v] = static_cast<int>(c);
           set.points[c].push_back(input.vertices[v]);
         }
+    Vec3 apex;
+    if (detail::inner_apex(input, clusters[c], outside, apex)) set.points[c].push_back(apex);
     set.rebuild(c);
   }
 
   DecomposeResult result;
   result.clusters = n;
   const detail::VerticalRays rays(input);
-  const detail::OutsideBound outside(input);
   const double sliver = 1e-9 * D;
   // Interior voids go, piece by piece, to the hull that must grow least to take them. The new
   // hull is that of the old one and the pieces, so hulls only grow: what they cover stays

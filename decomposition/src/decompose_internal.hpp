@@ -48,6 +48,14 @@ double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double t
 
 class VerticalRays;
 
+/// A point inside the solid behind the surface cluster `triangles` of `mesh` (against its
+/// mean normal), as deep as the hull of the cluster and the point can reach without leaving
+/// the solid by more than the cluster's own hull does (probed at faces through the point).
+/// A hull that reaches into the solid spends its vertices on the outer surface instead of a
+/// base across the cluster's rim, and covers the interior behind it. False when none found.
+bool inner_apex(const Mesh& mesh, const std::vector<int>& triangles, const OutsideBound& outside,
+                Vec3& apex);
+
 /// The parts of the closed solid `solid` that lie in no hull, as the vertex sets of convex
 /// pieces (empty when the hulls cover it), found exactly by subtracting the hulls (face planes
 /// `planes`, boxes `boxes`) from `resolution` grid cells along the solid's longest side.

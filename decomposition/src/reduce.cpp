@@ -1,12 +1,14 @@
-// Conservative hull reduction and repair: hulls only ever grow.
+// Conservative hull reduction and repair: a reduced hull always contains the hull it started from.
 //
 // Reduction is a progressive hull (Sander et al. 2000) on a convex polytope: an edge (a, b) is
 // collapsed to a point v on or outside the plane of every face around a and b. The faces around v
 // then enclose the faces they replace (each tetrahedron (v, f) has v outside f, so the winding
 // number grows or stays everywhere, as in the bounding mesh), and the hull of the new vertex set
 // contains the old polytope. v minimises the added volume sum_f area_f (n_f.v - d_f), a
-// 3-variable linear programme solved exactly by enumerating the vertices of its feasible region.
-// The collapse made is the one whose v lies least beyond the starting hull (its bulge).
+// 3-variable linear programme (Seidel's algorithm, below).
+// The collapse made is the one whose v lies least beyond the starting hull (its bulge). Near the
+// cap, each vertex in turn is then moved back inward as far as containing the input allows
+// (tighten): the collapses alone only ever grow the polytope, from wherever they left it.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -178,17 +180,12 @@ bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, 
   return true;
 }
 
-// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
-Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
-  Collapse best;
-  const int m = static_cast<int>(star.size());
-  if (m == 0) return best;
-  // Centred on the star, in a box far larger than it that keeps every sub-problem bounded.
-  Vec3 centre = Vec3::Zero();
-  for (const Plane& pl : star) centre += pl.d * pl.n;
-  centre /= m;
-  double scale = tol;
-  for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
+// minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
+// so that the box far larger than them keeps every sub-problem bounded). False when infeasible
+// or unbounded (an optimum on the artificial box).
+bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
+                 double scale, double tol, Vec3& v) {
+  const int m = static_cast<int>(cons.size());
   const double box = 1e3 * scale, bound = 1e6 * scale;
   std::vector<HalfSpace> h;
   h.reserve(static_cast<std::size_t>(m) + 6);
@@ -201,19 +198,35 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
     state ^= state << 13, state ^= state >> 7, state ^= state << 17;
     std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
   }
-  Vec3 c = Vec3::Zero();
-  for (int i : order) {
-    h.push_back({star[i].n, star[i].d - star[i].n.dot(centre)});
-    c += weight[i] * star[i].n;
-  }
-  Vec3 v(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
+  for (int i : order) h.push_back({cons[i].n, cons[i].d - cons[i].n.dot(centre)});
+  v = Vec3(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
   for (int i = 6; i < static_cast<int>(h.size()); ++i) {
     if (h[i].n.dot(v) >= h[i].d - tol) continue;
-    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return best;
+    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return false;
   }
-  // An optimum on the artificial box means the LP is unbounded there: no collapse.
-  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return best;
+  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return false;
   v += centre;
+  return true;
+}
+
+// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
+Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
+  Collapse best;
+  const int m = static_cast<int>(star.size());
+  if (m == 0) return best;
+  Vec3 centre = Vec3::Zero();
+  for (const Plane& pl : star) centre += pl.d * pl.n;
+  centre /= m;
+  double scale = tol;
+  for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
+  std::vector<HalfSpace> cons;
+  Vec3 c = Vec3::Zero();
+  for (int i = 0; i < m; ++i) {
+    cons.push_back({star[i].n, star[i].d});
+    c += weight[i] * star[i].n;
+  }
+  Vec3 v;
+  if (!lp_minimise(cons, c, centre, scale, tol, v)) return best;
   for (const Plane& pl : star)
     if (pl.n.dot(v) < pl.d - tol) return best;
   best.feasible = true;
@@ -254,6 +267,78 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
   c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
   c.exact = true;
+}
+
+// The collapses only grow the polytope, each from where the last one left it, so it comes to
+// circumscribe the input loosely. It only needs to contain the input's vertices: each vertex in
+// turn moves inward to where the polytope's volume is least, its faces kept. That makes the
+// containment of an input point, and the convexity at each edge, linear constraints on the
+// vertex (the point lies on the inner side of the plane through it and a face's rim edge).
+// Moving inward (below every face plane), a vertex only cuts off points in the pyramid over
+// its star, so only points in that pyramid's box are constraints. A few sweeps, re-hulling
+// between them.
+static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps) {
+  bool any = false;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    const int nv = static_cast<int>(cur.vertices.size());
+    std::vector<std::vector<int>> around(nv);
+    for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
+      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
+    std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
+    std::vector<HalfSpace> cons;
+    std::vector<const Vec3*> near;
+    bool moved = false;
+    for (int v = 0; v < nv; ++v) {
+      std::vector<Vec3>& V = cur.vertices;
+      if (around[v].size() < 3) continue;
+      Box box;
+      box.min = box.max = V[v];
+      for (int f : around[v])
+        for (int k = 0; k < 3; ++k)
+          box.min = box.min.cwiseMin(V[cur.faces[f][k]]),
+          box.max = box.max.cwiseMax(V[cur.faces[f][k]]);
+      const Vec3 lo = box.min.array() - tol, hi = box.max.array() + tol;
+      near.clear();
+      for (const Vec3& p : keep)
+        if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) near.push_back(&p);
+      for (int u = 0; u < nv; ++u)
+        if (u != v && (V[u].array() >= lo.array()).all() && (V[u].array() <= hi.array()).all())
+          near.push_back(&V[u]);
+      cons.clear();
+      for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
+      Vec3 c = Vec3::Zero();
+      for (int f : around[v]) {
+        const Triangle& t = cur.faces[f];
+        const int k = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+        const Vec3 &A = V[t[(k + 1) % 3]], &B = V[t[(k + 2) % 3]];
+        c += (A - V[v]).cross(B - V[v]);
+        const Vec3 e = B - A;
+        for (const Vec3* p : near) {
+          Vec3 n = e.cross(*p - A);
+          const double len = n.norm();
+          if (!(len > 1e-9 * e.norm() * (*p - A).norm())) continue;  // on the rim edge's line
+          n /= len;
+          cons.push_back({n, n.dot(A)});
+        }
+      }
+      Vec3 x;
+      const double scale = std::max(tol, (box.max - box.min).maxCoeff());
+      if (!lp_minimise(cons, c, V[v], scale, tol, x)) continue;
+      if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
+      bool ok = true;
+      for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      if (!ok) continue;
+      V[v] = x;
+      moved = true;
+      for (int f : around[v]) planes[f] = face_planes(V, {cur.faces[f]})[0];
+    }
+    if (!moved) break;
+    any = true;
+    const Hull3 hull = convex_hull(cur.vertices, hull_epsilon(cur.vertices));
+    if (hull.dimension < 3) break;
+    cur = from_hull(cur.vertices, hull);
+  }
+  return any;
 }
 
 Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
@@ -413,7 +498,15 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     cur = from_hull(points, hull);
     ids.clear();
     for (int i : hull.vertices) ids.push_back(point_ids[i]);
+    // Near the cap, where the collapses left are few and each moves far, the polytope is
+    // tightened after every round, so that the next collapses start from where it must be.
+    if (cur.vertices.size() <= 2 * max_vertices && tighten(cur, start.vertices, tol, 1)) {
+      ids.clear();  // moved vertices are new vertices: their cached collapses are stale
+      for (std::size_t i = 0; i < cur.vertices.size(); ++i) ids.push_back(next_id++);
+      cache.clear();
+    }
   }
+  tighten(cur, start.vertices, tol, 4);
   return cur;
 }
 

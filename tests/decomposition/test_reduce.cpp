@@ -1,0 +1,154 @@
+// Conservative hull reduction (decomposition/src/reduce.cpp): the reduced polytope contains the
+// hull it started from, respects the vertex cap, and stays close to the solid.
+#include <catch2/catch.hpp>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "decompose_internal.hpp"
+#include "hull3d.hpp"
+#include "safehull/decompose.hpp"
+#include "shapes.hpp"
+#include "solid.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+ConvexHull as_hull(const detail::Polytope& p) {
+  ConvexHull h;
+  h.mesh.vertices = p.vertices;
+  h.mesh.triangles = p.faces;
+  return h;
+}
+
+// Independent containment test: p on the inner side of every face plane of `q`, each plane
+// built here from the face's own vertices.
+bool holds(const detail::Polytope& q, const Vec3& p, double tol) {
+  for (const Triangle& t : q.faces) {
+    const Vec3& a = q.vertices[t[0]];
+    const Vec3 n = (q.vertices[t[1]] - a).cross(q.vertices[t[2]] - a);
+    if (n.norm() == 0.0) continue;
+    if (n.normalized().dot(p - a) > tol) return false;
+  }
+  return true;
+}
+
+// The hull of `points` as a polytope (points on it are vertices).
+detail::Polytope hull_of(const std::vector<Vec3>& points) {
+  const detail::Hull3 h = detail::convex_hull(points, detail::hull_epsilon(points));
+  REQUIRE(h.dimension == 3);
+  detail::Polytope p;
+  std::vector<int> remap(points.size(), -1);
+  for (int i : h.vertices) {
+    remap[i] = static_cast<int>(p.vertices.size());
+    p.vertices.push_back(points[i]);
+  }
+  for (const Triangle& t : h.faces) p.faces.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("reduce: the reduced hull contains the hull it started from", "[decomposition]") {
+  // Random clouds, a sphere cap with its centre, and a flat slab: under the cap, every vertex
+  // of the starting hull is inside the result (up to the rounding grow_to_contain repairs).
+  std::vector<std::vector<Vec3>> clouds;
+  std::uint64_t state = 88172645463325252ull;
+  auto uniform = [&]() {
+    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int c = 0; c < 6; ++c) {
+    std::vector<Vec3> cloud;
+    for (int i = 0; i < 200; ++i)
+      cloud.emplace_back(uniform() - 0.5, 2.0 * uniform() - 1.0, 0.3 * (uniform() - 0.5));
+    clouds.push_back(cloud);
+  }
+  const Mesh sphere = icosphere(4);
+  std::vector<Vec3> cap = {Vec3::Zero()};
+  for (const Vec3& v : sphere.vertices)
+    if (v.z() > 0.85) cap.push_back(v);
+  clouds.push_back(cap);
+  const detail::OutsideBound outside(sphere);
+  for (std::size_t k = 0; k < clouds.size(); ++k)
+    for (std::size_t cap_size : {4, 8, 16, 32}) {
+      INFO("cloud " << k << ", cap " << cap_size);
+      const detail::Polytope start = hull_of(clouds[k]);
+      for (const detail::OutsideBound* bound : {static_cast<const detail::OutsideBound*>(nullptr),
+                                                k + 1 == clouds.size() ? &outside : nullptr}) {
+        const detail::Polytope r = detail::reduce_vertices(start, cap_size, bound);
+        CHECK(r.vertices.size() <= cap_size);
+        std::size_t out = 0;
+        for (const Vec3& p : start.vertices) out += holds(r, p, 1e-9) ? 0 : 1;
+        CHECK(out == 0);
+        for (const Vec3& p : r.vertices) CHECK(holds(r, p, 1e-9));  // convex
+      }
+    }
+}
+
+TEST_CASE("reduce: a sphere cap over the centre is fitted closely", "[decomposition]") {
+  // A cap of the unit sphere (z > 0.85, about 1/13 of it) and the centre: a 16-vertex polytope
+  // containing them must leave the sphere. The collapses alone leave it by 0.050 (measured),
+  // tightened by 0.036. The bound is certified against the sphere mesh, independently of the
+  // reduction's own probes.
+  const Mesh sphere = icosphere(4);
+  std::vector<Vec3> cap = {Vec3::Zero()};
+  for (const Vec3& v : sphere.vertices)
+    if (v.z() > 0.85) cap.push_back(v);
+  const detail::Polytope start = hull_of(cap);
+  const detail::OutsideBound outside(sphere);
+  const detail::Polytope r = detail::reduce_vertices(start, 16, &outside);
+  REQUIRE(r.vertices.size() <= 16);
+  const double bulge = certified_bulge({as_hull(r)}, sphere);
+  std::printf("sphere cap: %zu -> %zu vertices, certified bulge %.4f (radius 1)\n",
+              start.vertices.size(), r.vertices.size(), bulge);
+  CHECK(bulge < 0.042);
+}
+
+TEST_CASE("reduce: per-cluster bulge before and after reduction", "[.diag]") {
+  for (const auto& [name, mesh] :
+       {std::pair<const char*, Mesh>{"torus 10k", torus(1.0, 0.3, 160, 32)},
+        {"icosphere 10k", icosphere(5)},
+        {"icosphere", icosphere(3)},
+        {"torus", torus(1.0, 0.3, 48, 16)}}) {
+    if (std::getenv("RED_DIAG") && std::string(std::getenv("RED_DIAG")) != name) continue;
+    const double D = diagonal(mesh);
+    detail::SegmentOptions so;
+    so.max_clusters = 16;
+    so.max_hull_vertices = 16;
+    so.concavity = 0.02 * D;
+    so.aspect_weight = 1e-4;
+    so.virtual_distance = so.concavity;
+    const auto clusters = detail::segment(mesh, so);
+    const detail::OutsideBound outside(mesh);
+    double worst_full = 0, worst_red = 0;
+    for (const auto& cl : clusters) {
+      std::vector<Vec3> pts;
+      for (int t : cl)
+        for (int v : mesh.triangles[t]) pts.push_back(mesh.vertices[v]);
+      Vec3 apex;
+      const bool has = detail::inner_apex(mesh, cl, outside, apex);
+      if (has) pts.push_back(apex);
+      const detail::Polytope full = detail::solid_hull(pts, 1e-6 * D);
+      const detail::Polytope red = detail::reduce_vertices(full, 16, &outside);
+      const double bf = certified_bulge({as_hull(full)}, mesh) / D;
+      const double br = certified_bulge({as_hull(red)}, mesh) / D;
+      worst_full = std::max(worst_full, bf), worst_red = std::max(worst_red, br);
+      std::printf("%s: %zu tris, apex %d, %zu -> %zu vertices, bulge %.3f%% -> %.3f%%\n", name,
+                  cl.size(), has, full.vertices.size(), red.vertices.size(), 100 * bf, 100 * br);
+    }
+    std::printf("%s: worst %.3f%% -> %.3f%%\n", name, 100 * worst_full, 100 * worst_red);
+  }
+}
+
+TEST_CASE("reduce: one decomposition of the 10k torus, for profiling", "[.profile]") {
+  const Mesh m = torus(1.0, 0.3, 160, 32);
+  DecomposeOptions o;
+  o.max_hulls = 16;
+  o.max_hull_vertices = 16;
+  const DecomposeResult r = decompose(m, o);
+  std::printf("%zu hulls, %.3f s\n", r.hulls.size(), r.seconds);
+}
