@@ -280,13 +280,19 @@ class Refiner {
   Refiner(const Bvh& bvh, const std::function<bool(const Vec3&)>& inside, double rounding)
       : bvh_(bvh), inside_(inside), rounding_(rounding) {}
 
+  // A sample's d is the distance to its triangle t: exact, or, outside the solid, possibly any
+  // triangle within half the largest distance attained so far. The bounds below need only an
+  // upper bound of the distance; the attained maximum needs the exact value only where it could
+  // grow, and half of it stops the search at the hint for most samples, which lie far below the
+  // maximum. Inside, the ball test needs the exact distance.
   Sample sample(const Vec3& x, int hint) {
     Sample s;
     s.x = x;
-    double d2 = kInf;
-    s.t = bvh_.nearest(x, nullptr, &d2, hint);
-    s.d = std::sqrt(d2);
     s.inside = inside_ && inside_(x);
+    const double stop = s.inside ? -1.0 : 0.25 * lower_ * lower_;
+    double d2 = kInf;
+    s.t = bvh_.nearest(x, nullptr, &d2, hint, stop);
+    s.d = std::sqrt(d2);
     if (!s.inside) lower_ = std::max(lower_, s.d);
     ++queries_;
     return s;
