@@ -5,12 +5,16 @@
 // number, brute-force distance), never with the decomposition's own distance code.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
+#include <ctime>
 #include <random>
 
 #include "checkers.hpp"
 #include "decompose_internal.hpp"
 #include "safehull/decompose.hpp"
+#include "safehull/io.hpp"
 #include "shapes.hpp"
+#include "shared_data.hpp"
 
 using namespace safehull;
 using namespace safehull::test;
@@ -127,4 +131,45 @@ TEST_CASE("decompose: walled parts meet the bulge targets", "[decomposition]") {
       }
       CHECK(farthest_outside(s.mesh, samples) <= target);
     }
+}
+
+TEST_CASE("segment: bunny table and the 10k torus time", "[.report]") {
+  // The bunny beside the generated shapes of test_decompose's table; the time of a 10k-triangle
+  // decomposition as the fastest of three runs (the machine is shared).
+  const std::string path = shared_path("meshes/bunny/bunny.obj");
+  if (path.empty()) {
+    WARN("no shared data: bunny rows skipped");
+  } else {
+    const Mesh bunny = load_mesh(path);
+    for (std::size_t cap : {16, 64}) {
+      DecomposeOptions o;
+      o.max_hulls = cap;
+      o.max_hull_vertices = cap;
+      const DecomposeResult r = decompose(bunny, o);
+      std::size_t vertices = 0;
+      for (const ConvexHull& h : r.hulls) vertices += h.mesh.vertices.size();
+      const double D = diagonal(bunny);
+      std::printf("%-18s %6zu %6zu %6zu %9.3f %10.3f %8.3f %8.3f  (%zu/%zu)\n", "bunny",
+                  bunny.triangles.size(), r.hulls.size(), vertices, 100.0 * r.max_bulge / D,
+                  100.0 * certified_bulge(r.hulls, bunny) / D, r.volume_ratio, r.seconds, cap, cap);
+    }
+  }
+  const Mesh torus10k = torus(1.0, 0.3, 160, 32);
+  double best = 1e300, cpu = 1e300;
+  for (int run = 0; run < 3; ++run) {
+    const std::clock_t start = std::clock();
+    best = std::min(best, decompose(torus10k, {}).seconds);
+    cpu = std::min(cpu, static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC);
+  }
+  std::printf("torus 10k decompose (defaults), fastest of 3: %.3f s (%.3f s of CPU)\n", best, cpu);
+  double segment_cpu = 1e300;
+  for (int run = 0; run < 3; ++run) {
+    const std::clock_t start = std::clock();
+    detail::SegmentOptions so;  // as decompose sets them for the defaults
+    so.concavity = so.virtual_distance = 0.02 * diagonal(torus10k);
+    so.aspect_weight = DecomposeOptions{}.aspect_weight;
+    detail::segment(torus10k, so);
+    segment_cpu = std::min(segment_cpu, static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC);
+  }
+  std::printf("  of which the segmentation: %.3f s of CPU\n", segment_cpu);
 }
