@@ -75,6 +75,8 @@ static void BM_decompose(benchmark::State& state, const std::string& relative) {
   state.counters["hulls"] = static_cast<double>(r.hulls.size());
   state.counters["vertices"] = static_cast<double>(vertices);
   state.counters["bulge_pct"] = 100.0 * hull_bulge(r.hulls, p.closed) / diag;
+  // The honest number: a certified bound over the whole hull surfaces, not samples of them.
+  state.counters["certified_pct"] = 100.0 * certified_bulge(r.hulls, p.closed) / diag;
   state.counters["volume_ratio"] = r.volume_ratio;
 }
 

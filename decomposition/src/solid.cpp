@@ -56,64 +56,65 @@ VerticalRays::VerticalRays(const Mesh& mesh) : mesh_(mesh) {
   cell_ = std::max({size.x(), size.y(), 1e-300}) / n;
   nx_ = std::max(1, static_cast<int>(std::ceil(size.x() / cell_)));
   ny_ = std::max(1, static_cast<int>(std::ceil(size.y() / cell_)));
-  bins_.resize(static_cast<std::size_t>(nx_) * ny_);
-  for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
-    const Triangle& tri = mesh.triangles[t];
-    Vec3 a = mesh.vertices[tri[0]], b = a;
-    for (int k = 1; k < 3; ++k) {
-      a = a.cwiseMin(mesh.vertices[tri[k]]);
-      b = b.cwiseMax(mesh.vertices[tri[k]]);
+  // Two passes over the triangles (count, then place) build the bins as one flat array.
+  const std::size_t bins = static_cast<std::size_t>(nx_) * ny_;
+  start_.assign(bins + 1, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<std::size_t> fill;
+    if (pass == 1) {
+      for (std::size_t b = 0; b < bins; ++b) start_[b + 1] += start_[b];
+      entries_.resize(start_[bins]);
+      fill.assign(start_.begin(), start_.end() - 1);
     }
-    const int x0 = std::clamp(static_cast<int>((a.x() - lo_.x()) / cell_), 0, nx_ - 1);
-    const int x1 = std::clamp(static_cast<int>((b.x() - lo_.x()) / cell_), 0, nx_ - 1);
-    const int y0 = std::clamp(static_cast<int>((a.y() - lo_.y()) / cell_), 0, ny_ - 1);
-    const int y1 = std::clamp(static_cast<int>((b.y() - lo_.y()) / cell_), 0, ny_ - 1);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) bins_[static_cast<std::size_t>(y) * nx_ + x].push_back(t);
+    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
+      const Triangle& tri = mesh.triangles[t];
+      Vec3 a = mesh.vertices[tri[0]], b = a;
+      for (int k = 1; k < 3; ++k) {
+        a = a.cwiseMin(mesh.vertices[tri[k]]);
+        b = b.cwiseMax(mesh.vertices[tri[k]]);
+      }
+      const int x0 = std::clamp(static_cast<int>((a.x() - lo_.x()) / cell_), 0, nx_ - 1);
+      const int x1 = std::clamp(static_cast<int>((b.x() - lo_.x()) / cell_), 0, nx_ - 1);
+      const int y0 = std::clamp(static_cast<int>((a.y() - lo_.y()) / cell_), 0, ny_ - 1);
+      const int y1 = std::clamp(static_cast<int>((b.y() - lo_.y()) / cell_), 0, ny_ - 1);
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const std::size_t bin = static_cast<std::size_t>(y) * nx_ + x;
+          if (pass == 0)
+            ++start_[bin + 1];
+          else
+            entries_[fill[bin]++] = {a.x(), b.x(), a.y(), b.y(), a.z(), b.z(), t};
+        }
+    }
   }
 }
 
-const std::vector<int>& VerticalRays::cell(double x, double y) const {
+VerticalRays::Span VerticalRays::cell(double x, double y) const {
   const double fx = (x - lo_.x()) / cell_, fy = (y - lo_.y()) / cell_;
-  if (!(fx >= 0.0 && fy >= 0.0 && fx <= nx_ && fy <= ny_)) return empty_;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx <= nx_ && fy <= ny_)) return {nullptr, nullptr};
   const int ix = std::min(static_cast<int>(fx), nx_ - 1);
   const int iy = std::min(static_cast<int>(fy), ny_ - 1);
-  return bins_[static_cast<std::size_t>(iy) * nx_ + ix];
+  const std::size_t bin = static_cast<std::size_t>(iy) * nx_ + ix;
+  const Entry* base = entries_.data();
+  return {base + start_[bin], base + start_[bin + 1]};
 }
 
-std::vector<int> VerticalRays::column(double x, double y, const std::vector<double>& zs) const {
-  // Crossings of the vertical line through (x, y): height and sign of the surface's z-facing.
-  std::vector<std::pair<double, int>> hits;
-  for (int t : cell(x, y)) {
-    const Triangle& tri = mesh_.triangles[t];
-    const Vec3& a = mesh_.vertices[tri[0]];
-    const Vec3& b = mesh_.vertices[tri[1]];
-    const Vec3& c = mesh_.vertices[tri[2]];
-    const Crossing x0 = cross(x, y, a, b, c);
-    if (x0.sign != 0) hits.emplace_back(x0.z, x0.sign);
-  }
-  std::sort(hits.begin(), hits.end());
-  std::vector<int> out(zs.size(), 0);
-  for (std::size_t i = 0; i < zs.size(); ++i) {
-    int w = 0;
-    for (const auto& [z, s] : hits)
-      if (z > zs[i]) w += s;
-    out[i] = w;
-  }
-  return out;
+// A line through (x, y) strictly outside a triangle's box misses the triangle, as cross() finds
+// (a negative edge function) unless rounding blurs it, within an ulp or so of a vertex: the
+// line would then meet the vertex, which the callers' generic positions avoid anyway.
+static bool misses(const VerticalRays::Entry& e, double x, double y) {
+  return x < e.x0 || x > e.x1 || y < e.y0 || y > e.y1;
 }
 
 double VerticalRays::vertical_gap(const Vec3& p, double floor) const {
   double best = std::numeric_limits<double>::infinity();
-  for (int t : cell(p.x(), p.y())) {
-    const Triangle& tri = mesh_.triangles[t];
+  for (const Entry& e : cell(p.x(), p.y())) {
+    // A triangle wholly farther in z than the best crossing so far cannot beat it.
+    if (misses(e, p.x(), p.y()) || e.z0 - p.z() >= best || p.z() - e.z1 >= best) continue;
+    const Triangle& tri = mesh_.triangles[e.triangle];
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    // A triangle wholly farther in z than the best crossing so far cannot beat it.
-    if (std::min({a.z(), b.z(), c.z()}) - p.z() >= best ||
-        p.z() - std::max({a.z(), b.z(), c.z()}) >= best)
-      continue;
     const Crossing x0 = cross(p.x(), p.y(), a, b, c);
     if (x0.sign != 0) best = std::min(best, std::abs(x0.z - p.z()));
     if (best <= floor) break;
@@ -160,12 +161,12 @@ double OutsideBound::operator()(const Vec3& p, double floor) const {
 
 int VerticalRays::winding(const Vec3& p) const {
   int w = 0;
-  for (int t : cell(p.x(), p.y())) {
-    const Triangle& tri = mesh_.triangles[t];
+  for (const Entry& e : cell(p.x(), p.y())) {
+    if (e.z1 <= p.z() || misses(e, p.x(), p.y())) continue;
+    const Triangle& tri = mesh_.triangles[e.triangle];
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    if (std::max({a.z(), b.z(), c.z()}) <= p.z()) continue;
     const Crossing x0 = cross(p.x(), p.y(), a, b, c);
     if (x0.sign != 0 && x0.z > p.z()) w += x0.sign;
   }
@@ -216,8 +217,8 @@ double max_distance_outside(const Mesh& closed, const VerticalRays& rays,
     // Triangles under p give a quick upper bound; only a point that could beat the current
     // maximum is measured against every triangle (with early exit).
     double d = std::numeric_limits<double>::infinity();
-    for (int t : rays.cell(p.x(), p.y())) {
-      const Triangle& tri = closed.triangles[t];
+    for (const VerticalRays::Entry& e : rays.cell(p.x(), p.y())) {
+      const Triangle& tri = closed.triangles[e.triangle];
       d = std::min(d, point_triangle_distance(p, V[tri[0]], V[tri[1]], V[tri[2]]));
     }
     if (d <= worst) continue;

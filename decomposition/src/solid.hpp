@@ -17,10 +17,20 @@ class VerticalRays {
  public:
   explicit VerticalRays(const Mesh& mesh);
   int winding(const Vec3& p) const;
-  /// Winding numbers of points sharing one column (x, y), for z values in `zs`.
-  std::vector<int> column(double x, double y, const std::vector<double>& zs) const;
+  /// A triangle of a bin with its bounding box: most triangles of a bin miss a given line,
+  /// and the box rejects them without reaching the mesh.
+  struct Entry {
+    double x0, x1, y0, y1, z0, z1;
+    int triangle;
+  };
+  struct Span {
+    const Entry* first;
+    const Entry* last;
+    const Entry* begin() const { return first; }
+    const Entry* end() const { return last; }
+  };
   /// Triangles whose footprint may contain (x, y).
-  const std::vector<int>& cell(double x, double y) const;
+  Span cell(double x, double y) const;
   /// Distance along the vertical through p to the nearest crossing (infinity if none); once
   /// one is found within `floor`, some value <= floor.
   double vertical_gap(const Vec3& p, double floor = 0.0) const;
@@ -30,8 +40,8 @@ class VerticalRays {
   Vec3 lo_;
   double cell_ = 1.0;
   int nx_ = 1, ny_ = 1;
-  std::vector<std::vector<int>> bins_;
-  std::vector<int> empty_;
+  std::vector<std::size_t> start_;  // bin b holds entries_[start_[b], start_[b + 1])
+  std::vector<Entry> entries_;
 };
 
 /// How far a point lies outside a closed mesh: 0 inside (winding number along z), else the
