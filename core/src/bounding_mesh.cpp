@@ -1,20 +1,18 @@
-// The bounding mesh (Gaschler et al., TUM-I1522): one-sided simplification by
-// constrained edge contraction.
+// The bounding mesh (Gaschler et al., TUM-I1522): one-sided simplification by constrained edge
+// contraction.
 //
-// Why the result contains the input. Contracting edge (k, r) to x replaces the
-// fan of triangles around k and r by the cone from x over the fan's boundary
-// ring. As chains, new fan - old fan is the boundary of the sum of the
-// tetrahedra (x, T) over the old fan triangles T, so the generalised winding
-// number of every point changes by the number of those tetrahedra containing
-// it, counted with their orientation. When x lies strictly on the outer side of
-// the plane of every old T (Eq. 1), every tetrahedron is positively oriented
-// and no winding number decreases: what was inside stays inside. The inner mode
-// flips every inequality. The check is made in floating point with a margin
-// well above its rounding error, so it holds for the exact numbers written.
+// Why the result contains the input. Contracting edge (k, r) to x replaces the fan of triangles
+// around k and r by the cone from x over the fan's boundary ring. As chains, new fan - old fan is
+// the boundary of the sum of the tetrahedra (x, T) over the old fan triangles T, so the generalised
+// winding number of every point changes by the number of those tetrahedra containing it, counted
+// with their orientation. When x lies strictly on the outer side of the plane of every old T
+// (Eq. 1), every tetrahedron is positively oriented and no winding number decreases: what was
+// inside stays inside. The inner mode flips every inequality. The check is made in floating point
+// with a margin well above its rounding error, so it holds for the exact numbers written.
 //
-// Mesh representation: a corner table (vertex and opposite corner per triangle
-// corner), enough for a closed manifold and light on memory; edges carry an id
-// shared by their two corners so that edge quadrics survive relinking.
+// Mesh representation: a corner table (vertex and opposite corner per triangle corner), enough for
+// a closed manifold and light on memory; edges carry an id shared by their two corners so that
+// edge quadrics survive relinking.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,12 +34,11 @@ void Simplifier::update_grid_for_fan(int k, bool insert) {
   });
 }
 
-void Simplifier::contract(int edge, const Vec3 &x) {
+void Simplifier::contract(int edge, const Vec3& x) {
   const int c = edge_corner_[edge];
   const int co = opposite_[c];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
-  const int k = std::min(u, w),
-            r = std::max(u, w); // keep the lower index: deterministic
+  const int k = std::min(u, w), r = std::max(u, w);  // keep the lower index: deterministic
   const int t0 = c / 3, t1 = co / 3;
 
   // Old fan triangles leave the grid with their old boxes.
@@ -54,14 +51,13 @@ void Simplifier::contract(int edge, const Vec3 &x) {
     }
   });
 
-  std::vector<int> &r_corners = scratch_triangles_;
+  std::vector<int>& r_corners = scratch_triangles_;
   r_corners.clear();
   for_corners_around(r, [&](int cr) { r_corners.push_back(cr); });
 
-  vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r),
-                                           x - origin_, diagonal_);
-  // Every edge around k or r gets a new end point, so a new anchor: unpack them
-  // while the old anchors are known, repack them once the fan is relinked.
+  vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r), x - origin_, diagonal_);
+  // Every edge around k or r gets a new end point, so a new anchor: unpack them while the old
+  // anchors are known, repack them once the fan is relinked.
   fan_quadrics_.clear();
   for (int v : {k, r})
     for_corners_around(v, [&](int cc) {
@@ -73,13 +69,11 @@ void Simplifier::contract(int edge, const Vec3 &x) {
     int ck = -1, cr = -1;
     for (int i = 0; i < 3; ++i) {
       const int cc = 3 * t + i;
-      if (vertex(cc) == k)
-        ck = cc;
-      if (vertex(cc) == r)
-        cr = cc;
+      if (vertex(cc) == k) ck = cc;
+      if (vertex(cc) == r) cr = cc;
     }
-    const int across_ra = opposite_[ck]; // across edge (r, apex)
-    const int across_ka = opposite_[cr]; // across edge (k, apex)
+    const int across_ra = opposite_[ck];  // across edge (r, apex)
+    const int across_ka = opposite_[cr];  // across edge (k, apex)
     const int e_ka = corner_edge_[cr], e_ra = corner_edge_[ck];
     opposite_[across_ra] = across_ka;
     opposite_[across_ka] = across_ra;
@@ -93,10 +87,8 @@ void Simplifier::contract(int edge, const Vec3 &x) {
     const int apex = vertex(apex_corner);
     const int tk = across_ka / 3;
     for (int i = 0; i < 3; ++i) {
-      if (vertex(3 * tk + i) == apex)
-        vertex_corner_[apex] = 3 * tk + i;
-      if (vertex(3 * tk + i) == k)
-        vertex_corner_[k] = 3 * tk + i;
+      if (vertex(3 * tk + i) == apex) vertex_corner_[apex] = 3 * tk + i;
+      if (vertex(3 * tk + i) == k) vertex_corner_[k] = 3 * tk + i;
     }
     triangle_alive_[t] = 0;
     --live_triangles_;
@@ -104,8 +96,7 @@ void Simplifier::contract(int edge, const Vec3 &x) {
   close_triangle(t0, c);
   close_triangle(t1, co);
   for (int cr : r_corners)
-    if (cr / 3 != t0 && cr / 3 != t1)
-      corner_vertex_[cr] = k;
+    if (cr / 3 != t0 && cr / 3 != t1) corner_vertex_[cr] = k;
   edge_corner_[edge] = -1;
   heap_.remove(edge);
   --live_edges_;
@@ -114,16 +105,14 @@ void Simplifier::contract(int edge, const Vec3 &x) {
   position_[k] = x;
   for_corners_around(k, [&](int cc) {
     const int e = corner_edge_[prev_corner(cc)];
-    edge_quadric_[e] =
-        PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);
+    edge_quadric_[e] = PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);
   });
 
   update_grid_for_fan(k, true);
 
-  // Every edge whose quadric or constraint set changed: those at k (new
-  // quadric) wait with their new unconstrained bound; those at its ring
-  // vertices (the 2-ring) saw the planes of k's fan move, and wait with their
-  // bound unless their old point provably stays optimal (see dirty).
+  // Every edge whose quadric or constraint set changed: those at k (new quadric) wait with their
+  // new unconstrained bound; those at its ring vertices (the 2-ring) saw the planes of k's fan
+  // move, and wait with their bound unless their old point provably stays optimal (see dirty).
   ++triangle_stamp_;
   const std::uint32_t changed_stamp = triangle_stamp_;
   changed_triangles_.clear();
@@ -134,9 +123,7 @@ void Simplifier::contract(int edge, const Vec3 &x) {
     changed_planes_.push_back(plane(cc / 3));
   });
   scratch_edges_.clear();
-  for_corners_around(k, [&](int cc) {
-    scratch_edges_.push_back(corner_edge_[prev_corner(cc)]);
-  });
+  for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
   for (int e : scratch_edges_) {
     edge_flags_[e] = 0;
     edge_floor_[e] = unconstrained_bound(e);
@@ -145,19 +132,14 @@ void Simplifier::contract(int edge, const Vec3 &x) {
   const std::size_t at_k = scratch_edges_.size();
   for_corners_around(k, [&](int cc) {
     const int v = vertex(next_corner(cc));
-    for_corners_around(v, [&](int cv) {
-      scratch_edges_.push_back(corner_edge_[prev_corner(cv)]);
-    });
+    for_corners_around(v, [&](int cv) { scratch_edges_.push_back(corner_edge_[prev_corner(cv)]); });
   });
   std::sort(scratch_edges_.begin(), scratch_edges_.begin() + at_k);
   std::sort(scratch_edges_.begin() + at_k, scratch_edges_.end());
   for (std::size_t i = at_k; i < scratch_edges_.size(); ++i) {
     const int e = scratch_edges_[i];
-    if (i > at_k && scratch_edges_[i - 1] == e)
-      continue;
-    if (std::binary_search(scratch_edges_.begin(),
-                           scratch_edges_.begin() + at_k, e))
-      continue;
+    if (i > at_k && scratch_edges_[i - 1] == e) continue;
+    if (std::binary_search(scratch_edges_.begin(), scratch_edges_.begin() + at_k, e)) continue;
     dirty(e, changed_stamp);
   }
 }
@@ -172,8 +154,7 @@ Mesh Simplifier::extract() const {
     }
   for (std::size_t t = 0; t < triangle_alive_.size(); ++t)
     if (triangle_alive_[t])
-      out.triangles.push_back({remap[corner_vertex_[3 * t]],
-                               remap[corner_vertex_[3 * t + 1]],
+      out.triangles.push_back({remap[corner_vertex_[3 * t]], remap[corner_vertex_[3 * t + 1]],
                                remap[corner_vertex_[3 * t + 2]]});
   return out;
 }
@@ -184,16 +165,14 @@ BoundingMeshResult Simplifier::run() {
   build();
   result_.input_vertices = live_vertices_;
 
-  std::size_t target = 4; // a tetrahedron is the smallest closed manifold
-  if (options_.target_vertices > 0)
-    target = std::max(target, options_.target_vertices);
+  std::size_t target = 4;  // a tetrahedron is the smallest closed manifold
+  if (options_.target_vertices > 0) target = std::max(target, options_.target_vertices);
   if (options_.target_ratio > 0)
-    target = std::max(target, std::size_t(std::ceil(options_.target_ratio *
-                                                    double(live_vertices_))));
+    target =
+        std::max(target, std::size_t(std::ceil(options_.target_ratio * double(live_vertices_))));
   const double epsilon2 = options_.epsilon * options_.epsilon;
 
-  // Every edge starts waiting with its bound: many change before they come near
-  // the top.
+  // Every edge starts waiting with its bound: many change before they come near the top.
   for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
     edge_floor_[e] = unconstrained_bound(int(e));
     heap_.set(int(e), edge_floor_[e]);
@@ -201,18 +180,16 @@ BoundingMeshResult Simplifier::run() {
   result_.stop_reason = "no valid contraction";
   double max_cost = 0.0;
   while (live_vertices_ > target) {
-    if (heap_.empty())
-      break;
+    if (heap_.empty()) break;
     const int edge = heap_.top();
-    const double cost =
-        heap_.top_key(); // exact costs are rounded up: epsilon is kept
+    const double cost = heap_.top_key();  // exact costs are rounded up: epsilon is kept
     if (cost > epsilon2) {
       result_.stop_reason = "epsilon";
       break;
     }
     if (!(edge_flags_[edge] & kExact)) {
-      // A lower bound: first the tighter subset bound, which often sends the
-      // edge back down the heap; then the exact cost.
+      // A lower bound: first the tighter subset bound, which often sends the edge back down the
+      // heap; then the exact cost.
       if (!(edge_flags_[edge] & kRefined)) {
         edge_flags_[edge] |= kRefined;
         const float bound = subset_bound(edge);
@@ -246,32 +223,25 @@ BoundingMeshResult Simplifier::run() {
     max_cost = std::max(max_cost, q(x - origin_));
     contract(edge, x);
     ++result_.contractions;
-    if (live_triangles_ * 2 < grid_built_at_)
-      rebuild_grid();
+    if (live_triangles_ * 2 < grid_built_at_) rebuild_grid();
   }
-  if (live_vertices_ <= target)
-    result_.stop_reason = "target";
+  if (live_vertices_ <= target) result_.stop_reason = "target";
   result_.max_cost_distance = std::sqrt(max_cost);
   result_.mesh = extract();
-  result_.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
+  result_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (options_.certify_distance)
-    result_.distance_bound = one_sided_distance(result_.mesh, input_, 0.05, {},
-                                                options_.certify_tolerance)
-                                 .upper;
+    result_.distance_bound =
+        one_sided_distance(result_.mesh, input_, 0.05, {}, options_.certify_tolerance).upper;
   return result_;
 }
 
-} // namespace bounding_detail
+}  // namespace bounding_detail
 
-BoundingMeshResult bounding_mesh(const Mesh &input,
-                                 const BoundingMeshOptions &options) {
+BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options) {
   return bounding_detail::Simplifier(input, options).run();
 }
 
-BoundingMeshOptions options_for_part(BoundingMeshOptions options,
-                                     std::size_t part_vertices,
+BoundingMeshOptions options_for_part(BoundingMeshOptions options, std::size_t part_vertices,
                                      std::size_t input_vertices) {
   const std::size_t cap = std::max<std::size_t>(2000, 2 * input_vertices);
   if (part_vertices > cap) {
@@ -282,4 +252,4 @@ BoundingMeshOptions options_for_part(BoundingMeshOptions options,
   return options;
 }
 
-} // namespace safehull
+}  // namespace safehull

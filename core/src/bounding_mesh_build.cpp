@@ -1,5 +1,5 @@
-// Building the simplifier's working set from a closed, oriented, manifold mesh:
-// spatial order, corner table, quadrics, the triangle grid.
+// Building the simplifier's working set from a closed, oriented, manifold mesh: spatial order,
+// corner table, quadrics, the triangle grid.
 #include "bounding_mesh_simplifier.hpp"
 
 #include <Eigen/Geometry>
@@ -23,8 +23,8 @@ static std::uint64_t spread_bits(std::uint64_t x) {
 }
 
 Vec3 Simplifier::unit_normal_of_input(int t) const {
-  const Triangle &tr = input_.triangles[input_triangle_[t]];
-  const Vec3 &a = input_.vertices[tr[0]];
+  const Triangle& tr = input_.triangles[input_triangle_[t]];
+  const Vec3& a = input_.vertices[tr[0]];
   Vec3 n = (input_.vertices[tr[1]] - a).cross(input_.vertices[tr[2]] - a);
   const double len = n.norm();
   return len > 0 ? Vec3(n / len) : Vec3::Zero();
@@ -32,93 +32,73 @@ Vec3 Simplifier::unit_normal_of_input(int t) const {
 
 Quadric Simplifier::triangle_quadric(int t) const {
   const Vec3 n = unit_normal_of_input(t);
-  return Quadric::plane(
-      n, n.dot(input_.vertices[input_.triangles[input_triangle_[t]][0]] -
-               origin_));
+  return Quadric::plane(n,
+                        n.dot(input_.vertices[input_.triangles[input_triangle_[t]][0]] - origin_));
 }
 
 void Simplifier::build() {
   const std::size_t nv = input_.vertices.size(), nt = input_.triangles.size();
-  if (nt == 0)
-    throw Error("", "bounding mesh: the mesh has no triangles");
-  for (const Vec3 &p : input_.vertices)
-    if (!p.allFinite())
-      throw Error("", "bounding mesh: the mesh has non-finite coordinates");
+  if (nt == 0) throw Error("", "bounding mesh: the mesh has no triangles");
+  for (const Vec3& p : input_.vertices)
+    if (!p.allFinite()) throw Error("", "bounding mesh: the mesh has non-finite coordinates");
   const Box box = bounding_box(input_);
   origin_ = 0.5 * (box.min + box.max);
   diagonal_ = std::max(box.diagonal(), 1e-300);
-  // The clearance must dominate the rounding error of a plane test, about 1e-16
-  // of the largest coordinate, for every coordinate magnitude, and the
-  // minimiser's accuracy (it accepts points within 1e-9 of the diagonal; the
-  // check in geometry_valid asks for half the clearance). It stays small
-  // otherwise: every contraction on a flat region lifts the surface by it, and
-  // chains of contractions add up.
-  const double magnitude =
-      std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
+  // The clearance must dominate the rounding error of a plane test, about 1e-16 of the largest
+  // coordinate, for every coordinate magnitude, and the minimiser's accuracy (it accepts points
+  // within 1e-9 of the diagonal; the check in geometry_valid asks for half the clearance). It
+  // stays small otherwise: every contraction on a flat region lifts the surface by it, and chains
+  // of contractions add up.
+  const double magnitude = std::max(box.max.cwiseAbs().maxCoeff(), box.min.cwiseAbs().maxCoeff());
   margin_ = 4e-9 * diagonal_ + 1e-13 * magnitude;
-  // Float32 placement: the clearance must also absorb rounding a coordinate
-  // (half an ulp each).
+  // Float32 placement: the clearance must also absorb rounding a coordinate (half an ulp each).
   if (options_.float_vertices)
-    margin_ =
-        std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
+    margin_ = std::max(margin_, 4.0 * std::ldexp(std::max(magnitude, 1e-30), -23));
   tolerance_ = 1e-9 * diagonal_;
 
-  for (const Triangle &tr : input_.triangles)
+  for (const Triangle& tr : input_.triangles)
     for (int v : tr)
       if (v < 0 || std::size_t(v) >= nv)
         throw Error("", "bounding mesh: triangle index out of range");
 
-  // Work in a spatial order: vertices by Morton code (ties by index), triangles
-  // by their first vertex in that order. Fan walks and 2-ring updates then
-  // touch neighbouring memory; input orders (subdivision, welded triangle
-  // soups) often scatter neighbours across the arrays.
+  // Work in a spatial order: vertices by Morton code (ties by index), triangles by their first
+  // vertex in that order. Fan walks and 2-ring updates then touch neighbouring memory; input
+  // orders (subdivision, welded triangle soups) often scatter neighbours across the arrays.
   std::vector<int> vertex_order(nv), vertex_rank(nv);
   {
     std::vector<std::uint64_t> code(nv);
-    const Vec3 scale =
-        (box.max - box.min).cwiseMax(Vec3::Constant(1e-300)).cwiseInverse();
+    const Vec3 scale = (box.max - box.min).cwiseMax(Vec3::Constant(1e-300)).cwiseInverse();
     for (std::size_t v = 0; v < nv; ++v) {
-      const Vec3 f =
-          (input_.vertices[v] - box.min).cwiseProduct(scale) * 2097151.0;
+      const Vec3 f = (input_.vertices[v] - box.min).cwiseProduct(scale) * 2097151.0;
       code[v] = 0;
       for (int i = 0; i < 3; ++i)
-        code[v] |=
-            spread_bits(std::uint64_t(std::min(std::max(f[i], 0.0), 2097151.0)))
-            << i;
+        code[v] |= spread_bits(std::uint64_t(std::min(std::max(f[i], 0.0), 2097151.0))) << i;
     }
     std::iota(vertex_order.begin(), vertex_order.end(), 0);
-    std::sort(vertex_order.begin(), vertex_order.end(), [&](int a, int b) {
-      return code[a] != code[b] ? code[a] < code[b] : a < b;
-    });
+    std::sort(vertex_order.begin(), vertex_order.end(),
+              [&](int a, int b) { return code[a] != code[b] ? code[a] < code[b] : a < b; });
   }
-  for (std::size_t i = 0; i < nv; ++i)
-    vertex_rank[vertex_order[i]] = int(i);
+  for (std::size_t i = 0; i < nv; ++i) vertex_rank[vertex_order[i]] = int(i);
   position_.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i)
-    position_[i] = input_.vertices[vertex_order[i]];
+  for (std::size_t i = 0; i < nv; ++i) position_[i] = input_.vertices[vertex_order[i]];
   input_triangle_.resize(nt);
   {
     std::vector<int> first(nt);
     for (std::size_t t = 0; t < nt; ++t) {
-      const Triangle &tr = input_.triangles[t];
-      first[t] = std::min(
-          {vertex_rank[tr[0]], vertex_rank[tr[1]], vertex_rank[tr[2]]});
+      const Triangle& tr = input_.triangles[t];
+      first[t] = std::min({vertex_rank[tr[0]], vertex_rank[tr[1]], vertex_rank[tr[2]]});
     }
     std::iota(input_triangle_.begin(), input_triangle_.end(), 0);
     std::sort(input_triangle_.begin(), input_triangle_.end(),
-              [&](int a, int b) {
-                return first[a] != first[b] ? first[a] < first[b] : a < b;
-              });
+              [&](int a, int b) { return first[a] != first[b] ? first[a] < first[b] : a < b; });
   }
   corner_vertex_.resize(3 * nt);
   for (std::size_t t = 0; t < nt; ++t)
     for (int i = 0; i < 3; ++i)
-      corner_vertex_[3 * t + i] =
-          vertex_rank[input_.triangles[input_triangle_[t]][i]];
+      corner_vertex_[3 * t + i] = vertex_rank[input_.triangles[input_triangle_[t]][i]];
 
-  // Pair up the two corners of every edge: sort directed edges by their
-  // undirected key. (In a block: the directed edges are the largest temporary,
-  // gone before the rest is built.)
+  // Pair up the two corners of every edge: sort directed edges by their undirected key.
+  // (In a block: the directed edges are the largest temporary, gone before the rest is built.)
   std::size_t open = 0, nonmanifold = 0, misoriented = 0;
   {
     struct HalfEdge {
@@ -128,42 +108,32 @@ void Simplifier::build() {
     std::vector<HalfEdge> half(3 * nt);
     std::size_t degenerate = 0;
     for (std::size_t c = 0; c < 3 * nt; ++c) {
-      const int u = corner_vertex_[next_corner(int(c))],
-                w = corner_vertex_[prev_corner(int(c))];
-      if (u == w)
-        ++degenerate;
+      const int u = corner_vertex_[next_corner(int(c))], w = corner_vertex_[prev_corner(int(c))];
+      if (u == w) ++degenerate;
       half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
     }
-    if (degenerate)
-      throw Error("", "bounding mesh: the mesh has degenerate triangles");
-    // By lo with a counting sort (the corners stay ascending), then each lo's
-    // few entries by (hi, corner): the order of a full sort by (lo, hi, corner)
-    // at a fraction of its work.
+    if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
+    // By lo with a counting sort (the corners stay ascending), then each lo's few entries by
+    // (hi, corner): the order of a full sort by (lo, hi, corner) at a fraction of its work.
     std::vector<int> order(half.size());
     {
       std::vector<int> start(nv + 1, 0);
-      for (const HalfEdge &h : half)
-        ++start[h.lo + 1];
-      for (std::size_t v = 0; v < nv; ++v)
-        start[v + 1] += start[v];
+      for (const HalfEdge& h : half) ++start[h.lo + 1];
+      for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
       std::vector<int> fill(start.begin(), start.end() - 1);
-      for (std::size_t c = 0; c < half.size(); ++c)
-        order[fill[half[c].lo]++] = int(c);
+      for (std::size_t c = 0; c < half.size(); ++c) order[fill[half[c].lo]++] = int(c);
       for (std::size_t v = 0; v < nv; ++v)
-        std::sort(order.begin() + start[v], order.begin() + start[v + 1],
-                  [&](int a, int b) {
-                    return half[a].hi != half[b].hi ? half[a].hi < half[b].hi
-                                                    : a < b;
-                  });
+        std::sort(order.begin() + start[v], order.begin() + start[v + 1], [&](int a, int b) {
+          return half[a].hi != half[b].hi ? half[a].hi < half[b].hi : a < b;
+        });
     }
-    auto at = [&](std::size_t i) -> const HalfEdge & { return half[order[i]]; };
+    auto at = [&](std::size_t i) -> const HalfEdge& { return half[order[i]]; };
     opposite_.assign(3 * nt, -1);
     corner_edge_.assign(3 * nt, -1);
     edge_corner_.reserve(3 * nt / 2);
     for (std::size_t i = 0; i < half.size();) {
       std::size_t j = i;
-      while (j < half.size() && at(j).lo == at(i).lo && at(j).hi == at(i).hi)
-        ++j;
+      while (j < half.size() && at(j).lo == at(i).lo && at(j).hi == at(i).hi) ++j;
       if (j - i == 1) {
         ++open;
       } else if (j - i > 2) {
@@ -183,37 +153,29 @@ void Simplifier::build() {
   }
 
   if (open || nonmanifold || misoriented)
-    throw Error(
-        "",
-        "bounding mesh needs a closed, consistently oriented manifold mesh: " +
-            std::to_string(open) + " boundary edges, " +
-            std::to_string(nonmanifold) + " non-manifold edges, " +
-            std::to_string(misoriented) +
-            " misoriented edges (repair the mesh first)");
+    throw Error("", "bounding mesh needs a closed, consistently oriented manifold mesh: " +
+                        std::to_string(open) + " boundary edges, " + std::to_string(nonmanifold) +
+                        " non-manifold edges, " + std::to_string(misoriented) +
+                        " misoriented edges (repair the mesh first)");
 
-  // Every vertex fan must be a single disc: walking around from one corner
-  // meets all its corners.
+  // Every vertex fan must be a single disc: walking around from one corner meets all its corners.
   vertex_corner_.assign(nv, -1);
   std::vector<int> corner_count(nv, 0);
   for (std::size_t c = 0; c < 3 * nt; ++c) {
     corner_count[corner_vertex_[c]]++;
-    if (vertex_corner_[corner_vertex_[c]] < 0)
-      vertex_corner_[corner_vertex_[c]] = int(c);
+    if (vertex_corner_[corner_vertex_[c]] < 0) vertex_corner_[corner_vertex_[c]] = int(c);
   }
   for (std::size_t v = 0; v < nv; ++v) {
-    if (vertex_corner_[v] < 0)
-      continue;
+    if (vertex_corner_[v] < 0) continue;
     int walked = 0;
     for_corners_around(int(v), [&](int) { ++walked; });
     if (walked != corner_count[v])
-      throw Error("",
-                  "bounding mesh needs a manifold mesh: vertex " +
-                      std::to_string(vertex_order[v]) +
-                      " joins several surface sheets (repair the mesh first)");
+      throw Error("", "bounding mesh needs a manifold mesh: vertex " +
+                          std::to_string(vertex_order[v]) +
+                          " joins several surface sheets (repair the mesh first)");
     ++live_vertices_;
   }
-  // Build-time arrays go before the working set is allocated: the peak is the
-  // main loop's.
+  // Build-time arrays go before the working set is allocated: the peak is the main loop's.
   std::vector<int>().swap(vertex_order);
   std::vector<int>().swap(vertex_rank);
   std::vector<int>().swap(corner_count);
@@ -221,35 +183,29 @@ void Simplifier::build() {
   live_edges_ = edge_corner_.size();
   const std::size_t ne = edge_corner_.size();
 
-  // Quadrics. Items (triangle planes, edge bevels) are owned by the vertices
-  // that span them; a vertex quadric sums the items it owns, an edge quadric
-  // those owned by both ends, so that the contraction update Q(k) + Q(r) - Q(k,
-  // r) counts each item once (inclusion-exclusion). Sums are made in double and
-  // rounded to float once (the vertex sums in a temporary array).
+  // Quadrics. Items (triangle planes, edge bevels) are owned by the vertices that span them; a
+  // vertex quadric sums the items it owns, an edge quadric those owned by both ends, so that the
+  // contraction update Q(k) + Q(r) - Q(k, r) counts each item once (inclusion-exclusion). Sums are
+  // made in double and rounded to float once (the vertex sums in a temporary array).
   {
     std::vector<Vec3> normal(nt);
-    for (std::size_t t = 0; t < nt; ++t)
-      normal[t] = unit_normal_of_input(int(t));
+    for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
     auto plane_of = [&](int t) {
-      return Quadric::plane(
-          normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_));
+      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_));
     };
     std::vector<Quadric> vertex_sum(nv);
     for (std::size_t t = 0; t < nt; ++t) {
       const Quadric q = plane_of(int(t));
-      for (int i = 0; i < 3; ++i)
-        vertex_sum[corner_vertex_[3 * t + i]] += q;
+      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += q;
     }
     edge_quadric_.resize(ne);
     for (std::size_t e = 0; e < ne; ++e) {
       const int c = edge_corner_[e];
       Quadric q = plane_of(c / 3) + plane_of(opposite_[c] / 3);
       if (options_.metric == Metric::modified) {
-        const int p = corner_vertex_[next_corner(c)],
-                  w = corner_vertex_[prev_corner(c)];
-        const Quadric b = detail::bevel_quadric(
-            normal[c / 3], normal[opposite_[c] / 3], position_[p] - origin_,
-            position_[w] - origin_);
+        const int p = corner_vertex_[next_corner(c)], w = corner_vertex_[prev_corner(c)];
+        const Quadric b = detail::bevel_quadric(normal[c / 3], normal[opposite_[c] / 3],
+                                                position_[p] - origin_, position_[w] - origin_);
         q += b;
         vertex_sum[p] += b;
         vertex_sum[w] += b;
@@ -258,8 +214,7 @@ void Simplifier::build() {
     }
     vertex_quadric_.resize(nv);
     for (std::size_t v = 0; v < nv; ++v)
-      vertex_quadric_[v] =
-          PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
+      vertex_quadric_[v] = PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
   }
 
   triangle_alive_.assign(nt, 1);
@@ -274,24 +229,21 @@ void Simplifier::build() {
 }
 
 void Simplifier::rebuild_grid() {
-  // Cells about twice the mean edge length keep a few triangles a cell; the
-  // grid is rebuilt whenever the triangle count halves, as triangles grow.
+  // Cells about twice the mean edge length keep a few triangles a cell; the grid is rebuilt
+  // whenever the triangle count halves, as triangles grow.
   double total = 0;
   std::size_t count = 0;
   for (std::size_t t = 0; t < triangle_alive_.size(); ++t) {
-    if (!triangle_alive_[t])
-      continue;
+    if (!triangle_alive_[t]) continue;
     Vec3 lo, hi;
     tri_box(int(t), lo, hi);
     total += (hi - lo).norm();
     ++count;
   }
-  const double cell = std::max(count ? 2.0 * total / double(count) : diagonal_,
-                               1e-6 * diagonal_);
+  const double cell = std::max(count ? 2.0 * total / double(count) : diagonal_, 1e-6 * diagonal_);
   grid_.reset(cell, live_triangles_);
   for (std::size_t t = 0; t < triangle_alive_.size(); ++t) {
-    if (!triangle_alive_[t])
-      continue;
+    if (!triangle_alive_[t]) continue;
     Vec3 lo, hi;
     tri_box(int(t), lo, hi);
     grid_.insert(int(t), lo, hi);
@@ -299,4 +251,4 @@ void Simplifier::rebuild_grid() {
   grid_built_at_ = live_triangles_;
 }
 
-} // namespace safehull::bounding_detail
+}  // namespace safehull::bounding_detail

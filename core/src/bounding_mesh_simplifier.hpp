@@ -1,9 +1,7 @@
-// The bounding mesh's simplifier (private to core): the corner-table mesh, the
-// quadrics, the edge heap and the steps of one contraction, split over
-// bounding_mesh*.cpp: building (bounding_mesh_build.cpp), evaluating edges
-// (bounding_mesh_evaluate.cpp), checking a contraction
-// (bounding_mesh_validity.cpp), contracting and the main loop
-// (bounding_mesh.cpp).
+// The bounding mesh's simplifier (private to core): the corner-table mesh, the quadrics, the edge
+// heap and the steps of one contraction, split over bounding_mesh*.cpp: building
+// (bounding_mesh_build.cpp), evaluating edges (bounding_mesh_evaluate.cpp), checking a
+// contraction (bounding_mesh_validity.cpp), contracting and the main loop (bounding_mesh.cpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,77 +25,71 @@ using detail::HalfSpace;
 using detail::PackedQuadric;
 using detail::Quadric;
 
-// Corners are never negative here; the unsigned remainder is a few instructions
-// shorter, and these run in every fan walk.
-inline int next_corner(int c) { return unsigned(c) % 3u == 2u ? c - 2 : c + 1; }
-inline int prev_corner(int c) { return unsigned(c) % 3u == 0u ? c + 2 : c - 1; }
+// Corners are never negative here; the unsigned remainder is a few instructions shorter, and
+// these run in every fan walk.
+inline int next_corner(int c) {
+  return unsigned(c) % 3u == 2u ? c - 2 : c + 1;
+}
+inline int prev_corner(int c) {
+  return unsigned(c) % 3u == 0u ? c + 2 : c - 1;
+}
 
 struct Candidate {
   bool feasible = false;
-  Vec3 x;      // absolute position
-  double cost; // the minimised objective (quadric plus midpoint pull) at x
-  int active[3] = {-1, -1, -1}; // triangles whose planes hold x
+  Vec3 x;                        // absolute position
+  double cost;                   // the minimised objective (quadric plus midpoint pull) at x
+  int active[3] = {-1, -1, -1};  // triangles whose planes hold x
 };
 
 // Per-edge flags of the last exact evaluation.
 enum : std::uint8_t {
-  kHasPoint = 1, // edge_point_ and edge_active_ hold the last feasible optimum
-  kExact = 2,    // ... and that optimum is still exact (the edge is in the heap
-                 // with its cost)
-  kRefined = 4,  // the heap holds the edge's subset bound (see subset_bound)
+  kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum
+  kExact = 2,     // ... and that optimum is still exact (the edge is in the heap with its cost)
+  kRefined = 4,   // the heap holds the edge's subset bound (see subset_bound)
 };
 
 class Simplifier {
-public:
-  Simplifier(const Mesh &input, const BoundingMeshOptions &options)
+ public:
+  Simplifier(const Mesh& input, const BoundingMeshOptions& options)
       : input_(input), options_(options) {}
 
   BoundingMeshResult run();
 
-private:
+ private:
   void build();
   Vec3 unit_normal_of_input(int t) const;
-  Quadric triangle_quadric(
-      int t) const; // the plane of input triangle t (centred coordinates)
+  Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
-  void walk_two_fans(int su, int sw, std::vector<int> &fu,
-                     std::vector<int> &fw);
-  void objective(int edge, Eigen::Matrix3d &G, Vec3 &g, Quadric &q, double &mu,
-                 Vec3 &mid) const;
+  void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
+  void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
   float unconstrained_bound(int edge) const;
   float subset_bound(int edge);
   void solve(int edge);
   void dirty(int edge, std::uint32_t changed_stamp);
-  bool
-  satisfies_changed(int edge) const; // against the planes of changed_triangles_
+  bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
   bool link_condition(int k, int r, int a, int b);
-  bool geometry_valid(int k, int r, int t0, int t1, const Vec3 &x);
-  void contract(int edge, const Vec3 &x);
+  bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
+  void contract(int edge, const Vec3& x);
   void update_grid_for_fan(int k, bool insert);
   void rebuild_grid();
-  void tri_box(int t, Vec3 &lo, Vec3 &hi) const;
+  void tri_box(int t, Vec3& lo, Vec3& hi) const;
   HalfSpace plane(int t) const;
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
-  // Packed quadrics are anchored at their vertex, or their edge's midpoint (see
-  // PackedQuadric), and re-anchored whenever a contraction moves that point.
+  // Packed quadrics are anchored at their vertex, or their edge's midpoint (see PackedQuadric),
+  // and re-anchored whenever a contraction moves that point.
   Vec3 vertex_anchor(int v) const { return position_[v] - origin_; }
   Vec3 edge_anchor(int e) const {
     const int c = edge_corner_[e];
-    return 0.5 * (position_[vertex(next_corner(c))] +
-                  position_[vertex(prev_corner(c))]) -
-           origin_;
+    return 0.5 * (position_[vertex(next_corner(c))] + position_[vertex(prev_corner(c))]) - origin_;
   }
   Quadric vertex_quadric(int v) const {
     return vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
   }
-  Quadric edge_quadric(int e) const {
-    return edge_quadric_[e].unpack(edge_anchor(e), diagonal_);
-  }
-  Quadric *find_fan_quadric(int e) {
-    for (auto &[id, q] : fan_quadrics_)
-      if (id == e)
-        return &q;
+  Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
+  Quadric* find_fan_quadric(int e) {
+    for (auto& [id, q] : fan_quadrics_)
+      if (id == e) return &q;
     return nullptr;
   }
   // The cost quadric of contracting an edge: Q(u) + Q(w) - Q(u, w).
@@ -105,7 +97,8 @@ private:
     return vertex_quadric(u) + vertex_quadric(w) - edge_quadric(e);
   }
 
-  template <class F> void for_corners_around(int v, F &&f) const {
+  template <class F>
+  void for_corners_around(int v, F&& f) const {
     const int start = vertex_corner_[v];
     int c = start;
     do {
@@ -114,36 +107,31 @@ private:
     } while (c != start);
   }
 
-  const Mesh &input_;
-  const BoundingMeshOptions &options_;
-  double sign_ = 1.0; // +1 outer, -1 inner
-  Vec3 origin_; // quadrics and the grid live in coordinates relative to the
-                // bbox centre
+  const Mesh& input_;
+  const BoundingMeshOptions& options_;
+  double sign_ = 1.0;  // +1 outer, -1 inner
+  Vec3 origin_;        // quadrics and the grid live in coordinates relative to the bbox centre
   double diagonal_ = 1.0;
-  double margin_ = 0.0; // required clearance of x above every plane
-  double tolerance_ =
-      0.0; // lengths below this count as zero in the intersection test
+  double margin_ = 0.0;     // required clearance of x above every plane
+  double tolerance_ = 0.0;  // lengths below this count as zero in the intersection test
 
   std::vector<Vec3> position_;
-  std::vector<int> input_triangle_; // input index of each triangle (internal
-                                    // order, see build)
+  std::vector<int> input_triangle_;  // input index of each triangle (internal order, see build)
   std::vector<int> corner_vertex_, opposite_, corner_edge_;
   std::vector<int> vertex_corner_;
-  // In float (see PackedQuadric): the edge quadrics alone took a third of the
-  // working set.
+  // In float (see PackedQuadric): the edge quadrics alone took a third of the working set.
   std::vector<PackedQuadric> vertex_quadric_, edge_quadric_;
   std::vector<int> edge_corner_;
-  // The last evaluation of each edge: its contraction point and the triangles
-  // active there, so that an edge whose constraints changed only in inactive
-  // planes keeps its (still optimal) point.
+  // The last evaluation of each edge: its contraction point and the triangles active there, so
+  // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
   std::vector<Vec3> edge_point_;
   std::vector<std::array<int, 3>> edge_active_;
   std::vector<std::uint8_t> edge_flags_;
-  // Unconstrained minimum of the edge's current objective, rounded down to a
-  // float: still a lower bound, in half the memory.
+  // Unconstrained minimum of the edge's current objective, rounded down to a float: still a lower
+  // bound, in half the memory.
   std::vector<float> edge_floor_;
   std::vector<std::uint8_t> triangle_alive_;
-  std::vector<std::uint32_t> mark_; // per vertex, for the link condition
+  std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
   std::vector<std::uint32_t> triangle_mark_;
   std::uint32_t triangle_stamp_ = 0;
@@ -151,46 +139,43 @@ private:
   std::size_t live_vertices_ = 0, live_triangles_ = 0, live_edges_ = 0;
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
-  std::vector<HalfSpace> constraints_, subset_; // scratch
+  std::vector<HalfSpace> constraints_, subset_;  // scratch
   std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
   struct CandidateBox {
     Vec3 lo, hi;
-    bool ready; // the plane of ref computed (on its first box overlap)
+    bool ready;  // the plane of ref computed (on its first box overlap)
     detail::TriangleRef ref;
   };
   std::vector<CandidateBox> scratch_boxes_;
-  std::vector<int> changed_triangles_;    // k's fan after a contraction
-  std::vector<HalfSpace> changed_planes_; // and their planes
-  std::vector<std::pair<int, Quadric>>
-      fan_quadrics_; // unpacked around a contraction
+  std::vector<int> changed_triangles_;                 // k's fan after a contraction
+  std::vector<HalfSpace> changed_planes_;              // and their planes
+  std::vector<std::pair<int, Quadric>> fan_quadrics_;  // unpacked around a contraction
   std::vector<detail::TriangleRef> scratch_refs_;
   BoundingMeshResult result_;
 };
 
-// The constraint of triangle t: x on the chosen side of its plane with the
-// clearance margin_, in centred coordinates (a zero-area triangle gets c = 0:
-// it bounds no volume, its tetrahedron is flat). Computed when needed rather
-// than kept per triangle: the three corners are loaded by the fan walk anyway,
-// and 32 bytes a triangle were a tenth of the working set.
+// The constraint of triangle t: x on the chosen side of its plane with the clearance margin_, in
+// centred coordinates (a zero-area triangle gets c = 0: it bounds no volume, its tetrahedron is
+// flat). Computed when needed rather than kept per triangle: the three corners are loaded by
+// the fan walk anyway, and 32 bytes a triangle were a tenth of the working set.
 inline HalfSpace Simplifier::plane(int t) const {
-  const Vec3 &a = position_[corner_vertex_[3 * t]];
-  Vec3 n = (position_[corner_vertex_[3 * t + 1]] - a)
-               .cross(position_[corner_vertex_[3 * t + 2]] - a);
+  const Vec3& a = position_[corner_vertex_[3 * t]];
+  Vec3 n =
+      (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
   const double len = n.norm();
-  if (!(len > 0))
-    return {Vec3::Zero(), 0.0};
+  if (!(len > 0)) return {Vec3::Zero(), 0.0};
   n *= sign_ / len;
   return {n, n.dot(a - origin_) + margin_};
 }
 
-inline void Simplifier::tri_box(int t, Vec3 &lo, Vec3 &hi) const {
-  const Vec3 &a = position_[corner_vertex_[3 * t]];
-  const Vec3 &b = position_[corner_vertex_[3 * t + 1]];
-  const Vec3 &c = position_[corner_vertex_[3 * t + 2]];
+inline void Simplifier::tri_box(int t, Vec3& lo, Vec3& hi) const {
+  const Vec3& a = position_[corner_vertex_[3 * t]];
+  const Vec3& b = position_[corner_vertex_[3 * t + 1]];
+  const Vec3& c = position_[corner_vertex_[3 * t + 2]];
   lo = a.cwiseMin(b).cwiseMin(c) - origin_ - Vec3::Constant(tolerance_);
   hi = a.cwiseMax(b).cwiseMax(c) - origin_ + Vec3::Constant(tolerance_);
 }
 
-} // namespace safehull::bounding_detail
+}  // namespace safehull::bounding_detail

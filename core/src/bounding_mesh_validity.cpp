@@ -1,5 +1,5 @@
-// Whether a contraction may be made: the link condition, the containment
-// margin, no flipped or degenerate triangle, no self-intersection.
+// Whether a contraction may be made: the link condition, the containment margin, no flipped or
+// degenerate triangle, no self-intersection.
 #include "bounding_mesh_simplifier.hpp"
 
 #include <Eigen/Geometry>
@@ -8,27 +8,24 @@
 namespace safehull::bounding_detail {
 
 bool Simplifier::link_condition(int k, int r, int a, int b) {
-  // The only common neighbours of k and r may be the two apices: anything else
-  // would pinch the surface into a non-manifold edge.
+  // The only common neighbours of k and r may be the two apices: anything else would pinch the
+  // surface into a non-manifold edge.
   ++mark_stamp_;
-  for_corners_around(
-      k, [&](int c) { mark_[vertex(next_corner(c))] = mark_stamp_; });
+  for_corners_around(k, [&](int c) { mark_[vertex(next_corner(c))] = mark_stamp_; });
   bool ok = true;
   for_corners_around(r, [&](int c) {
     const int n = vertex(next_corner(c));
-    if (mark_[n] == mark_stamp_ && n != a && n != b)
-      ok = false;
+    if (mark_[n] == mark_stamp_ && n != a && n != b) ok = false;
   });
   return ok;
 }
 
-bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3 &x) {
+bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   // The fan triangles as they would be after the contraction.
   scratch_triangles_.clear();
   auto collect = [&](int c) {
     const int t = c / 3;
-    if (t != t0 && t != t1)
-      scratch_triangles_.push_back(c);
+    if (t != t0 && t != t1) scratch_triangles_.push_back(c);
   };
   for_corners_around(k, collect);
   for_corners_around(r, collect);
@@ -39,56 +36,45 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3 &x) {
   for (int c : scratch_triangles_) {
     const int t = c / 3;
     triangle_mark_[t] = triangle_stamp_;
-    const Vec3 &m = position_[vertex(c)];
-    const Vec3 &p = position_[vertex(next_corner(c))];
-    const Vec3 &q = position_[vertex(prev_corner(c))];
+    const Vec3& m = position_[vertex(c)];
+    const Vec3& p = position_[vertex(next_corner(c))];
+    const Vec3& q = position_[vertex(prev_corner(c))];
     const Vec3 n_old = (p - m).cross(q - m);
     const Vec3 n_new = (p - x).cross(q - x);
     const double old_len = n_old.norm(), new_len = n_new.norm();
-    // Containment: the tetrahedron (x, old triangle) has the required
-    // orientation, with a margin above the rounding error of this very test.
+    // Containment: the tetrahedron (x, old triangle) has the required orientation, with a margin
+    // above the rounding error of this very test.
     const double height = sign_ * n_old.dot(x - m);
-    const double rounding = 1e-14 * (p - m).norm() * (q - m).norm() *
-                            ((x - m).norm() + (m - origin_).norm());
-    if (old_len > 0 && !(height >= 0.5 * margin_ * old_len + rounding))
-      return false;
+    const double rounding =
+        1e-14 * (p - m).norm() * (q - m).norm() * ((x - m).norm() + (m - origin_).norm());
+    if (old_len > 0 && !(height >= 0.5 * margin_ * old_len + rounding)) return false;
     // No flipped or degenerate triangle.
-    if (!(new_len > 1e-10 * (p - x).norm() * (q - x).norm()))
-      return false;
-    if (!(n_new.dot(n_old) > 1e-4 * new_len * old_len))
-      return false;
+    if (!(new_len > 1e-10 * (p - x).norm() * (q - x).norm())) return false;
+    if (!(n_new.dot(n_old) > 1e-4 * new_len * old_len)) return false;
     lo = lo.cwiseMin(p).cwiseMin(q);
     hi = hi.cwiseMax(p).cwiseMax(q);
   }
 
-  // No new triangle may cross the rest of the mesh (or another new triangle
-  // folded onto it).
+  // No new triangle may cross the rest of the mesh (or another new triangle folded onto it).
   const Vec3 pad = Vec3::Constant(tolerance_);
   const Vec3 fan_lo = lo - pad, fan_hi = hi + pad;
-  scratch_boxes_
-      .clear(); // candidate triangles whose box meets the new fan's box
+  scratch_boxes_.clear();  // candidate triangles whose box meets the new fan's box
   grid_.query(fan_lo - origin_, fan_hi - origin_, [&](int t) {
-    if (triangle_mark_[t] == triangle_stamp_)
-      return;
+    if (triangle_mark_[t] == triangle_stamp_) return;
     triangle_mark_[t] = triangle_stamp_;
     // Most candidates miss the fan's box: test it before copying anything.
-    const int *tv = &corner_vertex_[3 * t];
-    const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]],
-               &p2 = position_[tv[2]];
-    const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2),
-               thi = p0.cwiseMax(p1).cwiseMax(p2);
-    if ((tlo.array() > fan_hi.array()).any() ||
-        (thi.array() < fan_lo.array()).any())
-      return;
-    CandidateBox &box = scratch_boxes_.emplace_back();
+    const int* tv = &corner_vertex_[3 * t];
+    const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
+    const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
+    if ((tlo.array() > fan_hi.array()).any() || (thi.array() < fan_lo.array()).any()) return;
+    CandidateBox& box = scratch_boxes_.emplace_back();
     box.lo = tlo;
     box.hi = thi;
     box.ready = false;
     box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
-    for (int i = 0; i < 3; ++i)
-      box.ref.id[i] = tv[i];
+    for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
   });
-  scratch_refs_.clear(); // the new triangles
+  scratch_refs_.clear();  // the new triangles
   for (int c : scratch_triangles_) {
     detail::TriangleRef ref;
     ref.p[0] = x;
@@ -100,40 +86,32 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3 &x) {
     detail::set_plane(ref);
     scratch_refs_.push_back(ref);
   }
-  for (const detail::TriangleRef &a : scratch_refs_) {
+  for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
-    for (CandidateBox &box : scratch_boxes_) {
-      if ((box.lo.array() > ahi.array()).any() ||
-          (box.hi.array() < alo.array()).any())
-        continue;
+    for (CandidateBox& box : scratch_boxes_) {
+      if ((box.lo.array() > ahi.array()).any() || (box.hi.array() < alo.array()).any()) continue;
       if (!box.ready) {
         detail::set_plane(box.ref);
         box.ready = true;
       }
-      // Strictly on one side of the new triangle's plane: no contact, as
-      // triangles_intersect would find after its bookkeeping (most candidates
-      // end here).
+      // Strictly on one side of the new triangle's plane: no contact, as triangles_intersect
+      // would find after its bookkeeping (most candidates end here).
       if (a.valid && box.ref.valid) {
-        const double d0 = a.n.dot(box.ref.p[0]) - a.d,
-                     d1 = a.n.dot(box.ref.p[1]) - a.d,
+        const double d0 = a.n.dot(box.ref.p[0]) - a.d, d1 = a.n.dot(box.ref.p[1]) - a.d,
                      d2 = a.n.dot(box.ref.p[2]) - a.d;
         if ((d0 > tolerance_ && d1 > tolerance_ && d2 > tolerance_) ||
             (d0 < -tolerance_ && d1 < -tolerance_ && d2 < -tolerance_))
           continue;
       }
-      if (detail::triangles_intersect(a, box.ref, tolerance_))
-        return false;
+      if (detail::triangles_intersect(a, box.ref, tolerance_)) return false;
     }
   }
-  // New triangles against each other: they share x, so only folds between
-  // neighbours matter.
+  // New triangles against each other: they share x, so only folds between neighbours matter.
   for (std::size_t i = 0; i < scratch_refs_.size(); ++i)
     for (std::size_t j = i + 1; j < scratch_refs_.size(); ++j)
-      if (detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j],
-                                      tolerance_))
-        return false;
+      if (detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_)) return false;
   return true;
 }
 
-} // namespace safehull::bounding_detail
+}  // namespace safehull::bounding_detail

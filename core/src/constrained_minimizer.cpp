@@ -9,26 +9,23 @@ namespace safehull::detail {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-// A constraint counts as violated only beyond rounding noise of its own
-// evaluation.
-static double violation_tolerance(const HalfSpace &h, const Vector3d &x) {
+// A constraint counts as violated only beyond rounding noise of its own evaluation.
+static double violation_tolerance(const HalfSpace& h, const Vector3d& x) {
   return 1e-12 * (std::abs(h.e) + h.c.norm() * x.norm()) + 1e-300;
 }
 
-// Step directions for adding constraint p to the active set: z moves the primal
-// point within the face of the active constraints, r tells how their
-// multipliers change. Fixed small sizes, solved directly: this runs for every
-// edge evaluation.
-static void step_directions(const Matrix3d &Gi, const Vector3d *active_c, int k,
-                            const Vector3d &cp, Vector3d &z, double r[3]) {
+// Step directions for adding constraint p to the active set: z moves the primal point within the
+// face of the active constraints, r tells how their multipliers change. Fixed small sizes, solved
+// directly: this runs for every edge evaluation.
+static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k, const Vector3d& cp,
+                            Vector3d& z, double r[3]) {
   const Vector3d gcp = Gi * cp;
   if (k == 0) {
     z = gcp;
     return;
   }
   Vector3d gn[3];
-  for (int j = 0; j < k; ++j)
-    gn[j] = Gi * active_c[j];
+  for (int j = 0; j < k; ++j) gn[j] = Gi * active_c[j];
   if (k == 1) {
     r[0] = gn[0].dot(cp) / active_c[0].dot(gn[0]);
     z = gcp - gn[0] * r[0];
@@ -45,72 +42,60 @@ static void step_directions(const Matrix3d &Gi, const Vector3d *active_c, int k,
     Vector3d b;
     for (int i = 0; i < 3; ++i) {
       b[i] = gn[i].dot(cp);
-      for (int j = 0; j < 3; ++j)
-        M(i, j) = active_c[i].dot(gn[j]);
+      for (int j = 0; j < 3; ++j) M(i, j) = active_c[i].dot(gn[j]);
     }
     const Vector3d rv = M.inverse() * b;
-    for (int j = 0; j < 3; ++j)
-      r[j] = rv[j];
+    for (int j = 0; j < 3; ++j) r[j] = rv[j];
     z = gcp - gn[0] * r[0] - gn[1] * r[1] - gn[2] * r[2];
   }
 }
 
-// Solves M y = b in place for a symmetric positive definite K x K matrix by
-// Cholesky, written out: Eigen's pivoting LDLT took a tenth of the minimiser's
-// work. False when M is not numerically positive definite (the caller then
-// falls back to the LDLT).
+// Solves M y = b in place for a symmetric positive definite K x K matrix by Cholesky, written out:
+// Eigen's pivoting LDLT took a tenth of the minimiser's work. False when M is not numerically
+// positive definite (the caller then falls back to the LDLT).
 template <int K>
-static bool cholesky_solve(const Eigen::Matrix<double, K, K> &M,
-                           Eigen::Matrix<double, K, 1> &b) {
+static bool cholesky_solve(const Eigen::Matrix<double, K, K>& M, Eigen::Matrix<double, K, 1>& b) {
   double L[K][K] = {};
   for (int i = 0; i < K; ++i)
     for (int j = 0; j <= i; ++j) {
       double s = M(i, j);
-      for (int k = 0; k < j; ++k)
-        s -= L[i][k] * L[j][k];
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
       if (i == j) {
-        if (!(s > 0))
-          return false;
+        if (!(s > 0)) return false;
         L[i][i] = std::sqrt(s);
       } else {
         L[i][j] = s / L[j][j];
       }
     }
   for (int i = 0; i < K; ++i) {
-    for (int k = 0; k < i; ++k)
-      b[i] -= L[i][k] * b[k];
+    for (int k = 0; k < i; ++k) b[i] -= L[i][k] * b[k];
     b[i] /= L[i][i];
   }
   for (int i = K - 1; i >= 0; --i) {
-    for (int k = i + 1; k < K; ++k)
-      b[i] -= L[k][i] * b[k];
+    for (int k = i + 1; k < K; ++k) b[i] -= L[k][i] * b[k];
     b[i] /= L[i][i];
   }
   return true;
 }
 
-// The minimum on the intersection of the K active planes: the active set's KKT
-// system, solved once in fixed size.
+// The minimum on the intersection of the K active planes: the active set's KKT system, solved
+// once in fixed size.
 template <int K>
-static Vector3d polish(const Matrix3d &Gi, const Vector3d &g,
-                       const Vector3d *active_c, const int *active,
-                       const std::vector<HalfSpace> &constraints) {
+static Vector3d polish(const Matrix3d& Gi, const Vector3d& g, const Vector3d* active_c,
+                       const int* active, const std::vector<HalfSpace>& constraints) {
   Eigen::Matrix<double, 3, K> N;
   Eigen::Matrix<double, K, 1> e;
-  for (int j = 0; j < K; ++j)
-    N.col(j) = active_c[j], e[j] = constraints[active[j]].e;
+  for (int j = 0; j < K; ++j) N.col(j) = active_c[j], e[j] = constraints[active[j]].e;
   const Vector3d x0 = Gi * g;
   const Eigen::Matrix<double, 3, K> GiN = Gi * N;
   const Eigen::Matrix<double, K, K> M = N.transpose() * GiN;
   Eigen::Matrix<double, K, 1> lambda = e - N.transpose() * x0;
-  if (!cholesky_solve<K>(M, lambda))
-    lambda = M.ldlt().solve(e - N.transpose() * x0);
+  if (!cholesky_solve<K>(M, lambda)) lambda = M.ldlt().solve(e - N.transpose() * x0);
   return x0 + GiN * lambda;
 }
 
-MinimizerResult
-minimize_constrained(const Matrix3d &G, const Vector3d &g,
-                     const std::vector<HalfSpace> &constraints) {
+MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
+                                     const std::vector<HalfSpace>& constraints) {
   const Matrix3d Gi = G.inverse();
   Vector3d x = Gi * g;
   int active[3];
@@ -126,49 +111,40 @@ minimize_constrained(const Matrix3d &G, const Vector3d &g,
     }
     --k;
   };
-  // Each outer iteration makes one more constraint active with a strictly
-  // larger dual objective, so the loop is finite; the cap only guards against
-  // cycling through rounding.
+  // Each outer iteration makes one more constraint active with a strictly larger dual objective,
+  // so the loop is finite; the cap only guards against cycling through rounding.
   for (int iter = 0; iter < 8 * n + 16; ++iter) {
     int p = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
       const double s = constraints[i].c.dot(x) - constraints[i].e;
-      // worst <= 0: the tolerance (two square roots) is only needed for a
-      // violated constraint.
+      // worst <= 0: the tolerance (two square roots) is only needed for a violated constraint.
       if (s < worst && s < -violation_tolerance(constraints[i], x)) {
         worst = s;
         p = i;
       }
     }
     if (p < 0) {
-      // The steps accumulate rounding along flat directions (cond(G) is large):
-      // land exactly on the active planes by solving the active set's KKT
-      // system once, if that stays feasible up to 1e-9 relative (callers keep a
-      // clearance far above that).
+      // The steps accumulate rounding along flat directions (cond(G) is large): land exactly on
+      // the active planes by solving the active set's KKT system once, if that stays feasible up
+      // to 1e-9 relative (callers keep a clearance far above that).
       if (k > 0) {
-        const Vector3d polished =
-            k == 1   ? polish<1>(Gi, g, active_c, active, constraints)
-            : k == 2 ? polish<2>(Gi, g, active_c, active, constraints)
-                     : polish<3>(Gi, g, active_c, active, constraints);
+        const Vector3d polished = k == 1   ? polish<1>(Gi, g, active_c, active, constraints)
+                                  : k == 2 ? polish<2>(Gi, g, active_c, active, constraints)
+                                           : polish<3>(Gi, g, active_c, active, constraints);
         bool feasible = polished.allFinite();
         for (int i = 0; feasible && i < n; ++i) {
-          // The tolerance (two square roots) only for a constraint that is not
-          // plainly met.
+          // The tolerance (two square roots) only for a constraint that is not plainly met.
           const double s = constraints[i].c.dot(polished) - constraints[i].e;
-          if (s < 0 &&
-              s < -1000 * violation_tolerance(constraints[i], polished))
-            feasible = false;
+          if (s < 0 && s < -1000 * violation_tolerance(constraints[i], polished)) feasible = false;
         }
-        if (feasible)
-          x = polished;
+        if (feasible) x = polished;
       }
       MinimizerResult result{true, x, {-1, -1, -1}};
-      for (int j = 0; j < k; ++j)
-        result.active[j] = active[j];
+      for (int j = 0; j < k; ++j) result.active[j] = active[j];
       return result;
     }
-    const Vector3d &cp = constraints[p].c;
+    const Vector3d& cp = constraints[p].c;
     const double cp_norm = cp.dot(Gi * cp);
     double up = 0.0;
     for (int inner = 0; inner < 16; ++inner) {
@@ -178,16 +154,13 @@ minimize_constrained(const Matrix3d &G, const Vector3d &g,
       double t2 = std::numeric_limits<double>::infinity();
       int l = -1;
       for (int j = 0; j < k; ++j)
-        if (r[j] > 0 && u[j] / r[j] < t2)
-          t2 = u[j] / r[j], l = j;
+        if (r[j] > 0 && u[j] / r[j] < t2) t2 = u[j] / r[j], l = j;
       const double zc = z.dot(cp);
       if (k == 3 || zc <= 1e-12 * cp_norm) {
-        // cp depends on the active normals: only a multiplier can give way,
-        // else no point satisfies them all.
-        if (l < 0)
-          return {false, x, {-1, -1, -1}};
-        for (int j = 0; j < k; ++j)
-          u[j] -= t2 * r[j];
+        // cp depends on the active normals: only a multiplier can give way, else no point
+        // satisfies them all.
+        if (l < 0) return {false, x, {-1, -1, -1}};
+        for (int j = 0; j < k; ++j) u[j] -= t2 * r[j];
         up += t2;
         drop(l);
         continue;
@@ -195,8 +168,7 @@ minimize_constrained(const Matrix3d &G, const Vector3d &g,
       const double t1 = -(cp.dot(x) - constraints[p].e) / zc;
       const double t = std::min(t1, t2);
       x += t * z;
-      for (int j = 0; j < k; ++j)
-        u[j] -= t * r[j];
+      for (int j = 0; j < k; ++j) u[j] -= t * r[j];
       up += t;
       if (t2 < t1) {
         drop(l);
@@ -212,15 +184,14 @@ minimize_constrained(const Matrix3d &G, const Vector3d &g,
   return {false, x, {-1, -1, -1}};
 }
 
-MinimizerResult
-minimize_by_enumeration(const Matrix3d &G, const Vector3d &g,
-                        const std::vector<HalfSpace> &constraints,
-                        double feasibility_tolerance) {
+MinimizerResult minimize_by_enumeration(const Matrix3d& G, const Vector3d& g,
+                                        const std::vector<HalfSpace>& constraints,
+                                        double feasibility_tolerance) {
   const Matrix3d Gi = G.inverse();
   const int n = int(constraints.size());
   MinimizerResult best;
   double best_value = std::numeric_limits<double>::infinity();
-  auto consider = [&](const int *subset, int m) {
+  auto consider = [&](const int* subset, int m) {
     Vector3d x = Gi * g;
     if (m > 0) {
       Eigen::MatrixXd N(3, m);
@@ -229,17 +200,14 @@ minimize_by_enumeration(const Matrix3d &G, const Vector3d &g,
         N.col(j) = constraints[subset[j]].c, e[j] = constraints[subset[j]].e;
       const Eigen::MatrixXd M = N.transpose() * Gi * N;
       Eigen::FullPivLU<Eigen::MatrixXd> lu(M);
-      if (lu.rank() < m)
-        return;
+      if (lu.rank() < m) return;
       const Eigen::VectorXd lambda = lu.solve(e - N.transpose() * x);
       x += Gi * N * lambda;
     }
     for (int i = 0; i < n; ++i)
-      if (constraints[i].c.dot(x) - constraints[i].e < -feasibility_tolerance)
-        return;
+      if (constraints[i].c.dot(x) - constraints[i].e < -feasibility_tolerance) return;
     const double value = 0.5 * x.dot(G * x) - g.dot(x);
-    if (value < best_value)
-      best_value = value, best = {true, x, {-1, -1, -1}};
+    if (value < best_value) best_value = value, best = {true, x, {-1, -1, -1}};
   };
   consider(nullptr, 0);
   for (int i = 0; i < n; ++i) {
@@ -257,4 +225,4 @@ minimize_by_enumeration(const Matrix3d &G, const Vector3d &g,
   return best;
 }
 
-} // namespace safehull::detail
+}  // namespace safehull::detail
