@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <optional>
 #include <queue>
@@ -309,21 +310,31 @@ void Segmenter::add_facing_edges(const std::vector<int>& component, int componen
     const Vec3 d = (a.min - b.max).cwiseMax(b.min - a.max);
     return d.cwiseMax(0.0).norm() <= reach;
   };
+  // Only the nearest other component is asked, found by box distance first (a part may have
+  // dozens of overlapping components).
+  std::vector<std::pair<double, int>> order;
   for (int a = 0; a < components; ++a)
-    for (int b = 0; b < components; ++b) {
-      if (a == b || !close(boxes[a], boxes[b])) continue;
-      for (int t : members[a]) {
-        const Vec3& n = face_normals_[t];
-        const Vec3 c = (V[T[t][0]] + V[T[t][1]] + V[T[t][2]]) / 3.0;
-        if (n.isZero()) continue;
+    for (int t : members[a]) {
+      const Vec3& n = face_normals_[t];
+      if (n.isZero()) continue;
+      const Vec3 c = (V[T[t][0]] + V[T[t][1]] + V[T[t][2]]) / 3.0;
+      order.clear();
+      for (int b = 0; b < components; ++b)
+        if (b != a && close(boxes[a], boxes[b]))
+          order.emplace_back((boxes[b].min - c).cwiseMax(c - boxes[b].max).cwiseMax(0.0).norm(), b);
+      std::sort(order.begin(), order.end());
+      double best = std::numeric_limits<double>::infinity();
+      int s = -1;
+      Vec3 q = c;
+      for (const auto& [gap, b] : order) {
+        if (gap >= best) break;
         int hit = -1;
-        const Vec3 q = part(b).closest_point(c, &hit);
-        if (hit < 0) continue;
-        const int s = members[b][hit];
-        if ((q - c).dot(n) >= 0.0 || face_normals_[s].dot(n) >= 0.0) continue;
-        if (outside_(0.5 * (c + q)) > 0.0) continue;  // the segment starts through the solid
-        connect(t, s, 0.0);
+        const Vec3 p = part(b).closest_point(c, &hit);
+        if (hit >= 0 && (p - c).norm() < best) best = (p - c).norm(), s = members[b][hit], q = p;
       }
+      if (s < 0 || (q - c).dot(n) >= 0.0 || face_normals_[s].dot(n) >= 0.0) continue;
+      if (outside_(0.5 * (c + q)) > 0.0) continue;  // the segment runs through the solid
+      connect(t, s, 0.0);
     }
 }
 
@@ -482,7 +493,15 @@ double Segmenter::outside(const Vec3& p, double floor) {
 // polygon may span a hole of the face it lies in.
 bool Segmenter::bulges_past(const std::vector<int>& hull_ids, const Vec3& normal, double limit) {
   scratch_points_.clear();
-  for (int v : hull_ids) scratch_points_.push_back(mesh_.vertices[v]);
+  Box box;
+  box.min = box.max = mesh_.vertices[hull_ids.empty() ? 0 : hull_ids[0]];
+  for (int v : hull_ids) {
+    scratch_points_.push_back(mesh_.vertices[v]);
+    box.min = box.min.cwiseMin(mesh_.vertices[v]);
+    box.max = box.max.cwiseMax(mesh_.vertices[v]);
+  }
+  // No face longer than the limit (the quads of a torus paired up first): nothing to check.
+  if (hull_ids.empty() || box.diagonal() <= limit) return false;
   Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
   if (hull.dimension == 2) {
     const double e = 1e-9 * diagonal_;
