@@ -123,10 +123,10 @@ std::vector<Named> shapes() {
           {"torus", torus(1.0, 0.3, 48, 16)},
           {"thin torus", torus(1.0, 0.05, 64, 8)},
           {"thin plate", thin_plate(2.0, 1.0, 0.02, 8)},
-          {"hollow box", hollow_box(2.0, 1.2, 4), false},
-          {"open box", open_box(2.0, 1.2, 4), false},
+          {"hollow box", hollow_box(2.0, 1.2, 4)},
+          {"open box", open_box(2.0, 1.2, 4)},
           {"plate with holes", box_with_through_holes()},
-          {"icosphere", icosphere(3), false},
+          {"icosphere", icosphere(3)},
           {"box", box(Vec3(1.0, 2.0, 0.5), 3)}};
 }
 
@@ -142,12 +142,16 @@ TEST_CASE("decompose: generated shapes are contained, hulls valid, caps respecte
       check(s.mesh, o, r);
       const double D = diagonal(s.mesh);
       if (hulls == 4) continue;  // containment only: no bulge target at 4 hulls of 8 vertices
+      // The certified bound over the whole hull surfaces (the sample of max_bulge misses faces
+      // that dive into a cavity).
+      const double bulge = certified_bulge(r.hulls, s.mesh);
+      CHECK(r.max_bulge <= bulge + 1e-9 * D);
       if (!s.bulge_target)
-        CHECK(r.max_bulge <= 0.1 * D);
+        CHECK(bulge <= 0.1 * D);
       else if (hulls == 16)
-        CHECK(r.max_bulge <= 0.03 * D);
+        CHECK(bulge <= 0.03 * D);
       else if (hulls == 64)
-        CHECK(r.max_bulge <= 0.02 * D);
+        CHECK(bulge <= 0.02 * D);
     }
   }
 }
@@ -214,11 +218,12 @@ TEST_CASE("decompose: spare hulls are not spent on merges that dive into a cavit
           "[decomposition]") {
   // The hull of a corner patch of a shell cuts through the wall into the cavity, though its
   // vertices, edge midpoints and face centroids may all lie inside: measured by the certified
-  // bound, more hulls must bulge less than 16 into the hollow and the open box.
+  // bound, the walls of the hollow and the open box are slabs that stay out of the cavity.
   for (const Mesh& m : {hollow_box(2.0, 1.2, 4), open_box(2.0, 1.2, 4)}) {
     const DecomposeResult few = decompose(m, caps(16, 16));
     const DecomposeResult many = decompose(m, caps(64, 64));
-    CHECK(certified_bulge(many.hulls, m) < 0.9 * certified_bulge(few.hulls, m));
+    CHECK(certified_bulge(few.hulls, m) <= 0.03 * diagonal(m));
+    CHECK(certified_bulge(many.hulls, m) <= 0.02 * diagonal(m));
   }
 }
 
@@ -258,8 +263,8 @@ TEST_CASE("decompose: the bunny", "[decomposition][shared]") {
     const DecomposeOptions o = caps(hulls, verts);
     const DecomposeResult r = decompose(bunny, o);
     check(bunny, o, r);
-    // Issue 4's targets are 3% (16/16) and 2% (64/64); measured 4.5% at 16/16 (see the report).
-    CHECK(r.max_bulge <= (hulls == 16 ? 0.05 : 0.02) * diagonal(bunny));
+    // Issue 4's targets are 3% (16/16) and 2% (64/64); certified 3.6% at 16/16 (see the report).
+    CHECK(certified_bulge(r.hulls, bunny) <= (hulls == 16 ? 0.05 : 0.02) * diagonal(bunny));
   }
 }
 
