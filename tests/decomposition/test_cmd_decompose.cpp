@@ -10,6 +10,7 @@
 #include "checkers.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
+#include "temp_dir.hpp"
 
 using namespace safehull;
 using namespace safehull::test;
@@ -68,9 +69,8 @@ bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
 }  // namespace
 
 TEST_CASE("safehull decompose: the written hulls contain the input file", "[decomposition][cli]") {
-  const fs::path dir = fs::temp_directory_path() / "safehull_test_cmd_decompose";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const TempDir temp("safehull_test_cmd_decompose");  // per process: runs may overlap
+  const fs::path& dir = temp.path;
   const Mesh input = u_shape(1.0, 1.0, 2);
   save_mesh((dir / "u.obj").string(), input);
   const std::string out = (dir / "hulls.obj").string();
@@ -110,5 +110,4 @@ TEST_CASE("safehull decompose: the written hulls contain the input file", "[deco
   CHECK(!fs::exists(none));
   CHECK(run((dir / "u.obj").string() + " " + none + " --max-hulls 0") != 0);
   CHECK(!fs::exists(none));
-  fs::remove_all(dir);
 }
