@@ -57,6 +57,18 @@ constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
                                          {0.1583, 0.6691, 0.1726},
                                          {0.1697, 0.1629, 0.6674}};
 
+// The hull of a flat point set made solid: each point split in two, `e` either side of the plane
+// with normal `n`, so that rays along the plane have walls to hit. Points [m, 2m) of the grown
+// set are the copies of [0, m).
+Hull3 thickened_hull(std::vector<Vec3>& points, const Vec3& n, double e) {
+  const std::size_t m = points.size();
+  for (std::size_t i = 0; i < m; ++i) {
+    points.push_back(points[i] + e * n);
+    points[i] -= e * n;
+  }
+  return convex_hull(points, hull_epsilon(points));
+}
+
 struct Candidate {
   double cost;  // exact, or a lower bound while `bound`
   double concavity;
@@ -357,15 +369,8 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
   }
   if (hull.dimension < 2) return 0.0;
   if (hull.dimension == 2) {
-    // Flat: thicken a little along the plane so that the in-plane rays have walls to hit.
-    const Vec3 n = face_normals_[a.triangles[0]];
-    const double e = 1e-9 * diagonal_;
     const std::size_t m = scratch_points_.size();
-    for (std::size_t i = 0; i < m; ++i) {
-      scratch_points_.push_back(scratch_points_[i] + e * n);
-      scratch_points_[i] -= e * n;
-    }
-    hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+    hull = thickened_hull(scratch_points_, face_normals_[a.triangles[0]], 1e-9 * diagonal_);
     if (hull.dimension < 3) return 0.0;
     for (int& i : hull.vertices) i = i % static_cast<int>(m);
   }
@@ -503,15 +508,7 @@ bool Segmenter::bulges_past(const std::vector<int>& hull_ids, const Vec3& normal
   // No face longer than the limit (the quads of a torus paired up first): nothing to check.
   if (hull_ids.empty() || box.diagonal() <= limit) return false;
   Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
-  if (hull.dimension == 2) {
-    const double e = 1e-9 * diagonal_;
-    const std::size_t m = scratch_points_.size();
-    for (std::size_t i = 0; i < m; ++i) {
-      scratch_points_.push_back(scratch_points_[i] + e * normal);
-      scratch_points_[i] -= e * normal;
-    }
-    hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
-  }
+  if (hull.dimension == 2) hull = thickened_hull(scratch_points_, normal, 1e-9 * diagonal_);
   if (hull.dimension < 3) return false;
   if (!exact_) exact_.emplace(mesh_, true);
   for (const Triangle& f : hull.faces) {
