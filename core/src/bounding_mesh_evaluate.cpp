@@ -12,14 +12,13 @@ namespace safehull::bounding_detail {
 // pull towards the edge midpoint picks the one nearest the edge and makes the problem strictly
 // convex, changing the cost by a negligible amount. The cost, and the heap order, is q at the
 // minimiser (ordering by f measurably changes which contractions win on curved input).
-void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu,
-                           Vec3& mid) const {
+void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q) const {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
   q = contraction_quadric(edge, u, w);
   G = q.A();
-  mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
-  mid = 0.5 * (position_[u] + position_[w]) - origin_;
+  const double mu = detail::kMidpointPull * std::max(G.trace(), 1e-300);
+  const Vec3 mid = 0.5 * (position_[u] + position_[w]) - origin_;
   G.diagonal().array() += mu;
   g = q.b() + mu * mid;
 }
@@ -30,10 +29,9 @@ void Simplifier::objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, do
 // only reorders near-ties; the promise never depends on the order.
 float Simplifier::unconstrained_bound(int edge) const {
   Eigen::Matrix3d G;
-  Vec3 g, mid;
+  Vec3 g;
   Quadric q;
-  double mu;
-  objective(edge, G, g, q, mu, mid);
+  objective(edge, G, g, q);
   const double f = q(Vec3(G.inverse() * g));
   return f > 0 ? detail::key_below(f) : 0.0f;
 }
@@ -66,10 +64,9 @@ float Simplifier::subset_bound(int edge) {
   add(opposite_[c] / 3);
   if (n == 0) return edge_floor_[edge];
   Eigen::Matrix3d G;
-  Vec3 g, mid;
+  Vec3 g;
   Quadric q;
-  double mu;
-  objective(edge, G, g, q, mu, mid);
+  objective(edge, G, g, q);
   const detail::MinimizerResult m = detail::minimize_constrained(G, g, subset_);
   if (!m.feasible) return edge_floor_[edge];
   const double bound = q(m.x);
@@ -150,10 +147,9 @@ Candidate Simplifier::evaluate(int edge) {
   });
 
   Eigen::Matrix3d G;
-  Vec3 g, mid;
+  Vec3 g;
   Quadric q;
-  double mu;
-  objective(edge, G, g, q, mu, mid);
+  objective(edge, G, g, q);
   const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_);
   Candidate cand;
   cand.feasible = m.feasible && m.x.allFinite();

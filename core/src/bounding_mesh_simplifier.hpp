@@ -61,7 +61,7 @@ class Simplifier {
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
   Candidate evaluate(int edge);
   void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
-  void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q, double& mu, Vec3& mid) const;
+  void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q) const;
   float unconstrained_bound(int edge) const;
   float subset_bound(int edge);
   void solve(int edge);
