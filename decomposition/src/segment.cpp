@@ -69,6 +69,57 @@ Hull3 thickened_hull(std::vector<Vec3>& points, const Vec3& n, double e) {
   return convex_hull(points, hull_epsilon(points));
 }
 
+// Bulge of a convex polytope with n vertices that best encloses a smooth convex body: about
+// c * integral of sqrt(Gauss curvature) dA / n (Gruber's asymptotics); on a polytope the integral
+// is the sum over vertices of sqrt(angle defect * a third of the area around them). c measured
+// on the reductions of bunny, torus and sphere clusters: 0.13-0.43, mean 0.27 on the bunny's.
+constexpr double kReductionFactor = 0.27;
+// The estimate enters the cost only above this fraction of the diagonal (see evaluate).
+constexpr double kReductionTrigger = 0.0225;
+
+// The estimated bulge of reducing the hull of `points` (its `faces`, `vertices` of them) to
+// `cap` vertices, when it exceeds `trigger`; else 0.
+double reduction_estimate(const std::vector<Vec3>& points, const std::vector<Triangle>& faces,
+                          std::size_t vertices, std::size_t cap, double trigger,
+                          std::vector<double>& defect, std::vector<double>& area) {
+  if (vertices <= cap) return 0.0;  // no reduction at all
+  // A hull just above the cap loses only a few vertices: ramp up to the full estimate at 2 cap.
+  const double ramp = std::min(1.0, static_cast<double>(vertices - cap) / static_cast<double>(cap));
+  const double scale = ramp * kReductionFactor / static_cast<double>(cap);
+  // The defects of a convex polytope sum to 4 pi, so by Cauchy-Schwarz the integral is at most
+  // sqrt(4 pi area), and its area at most that of its box: most hulls are ruled out without
+  // computing an angle, many without visiting a face.
+  if (faces.empty()) return 0.0;
+  Vec3 lo = points[0], hi = lo;  // the box of the points is that of their hull
+  for (const Vec3& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Vec3 d = hi - lo;
+  const double box_area = 2.0 * (d.x() * d.y() + d.y() * d.z() + d.z() * d.x());
+  if (scale * std::sqrt(4.0 * M_PI * box_area) <= trigger) return 0.0;
+  double total = 0.0;
+  for (const Triangle& f : faces)
+    total += (points[f[1]] - points[f[0]]).cross(points[f[2]] - points[f[0]]).norm();
+  if (scale * std::sqrt(2.0 * M_PI * total) <= trigger) return 0.0;
+  defect.assign(points.size(), 2.0 * M_PI);
+  area.assign(points.size(), 0.0);
+  for (const Triangle& f : faces) {
+    const Vec3 e[3] = {points[f[1]] - points[f[0]], points[f[2]] - points[f[1]],
+                       points[f[0]] - points[f[2]]};
+    const double a = e[0].cross(e[2]).norm() / 6.0;
+    for (int k = 0; k < 3; ++k) {
+      // The angle at corner k, between the edges leaving it (atan2 is accurate near 0 and pi).
+      const Vec3& out = e[k];
+      const Vec3 in = -e[(k + 2) % 3];
+      defect[f[k]] -= std::atan2(out.cross(in).norm(), out.dot(in));
+      area[f[k]] += a;
+    }
+  }
+  double integral = 0.0;
+  for (std::size_t v = 0; v < points.size(); ++v)
+    integral += std::sqrt(std::max(0.0, defect[v]) * area[v]);
+  const double estimate = scale * integral;
+  return estimate > trigger ? estimate : 0.0;
+}
+
 struct Candidate {
   double cost;  // exact, or a lower bound while `bound`
   double concavity;
@@ -101,7 +152,10 @@ class Segmenter {
                         const std::vector<Box>& boxes);
   void connect(int a, int b, double shared);
   // Hull vertex ids of A u B and the concavity of A u B; returns false for an empty union.
-  double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr);
+  // `reduction`, when given, receives the estimated bulge of the union's hull reduced to the cap
+  // when it exceeds kReductionTrigger, else 0.
+  double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr,
+                   double* reduction = nullptr);
   double aspect(const Cluster& a, const Cluster& b, double shared) const;
   Candidate evaluate(int a, int b, double shared);
   Candidate bound(int a, int b, double shared) const;
@@ -127,6 +181,7 @@ class Segmenter {
   unsigned stamp_ = 0;
   std::vector<Vec3> scratch_points_;
   std::vector<int> scratch_ids_;
+  std::vector<double> scratch_defect_, scratch_area_;
   // The last exact evaluation of each pair, for its merge to reuse while both clusters are
   // unchanged (a merge needs the same hull, faces and bulge its candidate was scored with).
   struct Scored {
@@ -353,7 +408,8 @@ void Segmenter::add_facing_edges(const std::vector<int>& component, int componen
 // Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
 // the hull beyond the input at points of its faces: normal rays see nothing where a hull bridges
 // a gap beside a flat cluster (a fork's top face) or fills a hole (a band around a torus).
-double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster* store) {
+double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster* store,
+                            double* reduction) {
   const Cluster& a = clusters_[ia];
   const Cluster& b = clusters_[ib];
   const auto& V = mesh_.vertices;
@@ -367,13 +423,19 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     hull_out->clear();
     for (int i : hull.vertices) hull_out->push_back(scratch_ids_[i]);
   }
+  if (reduction) *reduction = 0.0;
   if (hull.dimension < 2) return 0.0;
+  const std::size_t hull_vertices = hull.vertices.size();
   if (hull.dimension == 2) {
     const std::size_t m = scratch_points_.size();
     hull = thickened_hull(scratch_points_, face_normals_[a.triangles[0]], 1e-9 * diagonal_);
     if (hull.dimension < 3) return 0.0;
     for (int& i : hull.vertices) i = i % static_cast<int>(m);
   }
+  if (reduction)
+    *reduction =
+        reduction_estimate(scratch_points_, hull.faces, hull_vertices, options_.max_hull_vertices,
+                           kReductionTrigger * diagonal_, scratch_defect_, scratch_area_);
   const std::vector<Plane> planes = face_planes(scratch_points_, hull.faces);
   auto ray = [&](const Vec3& p, const Vec3& dir) {
     double t = std::numeric_limits<double>::infinity();
@@ -454,13 +516,21 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
   Scored& keep = scored_[pair_key(a, b)];
   keep.va = clusters_[std::min(a, b)].version;
   keep.vb = clusters_[std::max(a, b)].version;
-  const double c = concavity(a, b, &keep.hull, &keep.faces);
+  double reduced = 0.0;
+  const double c = concavity(a, b, &keep.hull, &keep.faces, &reduced);
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
   keep.verified = coplanar(A, B) && c <= options_.concavity &&
                   !bulges_past(keep.hull, face_normals_[A.triangles[0]], options_.concavity);
   const double phase = keep.verified ? 0.0 : kPhase;
-  const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
+  // A union whose hull, reduced to the cap, is predicted to leave the solid farther than
+  // kReductionTrigger is scored by that prediction: otherwise a smooth, nearly convex region
+  // (the back of the bunny) keeps absorbing its neighbours, and its 237-vertex hull reduced to
+  // 16 vertices bulges five times as far as its exact hull does. Below the trigger the
+  // prediction, good only to a factor of two, is left out: it would reshuffle the balanced caps
+  // of spheres and tori (predicted at 1.5-2.7%), whose outcome is then decided by that noise.
+  const double cost = phase + std::max(c, reduced) / diagonal_ +
+                      options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), false};
 }

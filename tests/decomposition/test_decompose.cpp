@@ -263,8 +263,8 @@ TEST_CASE("decompose: the bunny", "[decomposition][shared]") {
     const DecomposeOptions o = caps(hulls, verts);
     const DecomposeResult r = decompose(bunny, o);
     check(bunny, o, r);
-    // Issue 4's targets are 3% (16/16) and 2% (64/64); certified 3.6% at 16/16 (see the report).
-    CHECK(certified_bulge(r.hulls, bunny) <= (hulls == 16 ? 0.05 : 0.02) * diagonal(bunny));
+    // Issue 4's targets: 3% (16/16) and 2% (64/64) of the diagonal, on the certified bound.
+    CHECK(certified_bulge(r.hulls, bunny) <= (hulls == 16 ? 0.03 : 0.02) * diagonal(bunny));
   }
 }
 
