@@ -54,6 +54,13 @@ struct Cluster {
 // Cost offset of every merge that is not a flat union within the threshold (see coplanar).
 constexpr double kPhase = 1e3;
 
+// New hull faces longer than kGridFaces thresholds also get a grid of samples, kGridSide a side
+// (see concavity). Measured: 2 thresholds and up to 12 a side cost +11% segmentation
+// instructions and reshuffle the bunny and the torus 10k; 8 and 8 change only hulls that span
+// a hole.
+constexpr double kGridFaces = 8.0;
+constexpr int kGridSide = 8;
+
 // Barycentric weights of the bulge samples of a new hull face (see Segmenter::concavity).
 constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
                                          {0.6673, 0.1709, 0.1618},
@@ -371,6 +378,18 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     // triangles fell on the other diagonal of their square).
     for (const auto& w : kSampleWeights)
       bulge = std::max(bulge, outside(w[0] * p0 + w[1] * p1 + w[2] * p2, bulge));
+    // A face much longer than the threshold may span a hole between its four samples: the
+    // hull of a ring around a bore (the flange of the demo's base, whose union of two half
+    // rings scored 0.7% and bridged the bore, of radius 22 mm: 9.6% of the diagonal). A grid
+    // over it at the same generic offsets.
+    const double longest = std::sqrt(edge2);
+    if (longest <= kGridFaces * options_.concavity) continue;
+    const Vec3 du = (p1 - p0) / kGridSide, dv = (p2 - p0) / kGridSide;
+    for (int i = 0; i < kGridSide; ++i)
+      for (int j = 0; i + j < kGridSide; ++j)
+        bulge = std::max(
+            bulge,
+            outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
   }
   if (store) {
     std::sort(keys.begin(), keys.end());
