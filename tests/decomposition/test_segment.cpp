@@ -5,6 +5,9 @@
 // number, brute-force distance), never with the decomposition's own distance code.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <random>
@@ -72,7 +75,72 @@ std::vector<Walled> walled() {
           {"plate with holes", box_with_through_holes()}};
 }
 
+// Points of the hull of `points` on chords between pairs of them (at most `n` points, spread
+// over the set, at a quarter, half and three quarters of each chord): where a hull bridges a
+// hole, its chords cross it, while combinations of many points gather near the centroid.
+std::vector<Vec3> chord_points(std::vector<Vec3> points, std::size_t n) {
+  std::sort(points.begin(), points.end(), [](const Vec3& a, const Vec3& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  std::vector<Vec3> spread;
+  for (std::size_t i = 0; i < n && i < points.size(); ++i)
+    spread.push_back(points[i * points.size() / std::min(n, points.size())]);
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i < spread.size(); ++i)
+    for (std::size_t j = i + 1; j < spread.size(); ++j)
+      for (double t : {0.25, 0.5, 0.75}) out.push_back((1.0 - t) * spread[i] + t * spread[j]);
+  return out;
+}
+
+// A ring: the rectangle [r, R] x [0, h] of the (radius, z) plane revolved about z in n steps,
+// each of its four sides split into `bands`. Closed and outward-oriented.
+Mesh ring(double R, double r, double h, int n, int bands) {
+  std::vector<std::pair<double, double>> profile;  // (radius, z), counter-clockwise
+  for (int k = 0; k < bands; ++k) profile.emplace_back(R, h * k / bands);
+  for (int k = 0; k < bands; ++k) profile.emplace_back(R - (R - r) * k / bands, h);
+  for (int k = 0; k < bands; ++k) profile.emplace_back(r, h - h * k / bands);
+  for (int k = 0; k < bands; ++k) profile.emplace_back(r + (R - r) * k / bands, 0.0);
+  const int p = static_cast<int>(profile.size());
+  Mesh m;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / n;
+    for (const auto& [radius, z] : profile)
+      m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), z);
+  }
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < p; ++k) {
+      const int a = i * p + k, b = i * p + (k + 1) % p;
+      const int c = (i + 1) % n * p + k, d = (i + 1) % n * p + (k + 1) % p;
+      m.triangles.push_back({a, c, b});
+      m.triangles.push_back({b, c, d});
+    }
+  return m;
+}
+
 }  // namespace
+
+TEST_CASE("segment: a ring's clusters do not bridge its bore", "[decomposition]") {
+  // A wide flat ring (the demo base's flange): two half rings of its outer wall and top face
+  // have a hull that spans the bore, yet their normals see nothing and four samples per hull
+  // face missed it (clusters bulged 5.1% of the diagonal into the bore, at both caps). Their
+  // hulls are probed along chords, which cross the bore where a hull bridges it.
+  const Mesh m = ring(3.0, 1.0, 1.0, 64, 4);
+  REQUIRE(check_topology(m).ok());
+  REQUIRE(signed_volume(m) == Approx(M_PI * (9.0 - 1.0)).epsilon(0.01));
+  for (std::size_t cap : {16, 32}) {
+    INFO("cap " << cap);
+    const auto clusters = clusters_of(m, cap);
+    double worst = 0.0;
+    for (std::size_t c = 0; c < clusters.size(); ++c) {
+      std::vector<Vec3> points;
+      for (int t : clusters[c])
+        for (int v : m.triangles[t]) points.push_back(m.vertices[v]);
+      worst = std::max(worst, farthest_outside(m, chord_points(points, 48)));
+    }
+    CHECK(worst <= 0.03 * diagonal(m));
+  }
+}
 
 TEST_CASE("segment: walled parts split into clusters whose hulls stay in the solid",
           "[decomposition]") {
