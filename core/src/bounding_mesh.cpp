@@ -23,17 +23,6 @@
 namespace safehull {
 namespace bounding_detail {
 
-void Simplifier::update_grid_for_fan(int k, bool insert) {
-  for_corners_around(k, [&](int c) {
-    Vec3 lo, hi;
-    tri_box(c / 3, lo, hi);
-    if (insert)
-      grid_.insert(c / 3, lo, hi);
-    else
-      grid_.remove(c / 3, lo, hi);
-  });
-}
-
 void Simplifier::contract(int edge, const Vec3& x) {
   const int c = edge_corner_[edge];
   const int co = opposite_[c];
@@ -41,15 +30,21 @@ void Simplifier::contract(int edge, const Vec3& x) {
   const int k = std::min(u, w), r = std::max(u, w);  // keep the lower index: deterministic
   const int t0 = c / 3, t1 = co / 3;
 
-  // Old fan triangles leave the grid with their old boxes.
-  update_grid_for_fan(k, false);
-  for_corners_around(r, [&](int cr) {
-    if (cr / 3 != t0 && cr / 3 != t1) {
+  // The removed triangles leave the grid; the others remember their old boxes, and move in the
+  // grid only if the new box covers other cells (mostly it does not: cells are twice the mean
+  // triangle's size).
+  old_boxes_.clear();
+  for (int v : {k, r})
+    for_corners_around(v, [&](int cv) {
+      const int t = cv / 3;
       Vec3 lo, hi;
-      tri_box(cr / 3, lo, hi);
-      grid_.remove(cr / 3, lo, hi);
-    }
-  });
+      tri_box(t, lo, hi);
+      if (t == t0 || t == t1) {
+        if (v == k) grid_.remove(t, lo, hi);
+      } else {
+        old_boxes_.push_back({t, lo, hi});
+      }
+    });
 
   std::vector<int>& r_corners = scratch_triangles_;
   r_corners.clear();
@@ -108,7 +103,19 @@ void Simplifier::contract(int edge, const Vec3& x) {
     edge_quadric_[e] = PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);
   });
 
-  update_grid_for_fan(k, true);
+  for_corners_around(k, [&](int cc) {
+    const int t = cc / 3;
+    Vec3 lo, hi;
+    tri_box(t, lo, hi);
+    for (const OldBox& b : old_boxes_)
+      if (b.t == t) {
+        if (!grid_.same_cells(b.lo, b.hi, lo, hi)) {
+          grid_.remove(t, b.lo, b.hi);
+          grid_.insert(t, lo, hi);
+        }
+        break;
+      }
+  });
 
   // Every edge whose quadric or constraint set changed: those at k (new quadric) wait with their
   // new unconstrained bound; those at its ring vertices (the 2-ring) saw the planes of k's fan
@@ -190,6 +197,7 @@ BoundingMeshResult Simplifier::run() {
     if (!(edge_flags_[edge] & kExact)) {
       // A lower bound: first the tighter subset bound, which often sends the edge back down the
       // heap; then the exact cost.
+      bool after_relaxation = false;
       if (!(edge_flags_[edge] & kRefined)) {
         edge_flags_[edge] |= kRefined;
         const float bound = subset_bound(edge);
@@ -197,8 +205,9 @@ BoundingMeshResult Simplifier::run() {
           heap_.set(edge, bound);
           continue;
         }
+        after_relaxation = true;
       }
-      solve(edge);
+      solve(edge, after_relaxation);
       continue;
     }
     const int c = edge_corner_[edge];

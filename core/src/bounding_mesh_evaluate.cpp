@@ -46,6 +46,7 @@ float Simplifier::unconstrained_bound(int edge) const {
 float Simplifier::subset_bound(int edge) {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
+  relaxation_.edge = -1;
   subset_.clear();
   int ids[5], n = 0;
   auto add = [&](int t) {
@@ -63,13 +64,14 @@ float Simplifier::subset_bound(int edge) {
   add(c / 3);
   add(opposite_[c] / 3);
   if (n == 0) return edge_floor_[edge];
-  Eigen::Matrix3d G;
-  Vec3 g;
-  Quadric q;
-  objective(edge, G, g, q);
-  const detail::MinimizerResult m = detail::minimize_constrained(G, g, subset_);
-  if (!m.feasible) return edge_floor_[edge];
-  const double bound = q(m.x);
+  Relaxation& rx = relaxation_;
+  objective(edge, rx.G, rx.g, rx.q);
+  const detail::MinimizerResult m = detail::minimize_constrained(rx.G, rx.g, subset_);
+  if (!m.feasible || !m.x.allFinite()) return edge_floor_[edge];
+  rx.edge = edge;
+  rx.x = m.x;
+  for (int j = 0; j < 3; ++j) rx.active[j] = m.active[j] >= 0 ? ids[m.active[j]] : -1;
+  const double bound = rx.q(m.x);
   if (!(bound > 0)) return edge_floor_[edge];
   return std::max(edge_floor_[edge], detail::key_below(bound));
 }
@@ -112,7 +114,7 @@ void Simplifier::walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector
   for (std::size_t i = bw.size(); i-- > 0;) fw.push_back(bw[i]);
 }
 
-Candidate Simplifier::evaluate(int edge) {
+Candidate Simplifier::evaluate(int edge, bool after_relaxation) {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
 
@@ -146,28 +148,39 @@ Candidate Simplifier::evaluate(int edge) {
     if (corner / 3 != t0 && corner / 3 != t1) add_plane(corner);
   });
 
-  Eigen::Matrix3d G;
-  Vec3 g;
-  Quadric q;
-  objective(edge, G, g, q);
-  const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_);
   Candidate cand;
-  cand.feasible = m.feasible && m.x.allFinite();
-  cand.x = m.x + origin_;
+  Vec3 x;
+  Quadric q;
+  if (after_relaxation && relaxation_.edge == edge &&
+      detail::satisfies_all(constraints_, relaxation_.x)) {
+    // A relaxation's optimum that meets every constraint is the problem's (unique) optimum.
+    x = relaxation_.x;
+    q = relaxation_.q;
+    cand.feasible = true;
+    for (int j = 0; j < 3; ++j) cand.active[j] = relaxation_.active[j];
+  } else {
+    Eigen::Matrix3d G;
+    Vec3 g;
+    objective(edge, G, g, q);
+    const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_);
+    x = m.x;
+    cand.feasible = m.feasible && m.x.allFinite();
+    for (int j = 0; j < 3; ++j)
+      cand.active[j] = m.active[j] >= 0 ? constraint_triangles_[m.active[j]] : -1;
+  }
+  cand.x = x + origin_;
   if (options_.float_vertices) {
     for (int i = 0; i < 3; ++i) {
       volatile float f = static_cast<float>(cand.x[i]);  // volatile: see float_rounding.cpp
       cand.x[i] = static_cast<double>(f);
     }
   }
-  cand.cost = std::max(0.0, q(m.x));
-  for (int j = 0; j < 3; ++j)
-    cand.active[j] = m.active[j] >= 0 ? constraint_triangles_[m.active[j]] : -1;
+  cand.cost = std::max(0.0, q(x));
   return cand;
 }
 
-void Simplifier::solve(int edge) {
-  const Candidate cand = evaluate(edge);
+void Simplifier::solve(int edge, bool after_relaxation) {
+  const Candidate cand = evaluate(edge, after_relaxation);
   ++result_.evaluations;
   if (!cand.feasible) {
     edge_flags_[edge] = 0;
@@ -199,26 +212,29 @@ bool Simplifier::satisfies_changed(int edge) const {
 // An edge whose objective is unchanged and whose constraint set changed only in the triangles
 // marked `changed_stamp` (planes moved, appeared or vanished). If its last optimum is exact, none
 // of the planes active there changed and it satisfies the changed planes, it is still the optimum
-// (the KKT conditions involve active constraints only) and keeps its entry. Otherwise it waits in
-// the heap with its lower bound and is solved only when that reaches the top, so contractions
-// still happen in the order of exact costs. (The old cost bounds f, not q, when the active planes
-// survive, and that is rare: the planes next to a contraction are the ones active.)
+// (the KKT conditions involve active constraints only) and keeps its entry. If the heap holds its
+// subset bound and none of the planes that bound used changed (the triangles active at its last
+// solve, its own two), the bound still relaxes the new problem and stays too: resetting it to the
+// unconstrained bound sent such edges back to the top for another subset solve, a third of them.
+// Otherwise it waits in the heap with its lower bound and is solved only when that reaches the
+// top, so contractions still happen in the order of exact costs. (The old cost bounds f, not q,
+// when the active planes survive, and that is rare: the planes next to a contraction are the
+// ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   std::uint8_t& flags = edge_flags_[edge];
-  if (flags & kHasPoint) {
-    for (int t : edge_active_[edge])
-      if (t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp)) {
-        flags = 0;
-        break;
-      }
-  }
-  if (!(flags & kHasPoint)) {
-    heap_.set(edge, edge_floor_[edge]);
-    return;
-  }
-  if ((flags & kExact) && satisfies_changed(edge)) {
-    ++result_.kept_optimal;
-    return;
+  auto changed = [&](int t) {
+    return t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp);
+  };
+  const std::array<int, 3>& active = edge_active_[edge];
+  const bool active_changed = changed(active[0]) || changed(active[1]) || changed(active[2]);
+  if (!active_changed) {
+    if ((flags & kExact) && satisfies_changed(edge)) {
+      ++result_.kept_optimal;
+      return;
+    }
+    const int c = edge_corner_[edge];
+    if ((flags & kRefined) && !(flags & kExact) && !changed(c / 3) && !changed(opposite_[c] / 3))
+      return;
   }
   flags = 0;
   heap_.set(edge, edge_floor_[edge]);

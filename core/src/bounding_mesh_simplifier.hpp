@@ -59,18 +59,17 @@ class Simplifier {
   void build();
   Vec3 unit_normal_of_input(int t) const;
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
-  Candidate evaluate(int edge);
+  Candidate evaluate(int edge, bool after_relaxation);
   void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
   void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q) const;
   float unconstrained_bound(int edge) const;
   float subset_bound(int edge);
-  void solve(int edge);
+  void solve(int edge, bool after_relaxation = false);
   void dirty(int edge, std::uint32_t changed_stamp);
   bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
   bool link_condition(int k, int r, int a, int b);
   bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
   void contract(int edge, const Vec3& x);
-  void update_grid_for_fan(int k, bool insert);
   void rebuild_grid();
   void tri_box(int t, Vec3& lo, Vec3& hi) const;
   HalfSpace plane(int t) const;
@@ -140,6 +139,18 @@ class Simplifier {
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
   std::vector<HalfSpace> constraints_, subset_;  // scratch
+  // The relaxation subset_bound solved last (edge -1: none), for the exact solve that often
+  // follows at once: its objective, and its optimum, which is the exact one when it satisfies
+  // every constraint.
+  struct Relaxation {
+    int edge = -1;
+    Eigen::Matrix3d G;
+    Vec3 g;
+    Quadric q;
+    Vec3 x;
+    int active[3];  // triangles
+  };
+  Relaxation relaxation_;
   std::vector<int> constraint_triangles_;
   std::vector<int> scratch_edges_, scratch_triangles_;
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
@@ -149,6 +160,11 @@ class Simplifier {
     detail::TriangleRef ref;
   };
   std::vector<CandidateBox> scratch_boxes_;
+  struct OldBox {
+    int t;
+    Vec3 lo, hi;
+  };
+  std::vector<OldBox> old_boxes_;                      // k's and r's fans before a contraction
   std::vector<int> changed_triangles_;                 // k's fan after a contraction
   std::vector<HalfSpace> changed_planes_;              // and their planes
   std::vector<std::pair<int, Quadric>> fan_quadrics_;  // unpacked around a contraction

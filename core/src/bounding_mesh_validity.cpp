@@ -20,6 +20,33 @@ bool Simplifier::link_condition(int k, int r, int a, int b) {
   return ok;
 }
 
+// A cheap exact answer for most pairs, as triangles_intersect would give it: the vertices of one
+// triangle that the other does not share lie strictly on one side of the other's plane, so the two
+// meet in shared vertices (or the shared edge) only. Nearly every pair tested shares a vertex (a
+// neighbour at a ring vertex, or two new triangles at the contraction point), which sits on both
+// planes and kept the plain side test from deciding; the full test took 70 calls a contraction.
+static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+  if (!a.valid || !b.valid) return false;
+  bool a_shared[3], b_shared[3];
+  for (int i = 0; i < 3; ++i) {
+    a_shared[i] = a.id[i] == b.id[0] || a.id[i] == b.id[1] || a.id[i] == b.id[2];
+    b_shared[i] = b.id[i] == a.id[0] || b.id[i] == a.id[1] || b.id[i] == a.id[2];
+  }
+  auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
+                        const bool* shared) {
+    int pos = 0, neg = 0, count = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (shared[i]) continue;
+      const double d = pl.n.dot(t.p[i]) - pl.d;
+      pos += d > tol;
+      neg += d < -tol;
+      ++count;
+    }
+    return count > 0 && (pos == count || neg == count);
+  };
+  return one_side(a, b, b_shared) || one_side(b, a, a_shared);
+}
+
 bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   // The fan triangles as they would be after the contraction.
   scratch_triangles_.clear();
@@ -95,22 +122,16 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         detail::set_plane(box.ref);
         box.ready = true;
       }
-      // Strictly on one side of the new triangle's plane: no contact, as triangles_intersect
-      // would find after its bookkeeping (most candidates end here).
-      if (a.valid && box.ref.valid) {
-        const double d0 = a.n.dot(box.ref.p[0]) - a.d, d1 = a.n.dot(box.ref.p[1]) - a.d,
-                     d2 = a.n.dot(box.ref.p[2]) - a.d;
-        if ((d0 > tolerance_ && d1 > tolerance_ && d2 > tolerance_) ||
-            (d0 < -tolerance_ && d1 < -tolerance_ && d2 < -tolerance_))
-          continue;
-      }
+      if (apart(a, box.ref, tolerance_)) continue;
       if (detail::triangles_intersect(a, box.ref, tolerance_)) return false;
     }
   }
   // New triangles against each other: they share x, so only folds between neighbours matter.
   for (std::size_t i = 0; i < scratch_refs_.size(); ++i)
     for (std::size_t j = i + 1; j < scratch_refs_.size(); ++j)
-      if (detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_)) return false;
+      if (!apart(scratch_refs_[i], scratch_refs_[j], tolerance_) &&
+          detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_))
+        return false;
   return true;
 }
 

@@ -184,6 +184,14 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
   return {false, x, {-1, -1, -1}};
 }
 
+bool satisfies_all(const std::vector<HalfSpace>& constraints, const Vector3d& x) {
+  for (const HalfSpace& h : constraints) {
+    const double s = h.c.dot(x) - h.e;
+    if (s < 0 && s < -violation_tolerance(h, x)) return false;
+  }
+  return true;
+}
+
 MinimizerResult minimize_by_enumeration(const Matrix3d& G, const Vector3d& g,
                                         const std::vector<HalfSpace>& constraints,
                                         double feasibility_tolerance) {

@@ -35,6 +35,10 @@ struct MinimizerResult {
 MinimizerResult minimize_constrained(const Eigen::Matrix3d& G, const Eigen::Vector3d& g,
                                      const std::vector<HalfSpace>& constraints);
 
+/// Does x satisfy every half-space, up to the rounding noise minimize_constrained itself
+/// accepts? (The optimum of a subset of the constraints that does is the optimum of them all.)
+bool satisfies_all(const std::vector<HalfSpace>& constraints, const Eigen::Vector3d& x);
+
 /// The paper's exhaustive search: every subset of 0..3 constraints made active, minimum on its
 /// subspace, the cheapest candidate satisfying all constraints. O(k^3); for tests.
 MinimizerResult minimize_by_enumeration(const Eigen::Matrix3d& G, const Eigen::Vector3d& g,

@@ -37,6 +37,15 @@ class TriangleGrid {
       if (v.empty()) cells_.erase(it);
     });
   }
+  /// Whether two boxes overlap the same cells (a triangle moving from one to the other stays).
+  bool same_cells(const Eigen::Vector3d& lo0, const Eigen::Vector3d& hi0,
+                  const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1) const {
+    for (int i = 0; i < 3; ++i)
+      if (clamp_cell(lo0[i] * inv_) != clamp_cell(lo1[i] * inv_) ||
+          clamp_cell(hi0[i] * inv_) != clamp_cell(hi1[i] * inv_))
+        return false;
+    return true;
+  }
   /// Calls f(t) for every triangle registered in a cell the box overlaps (possibly repeatedly).
   template <class F>
   void query(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
