@@ -277,6 +277,17 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
 // Moving inward (below every face plane), a vertex only cuts off points in the pyramid over
 // its star, so only points in that pyramid's box are constraints. A few sweeps, re-hulling
 // between them.
+// A monotone stand-in for the angle of (x, y) in [0, 4), cut along the positive x axis.
+static double pseudo_angle(double x, double y) {
+  if (y >= 0.0) return x >= 0.0 ? y / (x + y) : 1.0 - x / (y - x);
+  return x < 0.0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
+}
+
+static bool lex_less(const Vec3& a, const Vec3& b) {
+  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+}
+
+// `keep` sorted by lex_less.
 static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps) {
   bool any = false;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
@@ -285,12 +296,16 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
       for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
-    std::vector<HalfSpace> cons;
+    std::vector<HalfSpace> cons, all;
     std::vector<const Vec3*> near;
     bool moved = false;
     for (int v = 0; v < nv; ++v) {
       std::vector<Vec3>& V = cur.vertices;
       if (around[v].size() < 3) continue;
+      // A vertex that is itself a point to keep cannot move: the constraint of that point at
+      // each rim edge is the opposite of its face plane's, so it pins the vertex to every
+      // plane of its star.
+      if (std::binary_search(keep.begin(), keep.end(), V[v], lex_less)) continue;
       Box box;
       box.min = box.max = V[v];
       for (int f : around[v])
@@ -305,6 +320,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
         if (u != v && (V[u].array() >= lo.array()).all() && (V[u].array() <= hi.array()).all())
           near.push_back(&V[u]);
       cons.clear();
+      all.clear();
       for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
       Vec3 c = Vec3::Zero();
       for (int f : around[v]) {
@@ -313,12 +329,37 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
         const Vec3 &A = V[t[(k + 1) % 3]], &B = V[t[(k + 2) % 3]];
         c += (A - V[v]).cross(B - V[v]);
         const Vec3 e = B - A;
+        // Every constraint of this rim edge is a plane through its line: across the line they
+        // are half-planes through one point, each the half-turn counter-clockwise of its point,
+        // and they meet in the wedge between the two extreme ones (when their points span less
+        // than a half-turn). Only those two go to the LP; the others are implied.
+        const Vec3 axis = e.normalized(), r = V[v] - A;
+        const Vec3 across = r - axis * axis.dot(r);
+        const double reach = across.norm();
+        const Vec3 s = across / reach, w = axis.cross(s);
+        const std::size_t first = all.size();
+        std::size_t lo = first, hi = first;
+        double lo_key = std::numeric_limits<double>::infinity(), hi_key = -lo_key;
         for (const Vec3* p : near) {
-          Vec3 n = e.cross(*p - A);
+          const Vec3 u = *p - A;
+          Vec3 n = e.cross(u);
           const double len = n.norm();
-          if (!(len > 1e-9 * e.norm() * (*p - A).norm())) continue;  // on the rim edge's line
+          if (!(len > 1e-9 * e.norm() * u.norm())) continue;  // on the rim edge's line
           n /= len;
-          cons.push_back({n, n.dot(A)});
+          all.push_back({n, n.dot(A)});
+          const double key = pseudo_angle(w.dot(u), -s.dot(u));
+          if (key < lo_key) lo_key = key, lo = all.size() - 1;
+          if (key > hi_key) hi_key = key, hi = all.size() - 1;
+        }
+        if (all.size() == first) continue;
+        const Vec3 nlo = all[lo].n, nhi = all[hi].n;
+        // Normals are the points' directions turned a quarter-turn about the axis: the span
+        // from the lowest to the highest is under a half-turn when they turn the same way.
+        if (reach > 1e-9 * r.norm() && axis.dot(nlo.cross(nhi)) > 1e-9) {
+          cons.push_back(all[lo]);
+          if (hi != lo) cons.push_back(all[hi]);
+        } else {
+          cons.insert(cons.end(), all.begin() + static_cast<long>(first), all.end());
         }
       }
       Vec3 x;
@@ -327,6 +368,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
       bool ok = true;
       for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      for (const HalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
       V[v] = x;
       moved = true;
@@ -351,6 +393,8 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
+  std::vector<Vec3> keep = start.vertices;
+  std::sort(keep.begin(), keep.end(), lex_less);
   Polytope cur = start;
   std::vector<std::int64_t> ids(cur.vertices.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
@@ -500,13 +544,28 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     for (int i : hull.vertices) ids.push_back(point_ids[i]);
     // Near the cap, where the collapses left are few and each moves far, the polytope is
     // tightened after every round, so that the next collapses start from where it must be.
-    if (cur.vertices.size() <= 2 * max_vertices && tighten(cur, start.vertices, tol, 1)) {
-      ids.clear();  // moved vertices are new vertices: their cached collapses are stale
-      for (std::size_t i = 0; i < cur.vertices.size(); ++i) ids.push_back(next_id++);
-      cache.clear();
+    if (cur.vertices.size() <= 2 * max_vertices) {
+      std::vector<std::pair<Vec3, std::int64_t>> before;
+      for (std::size_t i = 0; i < cur.vertices.size(); ++i)
+        before.emplace_back(cur.vertices[i], ids[i]);
+      const auto first_less = [](const std::pair<Vec3, std::int64_t>& a,
+                                 const std::pair<Vec3, std::int64_t>& b) {
+        return lex_less(a.first, b.first);
+      };
+      std::sort(before.begin(), before.end(), first_less);
+      if (tighten(cur, keep, tol, 1)) {
+        // Moved vertices are new vertices (their cached collapses are stale, and so are those
+        // of their neighbours, whose faces change ids); the others keep theirs.
+        ids.clear();
+        for (const Vec3& v : cur.vertices) {
+          const auto it = std::lower_bound(before.begin(), before.end(),
+                                           std::make_pair(v, std::int64_t{0}), first_less);
+          ids.push_back(it != before.end() && it->first == v ? it->second : next_id++);
+        }
+      }
     }
   }
-  tighten(cur, start.vertices, tol, 4);
+  tighten(cur, keep, tol, 4);
   return cur;
 }
 
