@@ -29,6 +29,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
   const int k = std::min(u, w), r = std::max(u, w);  // keep the lower index: deterministic
   const int t0 = c / 3, t1 = co / 3;
+  relaxation_.edge = -1;  // its planes and objective are about to change
 
   // The removed triangles leave the grid; the others remember their old boxes, and move in the
   // grid only if the new box covers other cells (mostly it does not: cells are twice the mean
@@ -197,7 +198,6 @@ BoundingMeshResult Simplifier::run() {
     if (!(edge_flags_[edge] & kExact)) {
       // A lower bound: first the tighter subset bound, which often sends the edge back down the
       // heap; then the exact cost.
-      bool after_relaxation = false;
       if (!(edge_flags_[edge] & kRefined)) {
         edge_flags_[edge] |= kRefined;
         const float bound = subset_bound(edge);
@@ -205,9 +205,8 @@ BoundingMeshResult Simplifier::run() {
           heap_.set(edge, bound);
           continue;
         }
-        after_relaxation = true;
       }
-      solve(edge, after_relaxation);
+      solve(edge);
       continue;
     }
     const int c = edge_corner_[edge];

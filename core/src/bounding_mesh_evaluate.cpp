@@ -61,12 +61,15 @@ float Simplifier::subset_bound(int edge) {
     subset_.push_back(h);
   };
   for (int j = 0; j < 3; ++j) add(edge_active_[edge][j]);
+  // Those planes were active together: the minimiser's first guess.
+  int start[3] = {-1, -1, -1};
+  for (int j = 0; j < n; ++j) start[j] = j;
   add(c / 3);
   add(opposite_[c] / 3);
   if (n == 0) return edge_floor_[edge];
   Relaxation& rx = relaxation_;
   objective(edge, rx.G, rx.g, rx.q);
-  const detail::MinimizerResult m = detail::minimize_constrained(rx.G, rx.g, subset_);
+  const detail::MinimizerResult m = detail::minimize_constrained(rx.G, rx.g, subset_, start);
   if (!m.feasible || !m.x.allFinite()) return edge_floor_[edge];
   rx.edge = edge;
   rx.x = m.x;
@@ -114,7 +117,7 @@ void Simplifier::walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector
   for (std::size_t i = bw.size(); i-- > 0;) fw.push_back(bw[i]);
 }
 
-Candidate Simplifier::evaluate(int edge, bool after_relaxation) {
+Candidate Simplifier::evaluate(int edge) {
   const int c = edge_corner_[edge];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
 
@@ -151,18 +154,27 @@ Candidate Simplifier::evaluate(int edge, bool after_relaxation) {
   Candidate cand;
   Vec3 x;
   Quadric q;
-  if (after_relaxation && relaxation_.edge == edge &&
-      detail::satisfies_all(constraints_, relaxation_.x)) {
+  const Relaxation& rx = relaxation_;
+  if (rx.edge == edge && detail::satisfies_all(constraints_, rx.x)) {
     // A relaxation's optimum that meets every constraint is the problem's (unique) optimum.
-    x = relaxation_.x;
-    q = relaxation_.q;
+    x = rx.x;
+    q = rx.q;
     cand.feasible = true;
-    for (int j = 0; j < 3; ++j) cand.active[j] = relaxation_.active[j];
+    for (int j = 0; j < 3; ++j) cand.active[j] = rx.active[j];
   } else {
     Eigen::Matrix3d G;
     Vec3 g;
-    objective(edge, G, g, q);
-    const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_);
+    if (rx.edge == edge)
+      G = rx.G, g = rx.g, q = rx.q;
+    else
+      objective(edge, G, g, q);
+    // First guess: the planes active in the relaxation, else at the last solve.
+    const int* guess = rx.edge == edge ? rx.active : edge_active_[edge].data();
+    int start[3] = {-1, -1, -1};
+    for (int j = 0; j < 3; ++j)
+      for (std::size_t i = 0; guess[j] >= 0 && i < constraint_triangles_.size(); ++i)
+        if (constraint_triangles_[i] == guess[j]) start[j] = int(i);
+    const detail::MinimizerResult m = detail::minimize_constrained(G, g, constraints_, start);
     x = m.x;
     cand.feasible = m.feasible && m.x.allFinite();
     for (int j = 0; j < 3; ++j)
@@ -179,8 +191,8 @@ Candidate Simplifier::evaluate(int edge, bool after_relaxation) {
   return cand;
 }
 
-void Simplifier::solve(int edge, bool after_relaxation) {
-  const Candidate cand = evaluate(edge, after_relaxation);
+void Simplifier::solve(int edge) {
+  const Candidate cand = evaluate(edge);
   ++result_.evaluations;
   if (!cand.feasible) {
     edge_flags_[edge] = 0;

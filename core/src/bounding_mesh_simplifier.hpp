@@ -59,12 +59,12 @@ class Simplifier {
   void build();
   Vec3 unit_normal_of_input(int t) const;
   Quadric triangle_quadric(int t) const;  // the plane of input triangle t (centred coordinates)
-  Candidate evaluate(int edge, bool after_relaxation);
+  Candidate evaluate(int edge);
   void walk_two_fans(int su, int sw, std::vector<int>& fu, std::vector<int>& fw);
   void objective(int edge, Eigen::Matrix3d& G, Vec3& g, Quadric& q) const;
   float unconstrained_bound(int edge) const;
   float subset_bound(int edge);
-  void solve(int edge, bool after_relaxation = false);
+  void solve(int edge);
   void dirty(int edge, std::uint32_t changed_stamp);
   bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
   bool link_condition(int k, int r, int a, int b);
@@ -139,9 +139,9 @@ class Simplifier {
   std::size_t grid_built_at_ = 0;
   detail::TriangleGrid grid_;
   std::vector<HalfSpace> constraints_, subset_;  // scratch
-  // The relaxation subset_bound solved last (edge -1: none), for the exact solve that often
-  // follows at once: its objective, and its optimum, which is the exact one when it satisfies
-  // every constraint.
+  // The relaxation subset_bound solved last (edge -1: none, or a contraction came since), for
+  // the exact solve that often follows once the edge is back at the top: its objective, and its
+  // optimum, which is the exact one when it satisfies every constraint.
   struct Relaxation {
     int edge = -1;
     Eigen::Matrix3d G;

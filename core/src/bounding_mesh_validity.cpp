@@ -27,22 +27,20 @@ bool Simplifier::link_condition(int k, int r, int a, int b) {
 // planes and kept the plain side test from deciding; the full test took 70 calls a contraction.
 static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
   if (!a.valid || !b.valid) return false;
-  bool a_shared[3], b_shared[3];
-  for (int i = 0; i < 3; ++i) {
-    a_shared[i] = a.id[i] == b.id[0] || a.id[i] == b.id[1] || a.id[i] == b.id[2];
-    b_shared[i] = b.id[i] == a.id[0] || b.id[i] == a.id[1] || b.id[i] == a.id[2];
-  }
+  unsigned a_shared = 0, b_shared = 0;  // bit i: vertex i is also the other's
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (a.id[i] == b.id[j]) a_shared |= 1u << i, b_shared |= 1u << j;
   auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
-                        const bool* shared) {
-    int pos = 0, neg = 0, count = 0;
+                        unsigned shared) {
+    unsigned pos = 0, neg = 0;
     for (int i = 0; i < 3; ++i) {
-      if (shared[i]) continue;
       const double d = pl.n.dot(t.p[i]) - pl.d;
-      pos += d > tol;
-      neg += d < -tol;
-      ++count;
+      pos |= unsigned(d > tol) << i;
+      neg |= unsigned(d < -tol) << i;
     }
-    return count > 0 && (pos == count || neg == count);
+    const unsigned rest = 7u & ~shared;
+    return rest != 0 && ((pos & rest) == rest || (neg & rest) == rest);
   };
   return one_side(a, b, b_shared) || one_side(b, a, a_shared);
 }

@@ -94,8 +94,28 @@ static Vector3d polish(const Matrix3d& Gi, const Vector3d& g, const Vector3d* ac
   return x0 + GiN * lambda;
 }
 
-MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
-                                     const std::vector<HalfSpace>& constraints) {
+// The multipliers of the K active planes' equality-constrained minimum (see polish), when the
+// planes are independent and every multiplier is positive.
+template <int K>
+static bool positive_multipliers(const Matrix3d& Gi, const Vector3d& x0, const Vector3d* active_c,
+                                 const int* active, const std::vector<HalfSpace>& constraints,
+                                 Vector3d& x, double* u) {
+  Eigen::Matrix<double, 3, K> N;
+  Eigen::Matrix<double, K, 1> lambda;
+  for (int j = 0; j < K; ++j) N.col(j) = active_c[j], lambda[j] = constraints[active[j]].e;
+  const Eigen::Matrix<double, 3, K> GiN = Gi * N;
+  lambda -= N.transpose() * x0;
+  if (!cholesky_solve<K>(Eigen::Matrix<double, K, K>(N.transpose() * GiN), lambda)) return false;
+  for (int j = 0; j < K; ++j)
+    if (!(lambda[j] > 0)) return false;
+  x = x0 + GiN * lambda;
+  for (int j = 0; j < K; ++j) u[j] = lambda[j];
+  return x.allFinite();
+}
+
+static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
+                                       const std::vector<HalfSpace>& constraints,
+                                       const int* start) {
   const Matrix3d Gi = G.inverse();
   Vector3d x = Gi * g;
   int active[3];
@@ -103,6 +123,31 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
   double u[3];
   int k = 0;
   const int n = int(constraints.size());
+  // The polish is the warm start's own solve as long as the active set stays as it started.
+  bool moved = true;
+  if (start) {
+    for (int j = 0; j < 3; ++j) {
+      const int p = start[j];
+      if (p < 0 || p >= n) continue;
+      bool repeated = false;
+      for (int i = 0; i < k; ++i) repeated |= active[i] == p;
+      if (repeated) continue;
+      active[k] = p;
+      active_c[k] = constraints[p].c;
+      ++k;
+    }
+    Vector3d xs;
+    const bool ok = k == 1   ? positive_multipliers<1>(Gi, x, active_c, active, constraints, xs, u)
+                    : k == 2 ? positive_multipliers<2>(Gi, x, active_c, active, constraints, xs, u)
+                    : k == 3 ? positive_multipliers<3>(Gi, x, active_c, active, constraints, xs, u)
+                             : false;
+    if (ok) {
+      x = xs;
+      moved = false;
+    } else {
+      k = 0;
+    }
+  }
   auto drop = [&](int l) {
     for (int j = l; j + 1 < k; ++j) {
       active[j] = active[j + 1];
@@ -110,6 +155,7 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       u[j] = u[j + 1];
     }
     --k;
+    moved = true;
   };
   // Each outer iteration makes one more constraint active with a strictly larger dual objective,
   // so the loop is finite; the cap only guards against cycling through rounding.
@@ -128,7 +174,7 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       // The steps accumulate rounding along flat directions (cond(G) is large): land exactly on
       // the active planes by solving the active set's KKT system once, if that stays feasible up
       // to 1e-9 relative (callers keep a clearance far above that).
-      if (k > 0) {
+      if (k > 0 && moved) {
         const Vector3d polished = k == 1   ? polish<1>(Gi, g, active_c, active, constraints)
                                   : k == 2 ? polish<2>(Gi, g, active_c, active, constraints)
                                            : polish<3>(Gi, g, active_c, active, constraints);
@@ -178,10 +224,21 @@ MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
       active_c[k] = cp;
       u[k] = up;
       ++k;
+      moved = true;
       break;
     }
   }
   return {false, x, {-1, -1, -1}};
+}
+
+MinimizerResult minimize_constrained(const Matrix3d& G, const Vector3d& g,
+                                     const std::vector<HalfSpace>& constraints, const int* start) {
+  MinimizerResult r = dual_active_set(G, g, constraints, start);
+  // Whatever the path, the point returned meets the KKT conditions, so it is the optimum; only a
+  // verdict of infeasibility rests on the path's rounding (a warm start on ill-conditioned planes
+  // reached one the cold run did not): such a verdict is checked from a cold start.
+  if (!r.feasible && start) r = dual_active_set(G, g, constraints, nullptr);
+  return r;
 }
 
 bool satisfies_all(const std::vector<HalfSpace>& constraints, const Vector3d& x) {

@@ -32,8 +32,15 @@ struct MinimizerResult {
 /// candidate of the paper's exhaustive m = 0..3 enumeration (every candidate is the minimum on a
 /// subspace of some active subset, and the KKT point is one of them), or reports infeasibility
 /// when a violated constraint depends linearly on active ones with no multiplier to give up.
+///
+/// `start` (optional, -1 padded) names up to three constraints to try as the first active set:
+/// when their equality-constrained minimum has positive multipliers it is a valid point of the
+/// dual method (optimal for those constraints as inequalities), and the method goes on from there
+/// instead of adding them one at a time; otherwise it starts cold. The optimum is the same
+/// either way; a good guess (the active set of a neighbouring problem) saves most of the work.
 MinimizerResult minimize_constrained(const Eigen::Matrix3d& G, const Eigen::Vector3d& g,
-                                     const std::vector<HalfSpace>& constraints);
+                                     const std::vector<HalfSpace>& constraints,
+                                     const int* start = nullptr);
 
 /// Does x satisfy every half-space, up to the rounding noise minimize_constrained itself
 /// accepts? (The optimum of a subset of the constraints that does is the optimum of them all.)

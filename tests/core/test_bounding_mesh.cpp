@@ -132,7 +132,7 @@ TEST_CASE("bevel bound: the paper's alpha = <n1,n2> fails on sharp edges",
 
 TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
           "[bounding_mesh][qp]") {
-  Random rng(5);
+  Random rng(5), guesses(6);
   int feasible = 0, infeasible = 0, constrained = 0, enumeration_worse = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     // Random PSD quadric of rank 1..3 (flat regions, cylinders), regularised as the simplifier
@@ -158,6 +158,20 @@ TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
     }
     const auto fast = detail::minimize_constrained(A, g, cons);
     const auto brute = detail::minimize_by_enumeration(A, g, cons, 1e-9);
+    // A first guess of the active set (the simplifier passes a neighbouring problem's) changes
+    // the path, never the optimum: here the cold run's own active set, or random constraints.
+    int start[3] = {-1, -1, -1};
+    for (int j = 0; j < 3; ++j)
+      start[j] = trial % 2 ? fast.active[j] : int(guesses.uniform(-1, double(k)));
+    const auto warm = detail::minimize_constrained(A, g, cons, start);
+    REQUIRE(warm.feasible == fast.feasible);
+    if (fast.feasible) {
+      const double f_cold = 0.5 * fast.x.dot(A * fast.x) - g.dot(fast.x);
+      const double f_warm = 0.5 * warm.x.dot(A * warm.x) - g.dot(warm.x);
+      REQUIRE(std::abs(f_warm - f_cold) <= 1e-7 * std::abs(f_cold) + 1e-9);
+      for (const auto& h : cons)
+        REQUIRE(h.c.dot(warm.x) - h.e >= -1e-9 * (std::abs(h.e) + warm.x.norm()));
+    }
     INFO("trial " << trial << " rank " << rank << " constraints " << k);
     // A feasible enumeration candidate means the minimiser must find the problem feasible; the
     // minimiser's own answer carries its certificate (it satisfies every constraint), so the
