@@ -137,19 +137,16 @@ void Simplifier::contract(int edge, const Vec3& x) {
     edge_floor_[e] = unconstrained_bound(e);
     heap_.set(e, edge_floor_[e]);
   }
-  const std::size_t at_k = scratch_edges_.size();
+  // Each 2-ring edge once: an edge between two ring vertices is met from the first walked.
+  const std::uint32_t walked = ++mark_stamp_;
   for_corners_around(k, [&](int cc) {
     const int v = vertex(next_corner(cc));
-    for_corners_around(v, [&](int cv) { scratch_edges_.push_back(corner_edge_[prev_corner(cv)]); });
+    for_corners_around(v, [&](int cv) {
+      const int w = vertex(next_corner(cv));  // the edge (v, w) is opposite prev_corner(cv)
+      if (w != k && mark_[w] != walked) dirty(corner_edge_[prev_corner(cv)], changed_stamp);
+    });
+    mark_[v] = walked;
   });
-  std::sort(scratch_edges_.begin(), scratch_edges_.begin() + at_k);
-  std::sort(scratch_edges_.begin() + at_k, scratch_edges_.end());
-  for (std::size_t i = at_k; i < scratch_edges_.size(); ++i) {
-    const int e = scratch_edges_[i];
-    if (i > at_k && scratch_edges_[i - 1] == e) continue;
-    if (std::binary_search(scratch_edges_.begin(), scratch_edges_.begin() + at_k, e)) continue;
-    dirty(e, changed_stamp);
-  }
 }
 
 Mesh Simplifier::extract() const {
