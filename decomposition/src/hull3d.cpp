@@ -8,15 +8,48 @@ namespace safehull::detail {
 
 namespace {
 
+// Outside sets are singly linked lists through one array indexed by point (a point is in at
+// most one set), so that the thousands of small hulls of a decomposition allocate per call,
+// not per face.
 struct Face {
   int v[3] = {0, 0, 0};
   int nb[3] = {0, 0, 0};  // neighbour across edge v[i] -> v[(i + 1) % 3]
   Vec3 n;
   double d = 0.0;
-  std::vector<int> outside;
+  int head = -1, tail = -1;  // outside set, in the order the points joined it
   int stamp = -1;
   bool alive = true;
 };
+
+// Scratch reused across calls (per thread): the hull of a few dozen points would otherwise
+// spend as long in the allocator as in the geometry.
+struct Scratch {
+  std::vector<Face> faces;
+  std::vector<int> next;     // next point in the same outside set, -1 at the end
+  std::vector<double> lift;  // a point's height above the face whose set holds it
+  std::vector<int> stack, visible, pending;
+  std::vector<std::pair<int, int>> horizon;  // (face, edge)
+  std::vector<char> used;
+};
+
+void push_outside(Face& f, std::vector<int>& next, int q) {
+  next[q] = -1;
+  if (f.tail < 0)
+    f.head = q;
+  else
+    next[f.tail] = q;
+  f.tail = q;
+}
+
+void erase_outside(Face& f, std::vector<int>& next, int q) {
+  int prev = -1;
+  for (int x = f.head; x >= 0; prev = x, x = next[x]) {
+    if (x != q) continue;
+    (prev < 0 ? f.head : next[prev]) = next[x];
+    if (f.tail == x) f.tail = prev;
+    return;
+  }
+}
 
 bool set_plane(Face& f, const std::vector<Vec3>& p) {
   const Vec3 n = (p[f.v[1]] - p[f.v[0]]).cross(p[f.v[2]] - p[f.v[0]]);
@@ -138,8 +171,14 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
     return out;
   }
 
-  std::vector<Face> faces;
-  faces.reserve(64);
+  thread_local Scratch scratch;
+  Scratch& S = scratch;
+  std::vector<Face>& faces = S.faces;
+  std::vector<int>& next = S.next;
+  std::vector<double>& lift = S.lift;
+  faces.clear();
+  next.assign(static_cast<std::size_t>(count), -1);
+  lift.resize(static_cast<std::size_t>(count));
   int a = i0, b = i1, c = i2, d = i3;
   if (normal.dot(p[d] - p[a]) > 0.0) std::swap(b, c);  // d below plane (a, b, c)
   const int tet[4][3] = {{a, b, c}, {a, d, b}, {b, d, c}, {c, d, a}};
@@ -164,22 +203,21 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
       const double hf = height(faces[f], p[i]);
       if (hf > h) h = hf, owner = f;
     }
-    if (owner >= 0) faces[owner].outside.push_back(i);
+    if (owner >= 0) push_outside(faces[owner], next, i), lift[i] = h;
   }
 
-  std::vector<int> stack, visible;
-  std::vector<std::pair<int, int>> horizon;  // (face, edge)
+  std::vector<int>& stack = S.stack;
+  std::vector<int>& visible = S.visible;
+  std::vector<int>& pending = S.pending;
+  std::vector<std::pair<int, int>>& horizon = S.horizon;
   int stamp = 0;
   for (std::size_t fi = 0; fi < faces.size(); ++fi) {
-    while (faces[fi].alive && !faces[fi].outside.empty()) {
+    while (faces[fi].alive && faces[fi].head >= 0) {
       // The farthest outside point keeps the intermediate hulls well shaped.
       int eye = -1;
       double h = -1.0;
-      std::size_t eye_slot = 0;
-      for (std::size_t k = 0; k < faces[fi].outside.size(); ++k) {
-        const double hk = height(faces[fi], p[faces[fi].outside[k]]);
-        if (hk > h) h = hk, eye = faces[fi].outside[k], eye_slot = k;
-      }
+      for (int q = faces[fi].head; q >= 0; q = next[q])
+        if (lift[q] > h) h = lift[q], eye = q;
       ++stamp;
       visible.clear();
       horizon.clear();
@@ -211,7 +249,7 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
             break;
           }
       if (!simple || horizon.size() < 3) {
-        faces[fi].outside.erase(faces[fi].outside.begin() + static_cast<long>(eye_slot));
+        erase_outside(faces[fi], next, eye);
         for (int g : visible) faces[g].stamp = -1;
         continue;
       }
@@ -228,7 +266,7 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
       }
       if (!ok) {
         faces.resize(static_cast<std::size_t>(first_new));
-        faces[fi].outside.erase(faces[fi].outside.begin() + static_cast<long>(eye_slot));
+        erase_outside(faces[fi], next, eye);
         for (int g : visible) faces[g].stamp = -1;
         continue;
       }
@@ -244,12 +282,12 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
           if (o.v[1] == f.v[0]) f.nb[2] = first_new + m;
         }
       }
-      std::vector<int> pending;
+      pending.clear();
       for (int g : visible) {
         faces[g].alive = false;
-        for (int q : faces[g].outside)
+        for (int q = faces[g].head; q >= 0; q = next[q])
           if (q != eye) pending.push_back(q);
-        std::vector<int>().swap(faces[g].outside);
+        faces[g].head = faces[g].tail = -1;
       }
       for (int q : pending) {
         int owner = -1;
@@ -258,13 +296,14 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
           const double hk = height(faces[first_new + k], p[q]);
           if (hk > hq) hq = hk, owner = first_new + k;
         }
-        if (owner >= 0) faces[owner].outside.push_back(q);
+        if (owner >= 0) push_outside(faces[owner], next, q), lift[q] = hq;
       }
     }
   }
 
   out.dimension = 3;
-  std::vector<char> used(count, 0);
+  std::vector<char>& used = S.used;
+  used.assign(static_cast<std::size_t>(count), 0);
   for (const Face& f : faces) {
     if (!f.alive) continue;
     out.faces.push_back({f.v[0], f.v[1], f.v[2]});
