@@ -117,11 +117,13 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
-  bool exact = false;  // cost final, else a lower bound (the probes are not all made yet)
+  // 3: cost final; else a lower bound, 1: the bulge at v alone, 2: with the growth term too.
+  int stage = 0;
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
   double bulge = 0.0;   // outside the solid, at the probes made so far
   double weight = 1.0;  // of the growth in the cost
+  double growth = 0.0;  // beyond the starting hull (stage >= 2)
 };
 
 // A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
@@ -245,11 +247,25 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 // hull's planes) are most of the reduction's time, and most collapses evaluated are never made
 // (a neighbour goes first and changes their star). So a collapse first gets a lower bound of
 // its cost, the bulge at its new vertex alone (the bulge is a maximum over probes that include
-// it, and the growth term is >= 0), and is finished only when that bound comes up among the
-// candidates of a round. Rounds then pick the same collapses, in the same order, as if every
-// candidate were finished.
+// it, and the growth term is >= 0); when that bound comes up among the candidates of a round,
+// the growth term is added (grow), and when that comes up, the other probes are made (finish).
+// Rounds then pick the same collapses, in the same order, as if every candidate were finished.
+static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vector<int>& faces,
+                 const std::vector<Plane>& original, double tol) {
+  // The probes see the new faces only while v stays behind every other face; past one, the
+  // hull changes beyond the star, and the growth counts in full.
+  bool beyond = false;
+  for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
+    beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
+             !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
+  c.weight = beyond ? 1.0 : 0.3;
+  c.growth = std::max(0.0, plane_excess(original, c.v));
+  c.cost = c.bulge + c.weight * c.growth;
+  c.stage = 2;
+}
+
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
-                   const std::vector<Plane>& original, const OutsideBound& outside) {
+                   const OutsideBound& outside) {
   double bulge = c.bulge;
   std::vector<int> rim;
   for (int f : faces) {
@@ -265,8 +281,8 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
-  c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
-  c.exact = true;
+  c.cost = bulge + c.weight * c.growth;
+  c.stage = 3;
 }
 
 using FaceKey = std::array<std::int64_t, 3>;
@@ -548,21 +564,15 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, plane_excess(original, c.v));
-            c.exact = true;
+            c.stage = 3;
           } else if (c.feasible) {
             // What the user sees is how far the hull leaves the solid, not how far it grows:
             // growth inside the solid is nearly free. Probed at the new vertex here, and at
             // the edge midpoints and face centroids it will form with the star's rim when
             // the bound comes up (finish).
             c.bulge = (*outside)(c.v);
-            // The probes see the new faces only while v stays behind every other face; past
-            // one, the hull changes beyond the star, and the growth counts in full.
-            bool beyond = false;
-            for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
-              beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
-                       !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
-            c.weight = beyond ? 1.0 : 0.3;
             c.cost = c.bulge;
+            c.stage = 1;
           }
         }
         Collapse& stored = (next[key] = {sig, c}).second;
@@ -583,8 +593,13 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       Option o = options.back();
       options.pop_back();
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
-      if (!o.c->exact) {
-        finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, original, *outside);
+      if (o.c->stage < 3) {
+        const std::vector<int> faces = star_of(o.u, o.w);
+        if (o.c->stage == 1) {
+          grow(*o.c, planes, faces, original, tol);
+        } else {
+          finish(*o.c, cur, faces, o.u, o.w, *outside);
+        }
         o.cost = o.c->cost;
         options.push_back(o);
         std::push_heap(options.begin(), options.end(), later);
