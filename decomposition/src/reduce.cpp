@@ -13,7 +13,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "decompose_internal.hpp"
 #include "solid.hpp"
@@ -117,11 +119,12 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
-  // 3: cost final; else a lower bound, 1: the bulge at v alone, 2: with the growth term too.
+  // 3: cost final; else a lower bound, 0: from an earlier collapse of the edge, 1: the bulge at
+  // v alone, 2: with the growth term too.
   int stage = 0;
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
-  double bulge = 0.0;   // outside the solid, at the probes made so far
+  double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
   double growth = 0.0;  // beyond the starting hull (stage >= 2)
 };
@@ -372,7 +375,22 @@ static bool lex_less(const Vec3& a, const Vec3& b) {
 }
 
 // `keep` sorted by lex_less.
-static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps) {
+static std::uint64_t point_hash(const Vec3& p) {
+  std::uint64_t h = 0x84222325cbf29ce4ull;
+  for (int a = 0; a < 3; ++a) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &p[a], sizeof bits);
+    h = mix(h, bits);
+  }
+  return h;
+}
+
+// `stuck` holds the local inputs (its position, its star and the vertices near it) of the
+// vertices whose LP found no inward move: the far faces' planes join the LP only to keep the
+// vertex inside the polytope, which a vertex that stays put is anyway, so the same local input
+// gives the same answer, whatever changed elsewhere, and the LP is not run again.
+static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps,
+                    std::unordered_set<std::uint64_t>& stuck) {
   bool any = false;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -382,6 +400,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<HalfSpace> cons, all;
     std::vector<const Vec3*> near;
+    std::vector<std::uint64_t> parts;
     bool moved = false;
     for (int v = 0; v < nv; ++v) {
       std::vector<Vec3>& V = cur.vertices;
@@ -398,11 +417,21 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
           box.max = box.max.cwiseMax(V[cur.faces[f][k]]);
       const Vec3 lo = box.min.array() - tol, hi = box.max.array() + tol;
       near.clear();
+      parts.clear();
       for (const Vec3& p : keep)
         if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) near.push_back(&p);
       for (int u = 0; u < nv; ++u)
         if (u != v && (V[u].array() >= lo.array()).all() && (V[u].array() <= hi.array()).all())
-          near.push_back(&V[u]);
+          near.push_back(&V[u]), parts.push_back(point_hash(V[u]));
+      for (int f : around[v]) {
+        const Triangle& t = cur.faces[f];
+        parts.push_back(mix(mix(point_hash(V[t[0]]), point_hash(V[t[1]])), point_hash(V[t[2]])));
+      }
+      std::sort(parts.begin(), parts.end());
+      std::uint64_t local = point_hash(V[v]);
+      for (std::uint64_t x : parts) local = mix(local, x);
+      if (stuck.count(local)) continue;
+      stuck.insert(local);  // taken out again below if it moves
       cons.clear();
       all.clear();
       for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
@@ -454,6 +483,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       for (const HalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
+      stuck.erase(local);
       V[v] = x;
       moved = true;
       for (int f : around[v]) planes[f] = face_planes(V, {cur.faces[f]})[0];
@@ -477,6 +507,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
+  std::unordered_set<std::uint64_t> stuck;  // see tighten
   std::vector<Vec3> keep = start.vertices;
   std::sort(keep.begin(), keep.end(), lex_less);
   Polytope cur = start;
@@ -569,10 +600,15 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
             // What the user sees is how far the hull leaves the solid, not how far it grows:
             // growth inside the solid is nearly free. Probed at the new vertex here, and at
             // the edge midpoints and face centroids it will form with the star's rim when
-            // the bound comes up (finish).
-            c.bulge = (*outside)(c.v);
+            // the bound comes up (finish). The distance outside is 1-Lipschitz, so until then
+            // an earlier collapse of the same edge bounds it from below, probed or bounded.
+            c.bulge = 0.0;
+            if (hit != cache.end() && hit->second.second.feasible) {
+              const Collapse& old = hit->second.second;
+              c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
+            }
             c.cost = c.bulge;
-            c.stage = 1;
+            c.stage = 0;
           }
         }
         Collapse& stored = (next[key] = {sig, c}).second;
@@ -594,11 +630,14 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       options.pop_back();
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
       if (o.c->stage < 3) {
-        const std::vector<int> faces = star_of(o.u, o.w);
-        if (o.c->stage == 1) {
-          grow(*o.c, planes, faces, original, tol);
+        if (o.c->stage == 0) {
+          o.c->bulge = (*outside)(o.c->v);
+          o.c->cost = o.c->bulge;
+          o.c->stage = 1;
+        } else if (o.c->stage == 1) {
+          grow(*o.c, planes, star_of(o.u, o.w), original, tol);
         } else {
-          finish(*o.c, cur, faces, o.u, o.w, *outside);
+          finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, *outside);
         }
         o.cost = o.c->cost;
         options.push_back(o);
@@ -638,7 +677,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         return lex_less(a.first, b.first);
       };
       std::sort(before.begin(), before.end(), first_less);
-      if (tighten(cur, keep, tol, 1)) {
+      if (tighten(cur, keep, tol, 1, stuck)) {
         // Moved vertices are new vertices (their cached collapses are stale, and so are those
         // of their neighbours, whose faces change ids); the others keep theirs.
         ids.clear();
@@ -650,7 +689,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       }
     }
   }
-  tighten(cur, keep, tol, 4);
+  tighten(cur, keep, tol, 4, stuck);
   return cur;
 }
 
