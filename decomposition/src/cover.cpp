@@ -291,6 +291,22 @@ std::vector<std::vector<Vec3>> uncovered_pieces(const std::vector<Polytope>& hul
             Piece rest = ws.take(), in = ws.take(), out = ws.take();
             rest.points = piece.points, rest.ends = piece.ends, rest.planes = piece.planes;
             for (const Plane& pl : planes[h]) {
+              // Most planes of a hull pass far from a cell: a piece wholly on one side of one
+              // (no point within eps of it) splits into itself and nothing, without a cap.
+              double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+              for (const Vec3& v : rest.points) {
+                const double side = pl.n.dot(v) - pl.d;
+                lo = std::min(lo, side), hi = std::max(hi, side);
+              }
+              if (hi < -eps) continue;  // wholly inside: split() would return it unchanged
+              if (lo > eps) {           // wholly outside: all of it is peeled off
+                if (width(rest) > sliver) {
+                  outs.push_back(std::move(rest));
+                  rest = ws.take();
+                }
+                rest.clear();
+                break;
+              }
               split(rest, pl, eps, ws, in, out);
               if (!out.empty() && width(out) > sliver) {
                 outs.push_back(std::move(out));
