@@ -192,11 +192,12 @@ bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& 
                  double scale, double tol, Vec3& v) {
   const int m = static_cast<int>(cons.size());
   const double box = 1e3 * scale, bound = 1e6 * scale;
-  std::vector<HalfSpace> h;
-  h.reserve(static_cast<std::size_t>(m) + 6);
+  thread_local std::vector<HalfSpace> h;  // scratch: the reduction solves about 10^5 of these
+  thread_local std::vector<int> order;
+  h.clear();
   for (int a = 0; a < 3; ++a)
     for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
-  std::vector<int> order(m);
+  order.resize(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) order[i] = i;
   std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
   for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
@@ -224,7 +225,8 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
   centre /= m;
   double scale = tol;
   for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
-  std::vector<HalfSpace> cons;
+  thread_local std::vector<HalfSpace> cons;
+  cons.clear();
   Vec3 c = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
     cons.push_back({star[i].n, star[i].d});
@@ -514,18 +516,17 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   std::vector<std::int64_t> ids(cur.vertices.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
   std::int64_t next_id = static_cast<std::int64_t>(ids.size());
-  using Key = std::pair<std::int64_t, std::int64_t>;
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return static_cast<std::size_t>(
-          mix(static_cast<std::uint64_t>(k.first) * 0x9e3779b97f4a7c15ull,
-              static_cast<std::uint64_t>(k.second)));
-    }
+  // Cached collapses by persistent edge (ascending), valid while both ends keep the same faces
+  // around them (the signature).
+  struct Cached {
+    std::pair<std::int64_t, std::int64_t> key;
+    std::uint64_t signature;
+    Collapse c;
   };
-  // Cached collapses by persistent edge, valid while both ends keep the same faces around them.
-  // Only looked up, never iterated: the hash order does not reach the result.
-  using Cache = std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
-  Cache cache;
+  std::vector<Cached> cache, next;
+  std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
+  std::vector<Plane> star;
+  std::vector<double> weight;
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -574,23 +575,34 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
     };
     std::vector<Option> options;
-    Cache next;
-    next.reserve(cur.faces.size() * 3 / 2);
+    edges.clear();
     for (const Triangle& t : cur.faces)
       for (int k = 0; k < 3; ++k) {
         int u = t[k], w = t[(k + 1) % 3];
         if (ids[u] > ids[w]) std::swap(u, w);
-        const Key key(ids[u], ids[w]);
-        if (next.count(key)) continue;
+        edges.push_back({{ids[u], ids[w]}, {u, w}});
+      }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    next.clear();
+    next.reserve(edges.size());  // no reallocation below: the options point into it
+    for (const auto& [key, uw] : edges) {
+      {
+        const int u = uw.first, w = uw.second;
         const std::uint64_t sig = mix(signature[u], signature[w]);
         Collapse c;
-        auto hit = cache.find(key);
-        if (hit != cache.end() && hit->second.first == sig) {
-          c = hit->second.second;
+        const auto at =
+            std::lower_bound(cache.begin(), cache.end(), key,
+                             [](const Cached& x, const std::pair<std::int64_t, std::int64_t>& k) {
+                               return x.key < k;
+                             });
+        const Cached* hit = at != cache.end() && at->key == key ? &*at : nullptr;
+        if (hit && hit->signature == sig) {
+          c = hit->c;
         } else {
           const std::vector<int> faces = star_of(u, w);
-          std::vector<Plane> star;
-          std::vector<double> weight;
+          star.clear();
+          weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
@@ -603,18 +615,19 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
             // the bound comes up (finish). The distance outside is 1-Lipschitz, so until then
             // an earlier collapse of the same edge bounds it from below, probed or bounded.
             c.bulge = 0.0;
-            if (hit != cache.end() && hit->second.second.feasible) {
-              const Collapse& old = hit->second.second;
+            if (hit && hit->c.feasible) {
+              const Collapse& old = hit->c;
               c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
             }
             c.cost = c.bulge;
             c.stage = 0;
           }
         }
-        Collapse& stored = (next[key] = {sig, c}).second;
-        if (c.feasible) options.push_back({c.cost, u, w, &stored});
+        next.push_back({key, sig, c});
+        if (c.feasible) options.push_back({c.cost, u, w, &next.back().c});
       }
-    cache.swap(next);  // map nodes keep their addresses: the options still point at them
+    }
+    cache.swap(next);  // the vectors' storage moves with them: the options still point at it
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave

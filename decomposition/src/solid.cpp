@@ -150,8 +150,9 @@ double OutsideBound::operator()(const Vec3& p, double floor) const {
     }
     return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor);
   }
-  if (rays_[0].winding(p) >= 1) return 0.0;
-  double best = rays_[0].vertical_gap(p, floor);
+  // One pass along z gives the winding number and that line's crossing nearest to p.
+  double best;
+  if (rays_[0].winding(p, best) >= 1) return 0.0;
   if (best <= floor) return best;
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x()), floor));
   if (best <= floor) return best;
@@ -169,6 +170,21 @@ int VerticalRays::winding(const Vec3& p) const {
     const Vec3& c = mesh_.vertices[tri[2]];
     const Crossing x0 = cross(p.x(), p.y(), a, b, c);
     if (x0.sign != 0 && x0.z > p.z()) w += x0.sign;
+  }
+  return w;
+}
+
+int VerticalRays::winding(const Vec3& p, double& gap) const {
+  int w = 0;
+  gap = std::numeric_limits<double>::infinity();
+  for (const Entry& e : cell(p.x(), p.y())) {
+    if ((e.z1 <= p.z() && p.z() - e.z1 >= gap) || misses(e, p.x(), p.y())) continue;
+    const Triangle& tri = mesh_.triangles[e.triangle];
+    const Crossing x0 =
+        cross(p.x(), p.y(), mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]);
+    if (x0.sign == 0) continue;
+    if (x0.z > p.z()) w += x0.sign;
+    gap = std::min(gap, std::abs(x0.z - p.z()));
   }
   return w;
 }
