@@ -13,7 +13,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "decompose_internal.hpp"
 #include "solid.hpp"
@@ -117,11 +119,14 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
-  bool exact = false;  // cost final, else a lower bound (the probes are not all made yet)
+  // 3: cost final; else a lower bound, 0: from an earlier collapse of the edge, 1: the bulge at
+  // v alone, 2: with the growth term too.
+  int stage = 0;
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
-  double bulge = 0.0;   // outside the solid, at the probes made so far
+  double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
+  double growth = 0.0;  // beyond the starting hull (stage >= 2)
 };
 
 // A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
@@ -187,11 +192,12 @@ bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& 
                  double scale, double tol, Vec3& v) {
   const int m = static_cast<int>(cons.size());
   const double box = 1e3 * scale, bound = 1e6 * scale;
-  std::vector<HalfSpace> h;
-  h.reserve(static_cast<std::size_t>(m) + 6);
+  thread_local std::vector<HalfSpace> h;  // scratch: the reduction solves about 10^5 of these
+  thread_local std::vector<int> order;
+  h.clear();
   for (int a = 0; a < 3; ++a)
     for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
-  std::vector<int> order(m);
+  order.resize(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) order[i] = i;
   std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
   for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
@@ -219,7 +225,8 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
   centre /= m;
   double scale = tol;
   for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
-  std::vector<HalfSpace> cons;
+  thread_local std::vector<HalfSpace> cons;
+  cons.clear();
   Vec3 c = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
     cons.push_back({star[i].n, star[i].d});
@@ -245,11 +252,25 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 // hull's planes) are most of the reduction's time, and most collapses evaluated are never made
 // (a neighbour goes first and changes their star). So a collapse first gets a lower bound of
 // its cost, the bulge at its new vertex alone (the bulge is a maximum over probes that include
-// it, and the growth term is >= 0), and is finished only when that bound comes up among the
-// candidates of a round. Rounds then pick the same collapses, in the same order, as if every
-// candidate were finished.
+// it, and the growth term is >= 0); when that bound comes up among the candidates of a round,
+// the growth term is added (grow), and when that comes up, the other probes are made (finish).
+// Rounds then pick the same collapses, in the same order, as if every candidate were finished.
+static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vector<int>& faces,
+                 const std::vector<Plane>& original, double tol) {
+  // The probes see the new faces only while v stays behind every other face; past one, the
+  // hull changes beyond the star, and the growth counts in full.
+  bool beyond = false;
+  for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
+    beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
+             !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
+  c.weight = beyond ? 1.0 : 0.3;
+  c.growth = std::max(0.0, plane_excess(original, c.v));
+  c.cost = c.bulge + c.weight * c.growth;
+  c.stage = 2;
+}
+
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
-                   const std::vector<Plane>& original, const OutsideBound& outside) {
+                   const OutsideBound& outside) {
   double bulge = c.bulge;
   std::vector<int> rim;
   for (int f : faces) {
@@ -265,8 +286,76 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
-  c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
-  c.exact = true;
+  c.cost = bulge + c.weight * c.growth;
+  c.stage = 3;
+}
+
+using FaceKey = std::array<std::int64_t, 3>;
+
+// The faces of `poly` as ascending triples of persistent vertex ids, sorted.
+static std::vector<FaceKey> face_keys(const Polytope& poly, const std::vector<std::int64_t>& ids) {
+  std::vector<FaceKey> keys;
+  keys.reserve(poly.faces.size());
+  for (const Triangle& t : poly.faces) {
+    FaceKey k = {ids[t[0]], ids[t[1]], ids[t[2]]};
+    std::sort(k.begin(), k.end());
+    keys.push_back(k);
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+// Points in one plane (the quads of a surface of revolution) have no preferred triangulation,
+// and the quickhull of a round picks another one than the round before wherever its order of
+// insertion changed: every collapse around those faces would look new and be evaluated again.
+// A flat convex quad whose other diagonal the previous polytope `old` used is flipped back
+// (within `eps` of flat, as the hull itself treats points).
+static void keep_diagonals(Polytope& poly, const std::vector<std::int64_t>& ids,
+                           const std::vector<FaceKey>& old, double eps) {
+  const auto known = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
+    FaceKey k = {a, b, c};
+    std::sort(k.begin(), k.end());
+    return std::binary_search(old.begin(), old.end(), k);
+  };
+  const int nf = static_cast<int>(poly.faces.size());
+  std::vector<char> fresh(nf);
+  for (int f = 0; f < nf; ++f) {
+    const Triangle& t = poly.faces[f];
+    fresh[f] = !known(ids[t[0]], ids[t[1]], ids[t[2]]);
+  }
+  if (std::find(fresh.begin(), fresh.end(), 1) == fresh.end()) return;
+  // Directed edge -> face, for the fresh faces only (a flip pairs two fresh faces).
+  std::unordered_map<std::uint64_t, int> edge_face;
+  const auto edge_key = [](int a, int b) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+           static_cast<std::uint32_t>(b);
+  };
+  for (int f = 0; f < nf; ++f)
+    if (fresh[f])
+      for (int k = 0; k < 3; ++k)
+        edge_face[edge_key(poly.faces[f][k], poly.faces[f][(k + 1) % 3])] = f;
+  const std::vector<Vec3>& V = poly.vertices;
+  for (int f = 0; f < nf; ++f) {
+    for (int k = 0; k < 3 && fresh[f]; ++k) {
+      const int a = poly.faces[f][k], b = poly.faces[f][(k + 1) % 3],
+                c = poly.faces[f][(k + 2) % 3];
+      const auto it = edge_face.find(edge_key(b, a));
+      if (it == edge_face.end() || !fresh[it->second]) continue;
+      const int g = it->second;
+      const Triangle& tg = poly.faces[g];
+      const int d = tg[0] != a && tg[0] != b ? tg[0] : (tg[1] != a && tg[1] != b ? tg[1] : tg[2]);
+      if (!known(ids[a], ids[d], ids[c]) || !known(ids[d], ids[b], ids[c])) continue;
+      const Vec3 n = (V[b] - V[a]).cross(V[c] - V[a]);
+      const double len = n.norm();
+      if (!(len > 0.0) || std::abs(n.dot(V[d] - V[a])) > eps * len) continue;
+      if (!((V[d] - V[a]).cross(V[c] - V[a]).dot(n) > 0.0) ||
+          !((V[b] - V[d]).cross(V[c] - V[d]).dot(n) > 0.0))
+        continue;
+      poly.faces[f] = {a, d, c};
+      poly.faces[g] = {d, b, c};
+      fresh[f] = fresh[g] = 0;  // both known now; their other edges are left as they are
+    }
+  }
 }
 
 // The collapses only grow the polytope, each from where the last one left it, so it comes to
@@ -288,7 +377,22 @@ static bool lex_less(const Vec3& a, const Vec3& b) {
 }
 
 // `keep` sorted by lex_less.
-static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps) {
+static std::uint64_t point_hash(const Vec3& p) {
+  std::uint64_t h = 0x84222325cbf29ce4ull;
+  for (int a = 0; a < 3; ++a) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &p[a], sizeof bits);
+    h = mix(h, bits);
+  }
+  return h;
+}
+
+// `stuck` holds the local inputs (its position, its star and the vertices near it) of the
+// vertices whose LP found no inward move: the far faces' planes join the LP only to keep the
+// vertex inside the polytope, which a vertex that stays put is anyway, so the same local input
+// gives the same answer, whatever changed elsewhere, and the LP is not run again.
+static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps,
+                    std::unordered_set<std::uint64_t>& stuck) {
   bool any = false;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -298,6 +402,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<HalfSpace> cons, all;
     std::vector<const Vec3*> near;
+    std::vector<std::uint64_t> parts;
     bool moved = false;
     for (int v = 0; v < nv; ++v) {
       std::vector<Vec3>& V = cur.vertices;
@@ -314,11 +419,21 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
           box.max = box.max.cwiseMax(V[cur.faces[f][k]]);
       const Vec3 lo = box.min.array() - tol, hi = box.max.array() + tol;
       near.clear();
+      parts.clear();
       for (const Vec3& p : keep)
         if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) near.push_back(&p);
       for (int u = 0; u < nv; ++u)
         if (u != v && (V[u].array() >= lo.array()).all() && (V[u].array() <= hi.array()).all())
-          near.push_back(&V[u]);
+          near.push_back(&V[u]), parts.push_back(point_hash(V[u]));
+      for (int f : around[v]) {
+        const Triangle& t = cur.faces[f];
+        parts.push_back(mix(mix(point_hash(V[t[0]]), point_hash(V[t[1]])), point_hash(V[t[2]])));
+      }
+      std::sort(parts.begin(), parts.end());
+      std::uint64_t local = point_hash(V[v]);
+      for (std::uint64_t x : parts) local = mix(local, x);
+      if (stuck.count(local)) continue;
+      stuck.insert(local);  // taken out again below if it moves
       cons.clear();
       all.clear();
       for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
@@ -370,6 +485,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       for (const HalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
+      stuck.erase(local);
       V[v] = x;
       moved = true;
       for (int f : around[v]) planes[f] = face_planes(V, {cur.faces[f]})[0];
@@ -393,24 +509,24 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
+  std::unordered_set<std::uint64_t> stuck;  // see tighten
   std::vector<Vec3> keep = start.vertices;
   std::sort(keep.begin(), keep.end(), lex_less);
   Polytope cur = start;
   std::vector<std::int64_t> ids(cur.vertices.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
   std::int64_t next_id = static_cast<std::int64_t>(ids.size());
-  using Key = std::pair<std::int64_t, std::int64_t>;
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return static_cast<std::size_t>(
-          mix(static_cast<std::uint64_t>(k.first) * 0x9e3779b97f4a7c15ull,
-              static_cast<std::uint64_t>(k.second)));
-    }
+  // Cached collapses by persistent edge (ascending), valid while both ends keep the same faces
+  // around them (the signature).
+  struct Cached {
+    std::pair<std::int64_t, std::int64_t> key;
+    std::uint64_t signature;
+    Collapse c;
   };
-  // Cached collapses by persistent edge, valid while both ends keep the same faces around them.
-  // Only looked up, never iterated: the hash order does not reach the result.
-  using Cache = std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
-  Cache cache;
+  std::vector<Cached> cache, next;
+  std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
+  std::vector<Plane> star;
+  std::vector<double> weight;
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -459,48 +575,59 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
     };
     std::vector<Option> options;
-    Cache next;
-    next.reserve(cur.faces.size() * 3 / 2);
+    edges.clear();
     for (const Triangle& t : cur.faces)
       for (int k = 0; k < 3; ++k) {
         int u = t[k], w = t[(k + 1) % 3];
         if (ids[u] > ids[w]) std::swap(u, w);
-        const Key key(ids[u], ids[w]);
-        if (next.count(key)) continue;
+        edges.push_back({{ids[u], ids[w]}, {u, w}});
+      }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    next.clear();
+    next.reserve(edges.size());  // no reallocation below: the options point into it
+    for (const auto& [key, uw] : edges) {
+      {
+        const int u = uw.first, w = uw.second;
         const std::uint64_t sig = mix(signature[u], signature[w]);
         Collapse c;
-        auto hit = cache.find(key);
-        if (hit != cache.end() && hit->second.first == sig) {
-          c = hit->second.second;
+        const auto at =
+            std::lower_bound(cache.begin(), cache.end(), key,
+                             [](const Cached& x, const std::pair<std::int64_t, std::int64_t>& k) {
+                               return x.key < k;
+                             });
+        const Cached* hit = at != cache.end() && at->key == key ? &*at : nullptr;
+        if (hit && hit->signature == sig) {
+          c = hit->c;
         } else {
           const std::vector<int> faces = star_of(u, w);
-          std::vector<Plane> star;
-          std::vector<double> weight;
+          star.clear();
+          weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, plane_excess(original, c.v));
-            c.exact = true;
+            c.stage = 3;
           } else if (c.feasible) {
             // What the user sees is how far the hull leaves the solid, not how far it grows:
             // growth inside the solid is nearly free. Probed at the new vertex here, and at
             // the edge midpoints and face centroids it will form with the star's rim when
-            // the bound comes up (finish).
-            c.bulge = (*outside)(c.v);
-            // The probes see the new faces only while v stays behind every other face; past
-            // one, the hull changes beyond the star, and the growth counts in full.
-            bool beyond = false;
-            for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
-              beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
-                       !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
-            c.weight = beyond ? 1.0 : 0.3;
+            // the bound comes up (finish). The distance outside is 1-Lipschitz, so until then
+            // an earlier collapse of the same edge bounds it from below, probed or bounded.
+            c.bulge = 0.0;
+            if (hit && hit->c.feasible) {
+              const Collapse& old = hit->c;
+              c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
+            }
             c.cost = c.bulge;
+            c.stage = 0;
           }
         }
-        Collapse& stored = (next[key] = {sig, c}).second;
-        if (c.feasible) options.push_back({c.cost, u, w, &stored});
+        next.push_back({key, sig, c});
+        if (c.feasible) options.push_back({c.cost, u, w, &next.back().c});
       }
-    cache.swap(next);  // map nodes keep their addresses: the options still point at them
+    }
+    cache.swap(next);  // the vectors' storage moves with them: the options still point at it
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
@@ -515,8 +642,16 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       Option o = options.back();
       options.pop_back();
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
-      if (!o.c->exact) {
-        finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, original, *outside);
+      if (o.c->stage < 3) {
+        if (o.c->stage == 0) {
+          o.c->bulge = (*outside)(o.c->v);
+          o.c->cost = o.c->bulge;
+          o.c->stage = 1;
+        } else if (o.c->stage == 1) {
+          grow(*o.c, planes, star_of(o.u, o.w), original, tol);
+        } else {
+          finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, *outside);
+        }
         o.cost = o.c->cost;
         options.push_back(o);
         std::push_heap(options.begin(), options.end(), later);
@@ -539,9 +674,11 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     for (const Vec3& v : added) points.push_back(v), point_ids.push_back(next_id++);
     const Hull3 hull = convex_hull(points, hull_epsilon(points));
     if (hull.dimension < 3) return bounding_shape(cur.vertices, max_vertices);
+    const std::vector<FaceKey> old_faces = face_keys(cur, ids);
     cur = from_hull(points, hull);
     ids.clear();
     for (int i : hull.vertices) ids.push_back(point_ids[i]);
+    keep_diagonals(cur, ids, old_faces, hull_epsilon(points));
     // Near the cap, where the collapses left are few and each moves far, the polytope is
     // tightened after every round, so that the next collapses start from where it must be.
     if (cur.vertices.size() <= 2 * max_vertices) {
@@ -553,7 +690,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         return lex_less(a.first, b.first);
       };
       std::sort(before.begin(), before.end(), first_less);
-      if (tighten(cur, keep, tol, 1)) {
+      if (tighten(cur, keep, tol, 1, stuck)) {
         // Moved vertices are new vertices (their cached collapses are stale, and so are those
         // of their neighbours, whose faces change ids); the others keep theirs.
         ids.clear();
@@ -565,7 +702,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       }
     }
   }
-  tighten(cur, keep, tol, 4);
+  tighten(cur, keep, tol, 4, stuck);
   return cur;
 }
 
