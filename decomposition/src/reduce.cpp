@@ -11,10 +11,10 @@
 // (tighten): the collapses alone only ever grow the polytope, from wherever they left it.
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <unordered_map>
 #include <unordered_set>
 
 #include "decompose_internal.hpp"
@@ -288,74 +288,6 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
   c.cost = bulge + c.weight * c.growth;
   c.stage = 3;
-}
-
-using FaceKey = std::array<std::int64_t, 3>;
-
-// The faces of `poly` as ascending triples of persistent vertex ids, sorted.
-static std::vector<FaceKey> face_keys(const Polytope& poly, const std::vector<std::int64_t>& ids) {
-  std::vector<FaceKey> keys;
-  keys.reserve(poly.faces.size());
-  for (const Triangle& t : poly.faces) {
-    FaceKey k = {ids[t[0]], ids[t[1]], ids[t[2]]};
-    std::sort(k.begin(), k.end());
-    keys.push_back(k);
-  }
-  std::sort(keys.begin(), keys.end());
-  return keys;
-}
-
-// Points in one plane (the quads of a surface of revolution) have no preferred triangulation,
-// and the quickhull of a round picks another one than the round before wherever its order of
-// insertion changed: every collapse around those faces would look new and be evaluated again.
-// A flat convex quad whose other diagonal the previous polytope `old` used is flipped back
-// (within `eps` of flat, as the hull itself treats points).
-static void keep_diagonals(Polytope& poly, const std::vector<std::int64_t>& ids,
-                           const std::vector<FaceKey>& old, double eps) {
-  const auto known = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
-    FaceKey k = {a, b, c};
-    std::sort(k.begin(), k.end());
-    return std::binary_search(old.begin(), old.end(), k);
-  };
-  const int nf = static_cast<int>(poly.faces.size());
-  std::vector<char> fresh(nf);
-  for (int f = 0; f < nf; ++f) {
-    const Triangle& t = poly.faces[f];
-    fresh[f] = !known(ids[t[0]], ids[t[1]], ids[t[2]]);
-  }
-  if (std::find(fresh.begin(), fresh.end(), 1) == fresh.end()) return;
-  // Directed edge -> face, for the fresh faces only (a flip pairs two fresh faces).
-  std::unordered_map<std::uint64_t, int> edge_face;
-  const auto edge_key = [](int a, int b) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-           static_cast<std::uint32_t>(b);
-  };
-  for (int f = 0; f < nf; ++f)
-    if (fresh[f])
-      for (int k = 0; k < 3; ++k)
-        edge_face[edge_key(poly.faces[f][k], poly.faces[f][(k + 1) % 3])] = f;
-  const std::vector<Vec3>& V = poly.vertices;
-  for (int f = 0; f < nf; ++f) {
-    for (int k = 0; k < 3 && fresh[f]; ++k) {
-      const int a = poly.faces[f][k], b = poly.faces[f][(k + 1) % 3],
-                c = poly.faces[f][(k + 2) % 3];
-      const auto it = edge_face.find(edge_key(b, a));
-      if (it == edge_face.end() || !fresh[it->second]) continue;
-      const int g = it->second;
-      const Triangle& tg = poly.faces[g];
-      const int d = tg[0] != a && tg[0] != b ? tg[0] : (tg[1] != a && tg[1] != b ? tg[1] : tg[2]);
-      if (!known(ids[a], ids[d], ids[c]) || !known(ids[d], ids[b], ids[c])) continue;
-      const Vec3 n = (V[b] - V[a]).cross(V[c] - V[a]);
-      const double len = n.norm();
-      if (!(len > 0.0) || std::abs(n.dot(V[d] - V[a])) > eps * len) continue;
-      if (!((V[d] - V[a]).cross(V[c] - V[a]).dot(n) > 0.0) ||
-          !((V[b] - V[d]).cross(V[c] - V[d]).dot(n) > 0.0))
-        continue;
-      poly.faces[f] = {a, d, c};
-      poly.faces[g] = {d, b, c};
-      fresh[f] = fresh[g] = 0;  // both known now; their other edges are left as they are
-    }
-  }
 }
 
 // The collapses only grow the polytope, each from where the last one left it, so it comes to
@@ -674,11 +606,9 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     for (const Vec3& v : added) points.push_back(v), point_ids.push_back(next_id++);
     const Hull3 hull = convex_hull(points, hull_epsilon(points));
     if (hull.dimension < 3) return bounding_shape(cur.vertices, max_vertices);
-    const std::vector<FaceKey> old_faces = face_keys(cur, ids);
     cur = from_hull(points, hull);
     ids.clear();
     for (int i : hull.vertices) ids.push_back(point_ids[i]);
-    keep_diagonals(cur, ids, old_faces, hull_epsilon(points));
     // Near the cap, where the collapses left are few and each moves far, the polytope is
     // tightened after every round, so that the next collapses start from where it must be.
     if (cur.vertices.size() <= 2 * max_vertices) {
