@@ -1,0 +1,89 @@
+#include "lp3.hpp"
+
+#include <cmath>
+#include <cstdint>
+
+namespace safehull::detail {
+
+// A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
+// algorithm (1991): add the constraints one at a time; while the optimum so far satisfies the
+// next one it stays optimal, otherwise the new optimum lies on that constraint's plane, a 2D
+// problem over the constraints before it, solved the same way down to 1D. Expected time is
+// linear in the count for a random order (a fixed pseudo-random one here, so results are
+// deterministic), where trying every triple of planes is quartic: hull vertices of high valence
+// (a cone's apex has dozens of faces) made that the decomposition's bottleneck.
+static int sign_of(double x) {
+  return (x > 0.0) - (x < 0.0);
+}
+
+// On the line q + s r (r unit), |s| <= bound, under h[0..count).
+static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace* h, int count,
+                    double tol, double bound, Vec3& v) {
+  double lo = -bound, hi = bound;
+  for (int j = 0; j < count; ++j) {
+    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q);  // a s >= b
+    if (std::abs(a) < 1e-12) {
+      if (b > tol) return false;
+      continue;
+    }
+    if (a > 0.0)
+      lo = std::max(lo, b / a);
+    else
+      hi = std::min(hi, b / a);
+  }
+  if (lo > hi + tol) return false;
+  if (lo > hi) lo = hi = 0.5 * (lo + hi);
+  const int g = sign_of(c.dot(r));
+  const double s = g > 0 ? lo : (g < 0 ? hi : std::clamp(0.0, lo, hi));
+  v = q + s * r;
+  return true;
+}
+
+// On the plane of `p`, under h[0..count).
+static bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, double tol,
+                     double bound, Vec3& v) {
+  const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
+  v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
+  for (int j = 0; j < count; ++j) {
+    if (h[j].n.dot(v) >= h[j].d - tol) continue;
+    Vec3 dir = p.n.cross(h[j].n);
+    const double len2 = dir.squaredNorm();
+    if (len2 < 1e-24) return false;  // parallel, and violated all over the plane
+    const Vec3 q = (p.d * h[j].n.cross(dir) + h[j].d * dir.cross(p.n)) / len2;
+    dir /= std::sqrt(len2);
+    if (!lp_line(q, dir, c, h, j, tol, bound, v)) return false;
+  }
+  return true;
+}
+
+// minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
+// so that the box far larger than them keeps every sub-problem bounded). False when infeasible
+// or unbounded (an optimum on the artificial box).
+bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
+                 double scale, double tol, Vec3& v) {
+  const int m = static_cast<int>(cons.size());
+  const double box = 1e3 * scale, bound = 1e6 * scale;
+  thread_local std::vector<HalfSpace> h;  // scratch: the reduction solves about 10^5 of these
+  thread_local std::vector<int> order;
+  h.clear();
+  for (int a = 0; a < 3; ++a)
+    for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
+  order.resize(static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) order[i] = i;
+  std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
+  for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
+    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+    std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
+  }
+  for (int i : order) h.push_back({cons[i].n, cons[i].d - cons[i].n.dot(centre)});
+  v = Vec3(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
+  for (int i = 6; i < static_cast<int>(h.size()); ++i) {
+    if (h[i].n.dot(v) >= h[i].d - tol) continue;
+    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return false;
+  }
+  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return false;
+  v += centre;
+  return true;
+}
+
+}  // namespace safehull::detail

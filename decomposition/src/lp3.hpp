@@ -1,0 +1,21 @@
+// A small linear programme in three unknowns, for the hull reduction.
+#pragma once
+
+#include <vector>
+
+#include "safehull/mesh.hpp"
+
+namespace safehull::detail {
+
+/// The half-space n.v >= d (n unit).
+struct HalfSpace {
+  Vec3 n;
+  double d;
+};
+
+/// Minimise c.v subject to n.v >= d for `cons`, near `centre` (`scale` about the constraints'
+/// spread around it, `tol` their tolerance). False when infeasible or unbounded.
+bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
+                 double scale, double tol, Vec3& v);
+
+}  // namespace safehull::detail
