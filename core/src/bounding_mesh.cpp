@@ -23,33 +23,29 @@
 namespace safehull {
 namespace bounding_detail {
 
-void Simplifier::update_grid_for_fan(int k, bool insert) {
-  for_corners_around(k, [&](int c) {
-    Vec3 lo, hi;
-    tri_box(c / 3, lo, hi);
-    if (insert)
-      grid_.insert(c / 3, lo, hi);
-    else
-      grid_.remove(c / 3, lo, hi);
-  });
-}
-
 void Simplifier::contract(int edge, const Vec3& x) {
   const int c = edge_corner_[edge];
   const int co = opposite_[c];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
   const int k = std::min(u, w), r = std::max(u, w);  // keep the lower index: deterministic
   const int t0 = c / 3, t1 = co / 3;
+  relaxation_.edge = -1;  // its planes and objective are about to change
 
-  // Old fan triangles leave the grid with their old boxes.
-  update_grid_for_fan(k, false);
-  for_corners_around(r, [&](int cr) {
-    if (cr / 3 != t0 && cr / 3 != t1) {
+  // The removed triangles leave the grid; the others remember their old boxes, and move in the
+  // grid only if the new box covers other cells (mostly it does not: cells are twice the mean
+  // triangle's size).
+  old_boxes_.clear();
+  for (int v : {k, r})
+    for_corners_around(v, [&](int cv) {
+      const int t = cv / 3;
       Vec3 lo, hi;
-      tri_box(cr / 3, lo, hi);
-      grid_.remove(cr / 3, lo, hi);
-    }
-  });
+      tri_box(t, lo, hi);
+      if (t == t0 || t == t1) {
+        if (v == k) grid_.remove(t, lo, hi);
+      } else {
+        old_boxes_.push_back({t, lo, hi});
+      }
+    });
 
   std::vector<int>& r_corners = scratch_triangles_;
   r_corners.clear();
@@ -108,7 +104,19 @@ void Simplifier::contract(int edge, const Vec3& x) {
     edge_quadric_[e] = PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);
   });
 
-  update_grid_for_fan(k, true);
+  for_corners_around(k, [&](int cc) {
+    const int t = cc / 3;
+    Vec3 lo, hi;
+    tri_box(t, lo, hi);
+    for (const OldBox& b : old_boxes_)
+      if (b.t == t) {
+        if (!grid_.same_cells(b.lo, b.hi, lo, hi)) {
+          grid_.remove(t, b.lo, b.hi);
+          grid_.insert(t, lo, hi);
+        }
+        break;
+      }
+  });
 
   // Every edge whose quadric or constraint set changed: those at k (new quadric) wait with their
   // new unconstrained bound; those at its ring vertices (the 2-ring) saw the planes of k's fan
@@ -129,19 +137,16 @@ void Simplifier::contract(int edge, const Vec3& x) {
     edge_floor_[e] = unconstrained_bound(e);
     heap_.set(e, edge_floor_[e]);
   }
-  const std::size_t at_k = scratch_edges_.size();
+  // Each 2-ring edge once: an edge between two ring vertices is met from the first walked.
+  const std::uint32_t walked = ++mark_stamp_;
   for_corners_around(k, [&](int cc) {
     const int v = vertex(next_corner(cc));
-    for_corners_around(v, [&](int cv) { scratch_edges_.push_back(corner_edge_[prev_corner(cv)]); });
+    for_corners_around(v, [&](int cv) {
+      const int w = vertex(next_corner(cv));  // the edge (v, w) is opposite prev_corner(cv)
+      if (w != k && mark_[w] != walked) dirty(corner_edge_[prev_corner(cv)], changed_stamp);
+    });
+    mark_[v] = walked;
   });
-  std::sort(scratch_edges_.begin(), scratch_edges_.begin() + at_k);
-  std::sort(scratch_edges_.begin() + at_k, scratch_edges_.end());
-  for (std::size_t i = at_k; i < scratch_edges_.size(); ++i) {
-    const int e = scratch_edges_[i];
-    if (i > at_k && scratch_edges_[i - 1] == e) continue;
-    if (std::binary_search(scratch_edges_.begin(), scratch_edges_.begin() + at_k, e)) continue;
-    dirty(e, changed_stamp);
-  }
 }
 
 Mesh Simplifier::extract() const {

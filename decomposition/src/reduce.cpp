@@ -11,11 +11,15 @@
 // (tighten): the collapses alone only ever grow the polytope, from wherever they left it.
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
+#include <cstring>
+#include <unordered_set>
 
 #include "decompose_internal.hpp"
+#include "excess.hpp"
+#include "lp3.hpp"
 #include "solid.hpp"
 
 namespace safehull::detail {
@@ -117,97 +121,15 @@ namespace {
 
 struct Collapse {
   bool feasible = false;
-  bool exact = false;  // cost final, else a lower bound (the probes are not all made yet)
+  // 3: cost final; else a lower bound, 0: from an earlier collapse of the edge, 1: the bulge at
+  // v alone, 2: with the growth term too.
+  int stage = 0;
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
-  double bulge = 0.0;   // outside the solid, at the probes made so far
+  double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
+  double growth = 0.0;  // beyond the starting hull (stage >= 2)
 };
-
-// A small LP in three unknowns, minimise c.v subject to n_i.v >= d_i, by Seidel's incremental
-// algorithm (1991): add the constraints one at a time; while the optimum so far satisfies the
-// next one it stays optimal, otherwise the new optimum lies on that constraint's plane, a 2D
-// problem over the constraints before it, solved the same way down to 1D. Expected time is
-// linear in the count for a random order (a fixed pseudo-random one here, so results are
-// deterministic), where trying every triple of planes is quartic: hull vertices of high valence
-// (a cone's apex has dozens of faces) made that the decomposition's bottleneck.
-struct HalfSpace {
-  Vec3 n;  // unit
-  double d;
-};
-
-int sign_of(double x) {
-  return (x > 0.0) - (x < 0.0);
-}
-
-// On the line q + s r (r unit), |s| <= bound, under h[0..count).
-bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace* h, int count, double tol,
-             double bound, Vec3& v) {
-  double lo = -bound, hi = bound;
-  for (int j = 0; j < count; ++j) {
-    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q);  // a s >= b
-    if (std::abs(a) < 1e-12) {
-      if (b > tol) return false;
-      continue;
-    }
-    if (a > 0.0)
-      lo = std::max(lo, b / a);
-    else
-      hi = std::min(hi, b / a);
-  }
-  if (lo > hi + tol) return false;
-  if (lo > hi) lo = hi = 0.5 * (lo + hi);
-  const int g = sign_of(c.dot(r));
-  const double s = g > 0 ? lo : (g < 0 ? hi : std::clamp(0.0, lo, hi));
-  v = q + s * r;
-  return true;
-}
-
-// On the plane of `p`, under h[0..count).
-bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, double tol,
-              double bound, Vec3& v) {
-  const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
-  v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
-  for (int j = 0; j < count; ++j) {
-    if (h[j].n.dot(v) >= h[j].d - tol) continue;
-    Vec3 dir = p.n.cross(h[j].n);
-    const double len2 = dir.squaredNorm();
-    if (len2 < 1e-24) return false;  // parallel, and violated all over the plane
-    const Vec3 q = (p.d * h[j].n.cross(dir) + h[j].d * dir.cross(p.n)) / len2;
-    dir /= std::sqrt(len2);
-    if (!lp_line(q, dir, c, h, j, tol, bound, v)) return false;
-  }
-  return true;
-}
-
-// minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
-// so that the box far larger than them keeps every sub-problem bounded). False when infeasible
-// or unbounded (an optimum on the artificial box).
-bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
-                 double scale, double tol, Vec3& v) {
-  const int m = static_cast<int>(cons.size());
-  const double box = 1e3 * scale, bound = 1e6 * scale;
-  std::vector<HalfSpace> h;
-  h.reserve(static_cast<std::size_t>(m) + 6);
-  for (int a = 0; a < 3; ++a)
-    for (double s : {1.0, -1.0}) h.push_back({s * Vec3::Unit(a), -box});
-  std::vector<int> order(m);
-  for (int i = 0; i < m; ++i) order[i] = i;
-  std::uint64_t state = 0x2545f4914f6cdd1dull ^ static_cast<std::uint64_t>(m);
-  for (int i = m - 1; i > 0; --i) {  // Fisher-Yates with a fixed xorshift
-    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
-    std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
-  }
-  for (int i : order) h.push_back({cons[i].n, cons[i].d - cons[i].n.dot(centre)});
-  v = Vec3(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
-  for (int i = 6; i < static_cast<int>(h.size()); ++i) {
-    if (h[i].n.dot(v) >= h[i].d - tol) continue;
-    if (!lp_plane(h[i], c, h.data(), i, tol, bound, v)) return false;
-  }
-  if (v.cwiseAbs().maxCoeff() > 0.5 * box) return false;
-  v += centre;
-  return true;
-}
 
 // The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
 Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
@@ -219,7 +141,8 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
   centre /= m;
   double scale = tol;
   for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
-  std::vector<HalfSpace> cons;
+  thread_local std::vector<HalfSpace> cons;
+  cons.clear();
   Vec3 c = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
     cons.push_back({star[i].n, star[i].d});
@@ -245,11 +168,25 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 // hull's planes) are most of the reduction's time, and most collapses evaluated are never made
 // (a neighbour goes first and changes their star). So a collapse first gets a lower bound of
 // its cost, the bulge at its new vertex alone (the bulge is a maximum over probes that include
-// it, and the growth term is >= 0), and is finished only when that bound comes up among the
-// candidates of a round. Rounds then pick the same collapses, in the same order, as if every
-// candidate were finished.
+// it, and the growth term is >= 0); when that bound comes up among the candidates of a round,
+// the growth term is added (grow), and when that comes up, the other probes are made (finish).
+// Rounds then pick the same collapses, in the same order, as if every candidate were finished.
+static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vector<int>& faces,
+                 const PlaneGroups& original, double tol) {
+  // The probes see the new faces only while v stays behind every other face; past one, the
+  // hull changes beyond the star, and the growth counts in full.
+  bool beyond = false;
+  for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
+    beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
+             !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
+  c.weight = beyond ? 1.0 : 0.3;
+  c.growth = std::max(0.0, original.excess(c.v));
+  c.cost = c.bulge + c.weight * c.growth;
+  c.stage = 2;
+}
+
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
-                   const std::vector<Plane>& original, const OutsideBound& outside) {
+                   const OutsideBound& outside) {
   double bulge = c.bulge;
   std::vector<int> rim;
   for (int f : faces) {
@@ -265,8 +202,8 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
-  c.cost = bulge + c.weight * std::max(0.0, plane_excess(original, c.v));
-  c.exact = true;
+  c.cost = bulge + c.weight * c.growth;
+  c.stage = 3;
 }
 
 // The collapses only grow the polytope, each from where the last one left it, so it comes to
@@ -277,7 +214,33 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
 // Moving inward (below every face plane), a vertex only cuts off points in the pyramid over
 // its star, so only points in that pyramid's box are constraints. A few sweeps, re-hulling
 // between them.
-static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps) {
+// A monotone stand-in for the angle of (x, y) in [0, 4), cut along the positive x axis.
+static double pseudo_angle(double x, double y) {
+  if (y >= 0.0) return x >= 0.0 ? y / (x + y) : 1.0 - x / (y - x);
+  return x < 0.0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
+}
+
+static bool lex_less(const Vec3& a, const Vec3& b) {
+  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+}
+
+// `keep` sorted by lex_less.
+static std::uint64_t point_hash(const Vec3& p) {
+  std::uint64_t h = 0x84222325cbf29ce4ull;
+  for (int a = 0; a < 3; ++a) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &p[a], sizeof bits);
+    h = mix(h, bits);
+  }
+  return h;
+}
+
+// `stuck` holds the local inputs (its position, its star and the vertices near it) of the
+// vertices whose LP found no inward move: the far faces' planes join the LP only to keep the
+// vertex inside the polytope, which a vertex that stays put is anyway, so the same local input
+// gives the same answer, whatever changed elsewhere, and the LP is not run again.
+static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps,
+                    std::unordered_set<std::uint64_t>& stuck) {
   bool any = false;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -285,12 +248,17 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
       for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
-    std::vector<HalfSpace> cons;
+    std::vector<HalfSpace> cons, all;
     std::vector<const Vec3*> near;
+    std::vector<std::uint64_t> parts;
     bool moved = false;
     for (int v = 0; v < nv; ++v) {
       std::vector<Vec3>& V = cur.vertices;
       if (around[v].size() < 3) continue;
+      // A vertex that is itself a point to keep cannot move: the constraint of that point at
+      // each rim edge is the opposite of its face plane's, so it pins the vertex to every
+      // plane of its star.
+      if (std::binary_search(keep.begin(), keep.end(), V[v], lex_less)) continue;
       Box box;
       box.min = box.max = V[v];
       for (int f : around[v])
@@ -299,12 +267,23 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
           box.max = box.max.cwiseMax(V[cur.faces[f][k]]);
       const Vec3 lo = box.min.array() - tol, hi = box.max.array() + tol;
       near.clear();
+      parts.clear();
       for (const Vec3& p : keep)
         if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) near.push_back(&p);
       for (int u = 0; u < nv; ++u)
         if (u != v && (V[u].array() >= lo.array()).all() && (V[u].array() <= hi.array()).all())
-          near.push_back(&V[u]);
+          near.push_back(&V[u]), parts.push_back(point_hash(V[u]));
+      for (int f : around[v]) {
+        const Triangle& t = cur.faces[f];
+        parts.push_back(mix(mix(point_hash(V[t[0]]), point_hash(V[t[1]])), point_hash(V[t[2]])));
+      }
+      std::sort(parts.begin(), parts.end());
+      std::uint64_t local = point_hash(V[v]);
+      for (std::uint64_t x : parts) local = mix(local, x);
+      if (stuck.count(local)) continue;
+      stuck.insert(local);  // taken out again below if it moves
       cons.clear();
+      all.clear();
       for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
       Vec3 c = Vec3::Zero();
       for (int f : around[v]) {
@@ -313,12 +292,37 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
         const Vec3 &A = V[t[(k + 1) % 3]], &B = V[t[(k + 2) % 3]];
         c += (A - V[v]).cross(B - V[v]);
         const Vec3 e = B - A;
+        // Every constraint of this rim edge is a plane through its line: across the line they
+        // are half-planes through one point, each the half-turn counter-clockwise of its point,
+        // and they meet in the wedge between the two extreme ones (when their points span less
+        // than a half-turn). Only those two go to the LP; the others are implied.
+        const Vec3 axis = e.normalized(), r = V[v] - A;
+        const Vec3 across = r - axis * axis.dot(r);
+        const double reach = across.norm();
+        const Vec3 s = across / reach, w = axis.cross(s);
+        const std::size_t first = all.size();
+        std::size_t lo = first, hi = first;
+        double lo_key = std::numeric_limits<double>::infinity(), hi_key = -lo_key;
         for (const Vec3* p : near) {
-          Vec3 n = e.cross(*p - A);
+          const Vec3 u = *p - A;
+          Vec3 n = e.cross(u);
           const double len = n.norm();
-          if (!(len > 1e-9 * e.norm() * (*p - A).norm())) continue;  // on the rim edge's line
+          if (!(len > 1e-9 * e.norm() * u.norm())) continue;  // on the rim edge's line
           n /= len;
-          cons.push_back({n, n.dot(A)});
+          all.push_back({n, n.dot(A)});
+          const double key = pseudo_angle(w.dot(u), -s.dot(u));
+          if (key < lo_key) lo_key = key, lo = all.size() - 1;
+          if (key > hi_key) hi_key = key, hi = all.size() - 1;
+        }
+        if (all.size() == first) continue;
+        const Vec3 nlo = all[lo].n, nhi = all[hi].n;
+        // Normals are the points' directions turned a quarter-turn about the axis: the span
+        // from the lowest to the highest is under a half-turn when they turn the same way.
+        if (reach > 1e-9 * r.norm() && axis.dot(nlo.cross(nhi)) > 1e-9) {
+          cons.push_back(all[lo]);
+          if (hi != lo) cons.push_back(all[hi]);
+        } else {
+          cons.insert(cons.end(), all.begin() + static_cast<long>(first), all.end());
         }
       }
       Vec3 x;
@@ -327,7 +331,9 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
       bool ok = true;
       for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      for (const HalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
+      stuck.erase(local);
       V[v] = x;
       moved = true;
       for (int f : around[v]) planes[f] = face_planes(V, {cur.faces[f]})[0];
@@ -345,28 +351,33 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                          const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
-  const std::vector<Plane> original = face_planes(start.vertices, start.faces);
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : start.vertices) centroid += p;
+  const PlaneGroups original(face_planes(start.vertices, start.faces),
+                             centroid / static_cast<double>(start.vertices.size()));
   Box box;
   box.min = box.max = start.vertices[0];
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
+  std::unordered_set<std::uint64_t> stuck;  // see tighten
+  std::vector<Vec3> keep = start.vertices;
+  std::sort(keep.begin(), keep.end(), lex_less);
   Polytope cur = start;
   std::vector<std::int64_t> ids(cur.vertices.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
   std::int64_t next_id = static_cast<std::int64_t>(ids.size());
-  using Key = std::pair<std::int64_t, std::int64_t>;
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return static_cast<std::size_t>(
-          mix(static_cast<std::uint64_t>(k.first) * 0x9e3779b97f4a7c15ull,
-              static_cast<std::uint64_t>(k.second)));
-    }
+  // Cached collapses by persistent edge (ascending), valid while both ends keep the same faces
+  // around them (the signature).
+  struct Cached {
+    std::pair<std::int64_t, std::int64_t> key;
+    std::uint64_t signature;
+    Collapse c;
   };
-  // Cached collapses by persistent edge, valid while both ends keep the same faces around them.
-  // Only looked up, never iterated: the hash order does not reach the result.
-  using Cache = std::unordered_map<Key, std::pair<std::uint64_t, Collapse>, KeyHash>;
-  Cache cache;
+  std::vector<Cached> cache, next;
+  std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
+  std::vector<Plane> star;
+  std::vector<double> weight;
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -415,48 +426,59 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       return std::make_pair(ids[x.u], ids[x.w]) > std::make_pair(ids[y.u], ids[y.w]);
     };
     std::vector<Option> options;
-    Cache next;
-    next.reserve(cur.faces.size() * 3 / 2);
+    edges.clear();
     for (const Triangle& t : cur.faces)
       for (int k = 0; k < 3; ++k) {
         int u = t[k], w = t[(k + 1) % 3];
         if (ids[u] > ids[w]) std::swap(u, w);
-        const Key key(ids[u], ids[w]);
-        if (next.count(key)) continue;
+        edges.push_back({{ids[u], ids[w]}, {u, w}});
+      }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    next.clear();
+    next.reserve(edges.size());  // no reallocation below: the options point into it
+    for (const auto& [key, uw] : edges) {
+      {
+        const int u = uw.first, w = uw.second;
         const std::uint64_t sig = mix(signature[u], signature[w]);
         Collapse c;
-        auto hit = cache.find(key);
-        if (hit != cache.end() && hit->second.first == sig) {
-          c = hit->second.second;
+        const auto at =
+            std::lower_bound(cache.begin(), cache.end(), key,
+                             [](const Cached& x, const std::pair<std::int64_t, std::int64_t>& k) {
+                               return x.key < k;
+                             });
+        const Cached* hit = at != cache.end() && at->key == key ? &*at : nullptr;
+        if (hit && hit->signature == sig) {
+          c = hit->c;
         } else {
           const std::vector<int> faces = star_of(u, w);
-          std::vector<Plane> star;
-          std::vector<double> weight;
+          star.clear();
+          weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
-            c.cost = std::max(0.0, plane_excess(original, c.v));
-            c.exact = true;
+            c.cost = std::max(0.0, original.excess(c.v));
+            c.stage = 3;
           } else if (c.feasible) {
             // What the user sees is how far the hull leaves the solid, not how far it grows:
             // growth inside the solid is nearly free. Probed at the new vertex here, and at
             // the edge midpoints and face centroids it will form with the star's rim when
-            // the bound comes up (finish).
-            c.bulge = (*outside)(c.v);
-            // The probes see the new faces only while v stays behind every other face; past
-            // one, the hull changes beyond the star, and the growth counts in full.
-            bool beyond = false;
-            for (std::size_t f = 0; f < planes.size() && !beyond; ++f)
-              beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
-                       !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
-            c.weight = beyond ? 1.0 : 0.3;
+            // the bound comes up (finish). The distance outside is 1-Lipschitz, so until then
+            // an earlier collapse of the same edge bounds it from below, probed or bounded.
+            c.bulge = 0.0;
+            if (hit && hit->c.feasible) {
+              const Collapse& old = hit->c;
+              c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
+            }
             c.cost = c.bulge;
+            c.stage = 0;
           }
         }
-        Collapse& stored = (next[key] = {sig, c}).second;
-        if (c.feasible) options.push_back({c.cost, u, w, &stored});
+        next.push_back({key, sig, c});
+        if (c.feasible) options.push_back({c.cost, u, w, &next.back().c});
       }
-    cache.swap(next);  // map nodes keep their addresses: the options still point at them
+    }
+    cache.swap(next);  // the vectors' storage moves with them: the options still point at it
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
@@ -471,8 +493,16 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       Option o = options.back();
       options.pop_back();
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
-      if (!o.c->exact) {
-        finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, original, *outside);
+      if (o.c->stage < 3) {
+        if (o.c->stage == 0) {
+          o.c->bulge = (*outside)(o.c->v);
+          o.c->cost = o.c->bulge;
+          o.c->stage = 1;
+        } else if (o.c->stage == 1) {
+          grow(*o.c, planes, star_of(o.u, o.w), original, tol);
+        } else {
+          finish(*o.c, cur, star_of(o.u, o.w), o.u, o.w, *outside);
+        }
         o.cost = o.c->cost;
         options.push_back(o);
         std::push_heap(options.begin(), options.end(), later);
@@ -500,13 +530,28 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     for (int i : hull.vertices) ids.push_back(point_ids[i]);
     // Near the cap, where the collapses left are few and each moves far, the polytope is
     // tightened after every round, so that the next collapses start from where it must be.
-    if (cur.vertices.size() <= 2 * max_vertices && tighten(cur, start.vertices, tol, 1)) {
-      ids.clear();  // moved vertices are new vertices: their cached collapses are stale
-      for (std::size_t i = 0; i < cur.vertices.size(); ++i) ids.push_back(next_id++);
-      cache.clear();
+    if (cur.vertices.size() <= 2 * max_vertices) {
+      std::vector<std::pair<Vec3, std::int64_t>> before;
+      for (std::size_t i = 0; i < cur.vertices.size(); ++i)
+        before.emplace_back(cur.vertices[i], ids[i]);
+      const auto first_less = [](const std::pair<Vec3, std::int64_t>& a,
+                                 const std::pair<Vec3, std::int64_t>& b) {
+        return lex_less(a.first, b.first);
+      };
+      std::sort(before.begin(), before.end(), first_less);
+      if (tighten(cur, keep, tol, 1, stuck)) {
+        // Moved vertices are new vertices (their cached collapses are stale, and so are those
+        // of their neighbours, whose faces change ids); the others keep theirs.
+        ids.clear();
+        for (const Vec3& v : cur.vertices) {
+          const auto it = std::lower_bound(before.begin(), before.end(),
+                                           std::make_pair(v, std::int64_t{0}), first_less);
+          ids.push_back(it != before.end() && it->first == v ? it->second : next_id++);
+        }
+      }
     }
   }
-  tighten(cur, start.vertices, tol, 4);
+  tighten(cur, keep, tol, 4, stuck);
   return cur;
 }
 
