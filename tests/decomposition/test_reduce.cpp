@@ -1,6 +1,8 @@
 // Conservative hull reduction (decomposition/src/reduce.cpp): the reduced polytope contains the
 // hull it started from, respects the vertex cap, and stays close to the solid.
+#include <Eigen/Dense>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -8,6 +10,7 @@
 
 #include "decompose_internal.hpp"
 #include "hull3d.hpp"
+#include "lp3.hpp"
 #include "safehull/decompose.hpp"
 #include "shapes.hpp"
 #include "solid.hpp"
@@ -51,6 +54,47 @@ detail::Polytope hull_of(const std::vector<Vec3>& points) {
 }
 
 }  // namespace
+
+TEST_CASE("lp_minimise: the optimum of every vertex of the constraints, as brute force finds it",
+          "[decomposition]") {
+  // Stars of outward planes as the hull reduction poses them: n_i.v >= d_i for planes tangent
+  // to a sphere around a cap, objective a positive combination of the normals (so bounded).
+  // Brute force: every feasible intersection of three planes, the least objective wins.
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  auto uniform = [&]() {
+    state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    const int m = 4 + trial % 17;
+    std::vector<detail::HalfSpace> cons;
+    Vec3 c = Vec3::Zero();
+    for (int i = 0; i < m; ++i) {
+      const double theta = 0.9 * uniform(), phi = 2.0 * M_PI * uniform();
+      const Vec3 n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                   std::cos(theta));
+      cons.push_back({n, 1.0 + 0.2 * uniform()});
+      c += (0.1 + uniform()) * n;
+    }
+    Vec3 v;
+    REQUIRE(detail::lp_minimise(cons, c, Vec3(0.0, 0.0, 1.0), 2.0, 1e-12, v));
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < m; ++i)
+      for (int j = i + 1; j < m; ++j)
+        for (int k = j + 1; k < m; ++k) {
+          Eigen::Matrix3d M;
+          M.row(0) = cons[i].n, M.row(1) = cons[j].n, M.row(2) = cons[k].n;
+          if (std::abs(M.determinant()) < 1e-9) continue;
+          const Vec3 x = M.inverse() * Vec3(cons[i].d, cons[j].d, cons[k].d);
+          bool feasible = true;
+          for (const detail::HalfSpace& h : cons) feasible = feasible && h.n.dot(x) >= h.d - 1e-9;
+          if (feasible) best = std::min(best, c.dot(x));
+        }
+    INFO("trial " << trial << ", " << m << " constraints");
+    for (const detail::HalfSpace& h : cons) CHECK(h.n.dot(v) >= h.d - 1e-9);
+    CHECK(c.dot(v) == Approx(best).epsilon(1e-9).margin(1e-9));
+  }
+}
 
 TEST_CASE("reduce: the reduced hull contains the hull it started from", "[decomposition]") {
   // Random clouds, a sphere cap with its centre, and a flat slab: under the cap, every vertex
