@@ -18,6 +18,7 @@
 #include <unordered_set>
 
 #include "decompose_internal.hpp"
+#include "excess.hpp"
 #include "lp3.hpp"
 #include "solid.hpp"
 
@@ -171,7 +172,7 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t x) {
 // the growth term is added (grow), and when that comes up, the other probes are made (finish).
 // Rounds then pick the same collapses, in the same order, as if every candidate were finished.
 static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vector<int>& faces,
-                 const std::vector<Plane>& original, double tol) {
+                 const PlaneGroups& original, double tol) {
   // The probes see the new faces only while v stays behind every other face; past one, the
   // hull changes beyond the star, and the growth counts in full.
   bool beyond = false;
@@ -179,7 +180,7 @@ static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vecto
     beyond = planes[f].n.dot(c.v) > planes[f].d + tol &&
              !std::binary_search(faces.begin(), faces.end(), static_cast<int>(f));
   c.weight = beyond ? 1.0 : 0.3;
-  c.growth = std::max(0.0, plane_excess(original, c.v));
+  c.growth = std::max(0.0, original.excess(c.v));
   c.cost = c.bulge + c.weight * c.growth;
   c.stage = 2;
 }
@@ -350,7 +351,10 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                          const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
-  const std::vector<Plane> original = face_planes(start.vertices, start.faces);
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : start.vertices) centroid += p;
+  const PlaneGroups original(face_planes(start.vertices, start.faces),
+                             centroid / static_cast<double>(start.vertices.size()));
   Box box;
   box.min = box.max = start.vertices[0];
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
@@ -453,7 +457,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
           c = place(star, weight, tol);
           if (c.feasible && !outside) {
-            c.cost = std::max(0.0, plane_excess(original, c.v));
+            c.cost = std::max(0.0, original.excess(c.v));
             c.stage = 3;
           } else if (c.feasible) {
             // What the user sees is how far the hull leaves the solid, not how far it grows:
