@@ -375,6 +375,11 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
     Collapse c;
   };
   std::vector<Cached> cache, next;
+  // After a tighten that moved vertices every collapse is evaluated afresh: a cached one whose
+  // star is unchanged still had its weight (whether it reaches past another face) judged
+  // against faces that have moved, and keeping those made the hulls measurably looser
+  // (icosphere 10k at 16 x 32: certified 1.33% against 1.03% of the diagonal).
+  bool retightened = false;
   std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
   std::vector<Plane> star;
   std::vector<double> weight;
@@ -448,7 +453,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                                return x.key < k;
                              });
         const Cached* hit = at != cache.end() && at->key == key ? &*at : nullptr;
-        if (hit && hit->signature == sig) {
+        if (hit && hit->signature == sig && !retightened) {
           c = hit->c;
         } else {
           const std::vector<int> faces = star_of(u, w);
@@ -479,6 +484,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       }
     }
     cache.swap(next);  // the vectors' storage moves with them: the options still point at it
+    retightened = false;
     if (options.empty()) return bounding_shape(cur.vertices, max_vertices);
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
@@ -540,6 +546,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       };
       std::sort(before.begin(), before.end(), first_less);
       if (tighten(cur, keep, tol, 1, stuck)) {
+        retightened = true;
         // Moved vertices are new vertices (their cached collapses are stale, and so are those
         // of their neighbours, whose faces change ids); the others keep theirs.
         ids.clear();
