@@ -17,7 +17,7 @@ static int sign_of(double x) {
 }
 
 // On the line q + s r (r unit), |s| <= bound, under h[0..count).
-static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace* h, int count,
+static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const LpHalfSpace* h, int count,
                     double tol, double bound, Vec3& v) {
   double lo = -bound, hi = bound;
   for (int j = 0; j < count; ++j) {
@@ -40,8 +40,8 @@ static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const HalfSpace
 }
 
 // On the plane of `p`, under h[0..count).
-static bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int count, double tol,
-                     double bound, Vec3& v) {
+static bool lp_plane(const LpHalfSpace& p, const Vec3& c, const LpHalfSpace* h, int count,
+                     double tol, double bound, Vec3& v) {
   const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
   v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
   for (int j = 0; j < count; ++j) {
@@ -59,11 +59,11 @@ static bool lp_plane(const HalfSpace& p, const Vec3& c, const HalfSpace* h, int 
 // minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
 // so that the box far larger than them keeps every sub-problem bounded). False when infeasible
 // or unbounded (an optimum on the artificial box).
-bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
+bool lp_minimise(const std::vector<LpHalfSpace>& cons, const Vec3& c, const Vec3& centre,
                  double scale, double tol, Vec3& v) {
   const int m = static_cast<int>(cons.size());
   const double box = 1e3 * scale, bound = 1e6 * scale;
-  thread_local std::vector<HalfSpace> h;  // scratch: the reduction solves about 10^5 of these
+  thread_local std::vector<LpHalfSpace> h;  // scratch: the reduction solves about 10^5 of these
   thread_local std::vector<int> order;
   h.clear();
   for (int a = 0; a < 3; ++a)

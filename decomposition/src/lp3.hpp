@@ -7,15 +7,16 @@
 
 namespace safehull::detail {
 
-/// The half-space n.v >= d (n unit).
-struct HalfSpace {
+/// The half-space n.v >= d (n unit). Not core's detail::HalfSpace (c.x >= e for the vertex
+/// placement): one name for two types in one binary would break the one-definition rule.
+struct LpHalfSpace {
   Vec3 n;
   double d;
 };
 
 /// Minimise c.v subject to n.v >= d for `cons`, near `centre` (`scale` about the constraints'
 /// spread around it, `tol` their tolerance). False when infeasible or unbounded.
-bool lp_minimise(const std::vector<HalfSpace>& cons, const Vec3& c, const Vec3& centre,
+bool lp_minimise(const std::vector<LpHalfSpace>& cons, const Vec3& c, const Vec3& centre,
                  double scale, double tol, Vec3& v);
 
 }  // namespace safehull::detail

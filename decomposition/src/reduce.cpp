@@ -141,7 +141,7 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
   centre /= m;
   double scale = tol;
   for (const Plane& pl : star) scale = std::max(scale, std::abs(pl.d - pl.n.dot(centre)));
-  thread_local std::vector<HalfSpace> cons;
+  thread_local std::vector<LpHalfSpace> cons;
   cons.clear();
   Vec3 c = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
@@ -248,7 +248,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
       for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
-    std::vector<HalfSpace> cons, all;
+    std::vector<LpHalfSpace> cons, all;
     std::vector<const Vec3*> near;
     std::vector<std::uint64_t> parts;
     bool moved = false;
@@ -330,8 +330,8 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (!lp_minimise(cons, c, V[v], scale, tol, x)) continue;
       if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
       bool ok = true;
-      for (const HalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
-      for (const HalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      for (const LpHalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      for (const LpHalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
       stuck.erase(local);
       V[v] = x;

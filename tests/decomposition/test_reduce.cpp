@@ -67,7 +67,7 @@ TEST_CASE("lp_minimise: the optimum of every vertex of the constraints, as brute
   };
   for (int trial = 0; trial < 200; ++trial) {
     const int m = 4 + trial % 17;
-    std::vector<detail::HalfSpace> cons;
+    std::vector<detail::LpHalfSpace> cons;
     Vec3 c = Vec3::Zero();
     for (int i = 0; i < m; ++i) {
       const double theta = 0.9 * uniform(), phi = 2.0 * M_PI * uniform();
@@ -87,11 +87,11 @@ TEST_CASE("lp_minimise: the optimum of every vertex of the constraints, as brute
           if (std::abs(M.determinant()) < 1e-9) continue;
           const Vec3 x = M.inverse() * Vec3(cons[i].d, cons[j].d, cons[k].d);
           bool feasible = true;
-          for (const detail::HalfSpace& h : cons) feasible = feasible && h.n.dot(x) >= h.d - 1e-9;
+          for (const detail::LpHalfSpace& h : cons) feasible = feasible && h.n.dot(x) >= h.d - 1e-9;
           if (feasible) best = std::min(best, c.dot(x));
         }
     INFO("trial " << trial << ", " << m << " constraints");
-    for (const detail::HalfSpace& h : cons) CHECK(h.n.dot(v) >= h.d - 1e-9);
+    for (const detail::LpHalfSpace& h : cons) CHECK(h.n.dot(v) >= h.d - 1e-9);
     CHECK(c.dot(v) == Approx(best).epsilon(1e-9).margin(1e-9));
   }
 }
