@@ -234,6 +234,12 @@ bool Simplifier::satisfies_changed(int edge) const {
 // ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   std::uint8_t& flags = edge_flags_[edge];
+  // Already waiting with its floor (or refused, out of the heap): only the (re)entry is left, and
+  // the active triangles need not be fetched.
+  if (flags == 0) {
+    heap_.set(edge, edge_floor_[edge]);
+    return;
+  }
   auto changed = [&](int t) {
     return t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp);
   };

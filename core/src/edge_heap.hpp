@@ -1,8 +1,10 @@
 // The bounding mesh's priority queue of edges (private to core).
 #pragma once
 
-#include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <vector>
 
 namespace safehull::detail {
@@ -13,17 +15,30 @@ namespace safehull::detail {
 // The heap is walked at random places (the cheapest edges lie anywhere on the mesh), so its cost
 // is cache misses: float keys (8-byte entries) and four children a node (half the depth, the
 // children in one cache line) keep them few. The caller rounds keys (see key_above).
+/// The next float from f towards +infinity (up) or -infinity, as std::nextafter gives it, without
+/// the library call: keys are rounded for every bound and cost.
+inline float float_step(float f, bool up) {
+  if (f == 0.0f)
+    return up ? std::numeric_limits<float>::denorm_min()
+              : -std::numeric_limits<float>::denorm_min();
+  std::uint32_t bits;
+  std::memcpy(&bits, &f, sizeof bits);
+  // Away from zero when the step goes the sign's way, else towards it (the magnitude's bits are
+  // ordered like the magnitudes, infinity after the largest float).
+  const bool positive = (bits >> 31) == 0;
+  bits = positive == up ? bits + 1 : bits - 1;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
+}
 /// The nearest float at or above x (an exact cost as a key: never below the cost).
 inline float key_above(double x) {
-  float f = static_cast<float>(x);
-  if (double(f) < x) f = std::nextafter(f, HUGE_VALF);
-  return f;
+  const float f = static_cast<float>(x);
+  return double(f) < x ? float_step(f, true) : f;
 }
 /// The nearest float at or below x (a lower bound as a key: still a lower bound).
 inline float key_below(double x) {
-  float f = static_cast<float>(x);
-  if (double(f) > x) f = std::nextafter(f, -HUGE_VALF);
-  return f;
+  const float f = static_cast<float>(x);
+  return double(f) > x ? float_step(f, false) : f;
 }
 
 class EdgeHeap {
@@ -38,15 +53,21 @@ class EdgeHeap {
   bool contains(int e) const { return pos_[e] >= 0; }
   float top_key() const { return heap_[0].key; }
   void set(int e, float key) {
-    if (pos_[e] >= 0 && heap_[pos_[e]].key == key) return;
-    if (pos_[e] < 0) {
+    const int i = pos_[e];
+    if (i < 0) {
       pos_[e] = int(heap_.size());
       heap_.push_back({key, e});
+      up(pos_[e]);
+      return;
     }
-    const int i = pos_[e];
+    const float old = heap_[i].key;
+    if (old == key) return;
     heap_[i].key = key;
-    up(i);
-    down(pos_[e]);
+    // Only one way can be out of order: a lower key moves up, a higher one down.
+    if (key < old)
+      up(i);
+    else
+      down(i);
   }
   void remove(int e) {
     const int i = pos_[e];

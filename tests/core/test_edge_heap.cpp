@@ -1,6 +1,7 @@
 // The bounding mesh's edge heap against a reference ordered set, under random updates.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -57,4 +58,31 @@ TEST_CASE("edge heap: keys round to the safe side", "[core]") {
   }
   CHECK(key_above(0.0) == 0.0f);
   CHECK(key_below(0.0) == 0.0f);
+}
+
+TEST_CASE("edge heap: float steps as std::nextafter", "[core]") {
+  using safehull::detail::float_step;
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> values = {0.0f,
+                               -0.0f,
+                               std::numeric_limits<float>::denorm_min(),
+                               -std::numeric_limits<float>::denorm_min(),
+                               std::numeric_limits<float>::min(),
+                               std::numeric_limits<float>::max(),
+                               -std::numeric_limits<float>::max(),
+                               1.0f,
+                               -1.0f,
+                               inf,
+                               -inf};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-40, 40);
+  for (int i = 0; i < 2000; ++i) {
+    const float x = static_cast<float>(std::exp(u(rng)));
+    values.push_back(x);
+    values.push_back(-x);
+  }
+  for (float x : values) {
+    if (x != inf) CHECK(float_step(x, true) == std::nextafter(x, inf));
+    if (x != -inf) CHECK(float_step(x, false) == std::nextafter(x, -inf));
+  }
 }
