@@ -228,8 +228,8 @@ bool Simplifier::satisfies_changed(int edge) const {
 // subset bound and none of the planes that bound used changed (the triangles active at its last
 // solve, its own two), the bound still relaxes the new problem and stays too: resetting it to the
 // unconstrained bound sent such edges back to the top for another subset solve, a third of them.
-// Otherwise it waits in the heap with its lower bound and is solved only when that reaches the
-// top, so contractions still happen in the order of exact costs. (The old cost bounds f, not q,
+// Otherwise it waits in the heap with a fresh subset bound and is solved only when that reaches
+// the top, so contractions still happen in the order of exact costs. (The old cost bounds f, not q,
 // when the active planes survive, and that is rare: the planes next to a contraction are the
 // ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
@@ -254,8 +254,12 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
     if ((flags & kRefined) && !(flags & kExact) && !changed(c / 3) && !changed(opposite_[c] / 3))
       return;
   }
-  flags = 0;
-  heap_.set(edge, edge_floor_[edge]);
+  // Its subset bound at once, with the new planes: nearly every edge reset here came back to the
+  // top with its floor (2-20 times too low) for that bound, from memory gone cold by then, and
+  // most went back down. (Not so for the edges at the contraction point, nor at the start: most
+  // of those change again before their floor reaches the top.)
+  flags = kRefined;
+  heap_.set(edge, subset_bound(edge));
 }
 
 }  // namespace safehull::bounding_detail
