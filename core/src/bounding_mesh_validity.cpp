@@ -31,16 +31,20 @@ static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, do
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (a.id[i] == b.id[j]) a_shared |= 1u << i, b_shared |= 1u << j;
+  // Every unshared vertex strictly on the same side; the first that is not ends the test.
   auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
                         unsigned shared) {
-    unsigned pos = 0, neg = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double d = pl.n.dot(t.p[i]) - pl.d;
-      pos |= unsigned(d > tol) << i;
-      neg |= unsigned(d < -tol) << i;
-    }
     const unsigned rest = 7u & ~shared;
-    return rest != 0 && ((pos & rest) == rest || (neg & rest) == rest);
+    if (rest == 0) return false;
+    int side = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (!(rest >> i & 1u)) continue;
+      const double d = pl.n.dot(t.p[i]) - pl.d;
+      const int s = int(d > tol) - int(d < -tol);
+      if (s == 0 || s == -side) return false;
+      side = s;
+    }
+    return true;
   };
   return one_side(a, b, b_shared) || one_side(b, a, a_shared);
 }
