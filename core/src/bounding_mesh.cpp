@@ -51,7 +51,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   r_corners.clear();
   for_corners_around(r, [&](int cr) { r_corners.push_back(cr); });
 
-  vertex_quadric_[k] = contraction_quadric(edge, k, r);
+  vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r), x - origin_, diagonal_);
   // Every edge around k or r gets a new end point, so a new anchor: unpack them while the old
   // anchors are known, repack them once the fan is relinked.
   fan_quadrics_.clear();

@@ -186,7 +186,7 @@ void Simplifier::build() {
   // Quadrics. Items (triangle planes, edge bevels) are owned by the vertices that span them; a
   // vertex quadric sums the items it owns, an edge quadric those owned by both ends, so that the
   // contraction update Q(k) + Q(r) - Q(k, r) counts each item once (inclusion-exclusion). Sums are
-  // made in double; the edge sums are rounded to float once.
+  // made in double and rounded to float once (the vertex sums in a temporary array).
   {
     std::vector<Vec3> normal(nt);
     for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
@@ -212,7 +212,9 @@ void Simplifier::build() {
       }
       edge_quadric_[e] = PackedQuadric::pack(q, edge_anchor(int(e)), diagonal_);
     }
-    vertex_quadric_ = std::move(vertex_sum);
+    vertex_quadric_.resize(nv);
+    for (std::size_t v = 0; v < nv; ++v)
+      vertex_quadric_[v] = PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
   }
 
   triangle_alive_.assign(nt, 1);

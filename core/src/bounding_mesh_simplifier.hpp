@@ -75,13 +75,16 @@ class Simplifier {
   HalfSpace plane(int t) const;
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
-  // Packed (edge) quadrics are anchored at their edge's midpoint (see PackedQuadric), and
-  // re-anchored whenever a contraction moves that point.
+  // Packed quadrics are anchored at their vertex, or their edge's midpoint (see PackedQuadric),
+  // and re-anchored whenever a contraction moves that point.
+  Vec3 vertex_anchor(int v) const { return position_[v] - origin_; }
   Vec3 edge_anchor(int e) const {
     const int c = edge_corner_[e];
     return 0.5 * (position_[vertex(next_corner(c))] + position_[vertex(prev_corner(c))]) - origin_;
   }
-  const Quadric& vertex_quadric(int v) const { return vertex_quadric_[v]; }
+  Quadric vertex_quadric(int v) const {
+    return vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
+  }
   Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
   Quadric* find_fan_quadric(int e) {
     for (auto& [id, q] : fan_quadrics_)
@@ -115,11 +118,8 @@ class Simplifier {
   std::vector<int> input_triangle_;  // input index of each triangle (internal order, see build)
   std::vector<int> corner_vertex_, opposite_, corner_edge_;
   std::vector<int> vertex_corner_;
-  // Edge quadrics in float (see PackedQuadric): they alone took a third of the working set.
-  // Vertex quadrics, a third as many, stay in double (20 bytes a triangle more): two of the three
-  // unpacks of every cost evaluation were a tenth of the run's instructions.
-  std::vector<Quadric> vertex_quadric_;
-  std::vector<PackedQuadric> edge_quadric_;
+  // In float (see PackedQuadric): the edge quadrics alone took a third of the working set.
+  std::vector<PackedQuadric> vertex_quadric_, edge_quadric_;
   std::vector<int> edge_corner_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
