@@ -237,7 +237,9 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   // Already waiting with its floor (or refused, out of the heap): only the (re)entry is left, and
   // the active triangles need not be fetched.
   if (flags == 0) {
-    heap_.set(edge, edge_floor_[edge]);
+    // In the heap, its key is that floor already (flags 0 are set with it), so only a refused
+    // edge needs the heap's slots, which lie anywhere in memory.
+    if (!heap_.contains(edge)) heap_.set(edge, edge_floor_[edge]);
     return;
   }
   auto changed = [&](int t) {
