@@ -234,11 +234,10 @@ bool Simplifier::satisfies_changed(int edge) const {
 // ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   std::uint8_t& flags = edge_flags_[edge];
-  // Already waiting with its floor (or refused, out of the heap): only the (re)entry is left, and
-  // the active triangles need not be fetched.
+  // Already waiting with its floor (flags 0 are set with it), or refused and out of the heap:
+  // only the re-entry is left. Neither its active triangles nor its heap slot (anywhere in
+  // memory) need be fetched.
   if (flags == 0) {
-    // In the heap, its key is that floor already (flags 0 are set with it), so only a refused
-    // edge needs the heap's slots, which lie anywhere in memory.
     if (!heap_.contains(edge)) heap_.set(edge, edge_floor_[edge]);
     return;
   }
