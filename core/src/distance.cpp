@@ -108,6 +108,7 @@ class Bvh {
   }
 
   bool empty() const { return nodes_.empty(); }
+  int size() const { return static_cast<int>(id_.size()); }
   const Vec3& a(int t) const { return a_[t]; }
   const Vec3& b(int t) const { return b_[t]; }
   const Vec3& c(int t) const { return c_[t]; }
@@ -243,6 +244,13 @@ double MeshDistance::distance(const Vec3& p) const {
 double MeshDistance::distance_above(const Vec3& p, double floor) const {
   double d2 = kInf;
   tree_->nearest(p, nullptr, &d2, -1, floor > 0.0 ? floor * floor : -1.0);
+  return std::sqrt(d2);
+}
+
+double MeshDistance::distance_above(const Vec3& p, double floor, int& hint) const {
+  double d2 = kInf;
+  const int seed = hint >= 0 && hint < tree_->size() ? hint : -1;
+  hint = tree_->nearest(p, nullptr, &d2, seed, floor > 0.0 ? floor * floor : -1.0);
   return std::sqrt(d2);
 }
 

@@ -140,15 +140,20 @@ OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(me
 }
 
 double OutsideBound::operator()(const Vec3& p, double floor) const {
+  int hint = -1;
+  return (*this)(p, floor, hint);
+}
+
+double OutsideBound::operator()(const Vec3& p, double floor, int& hint) const {
   if (exact_) {
     // Near the surface (most probes) the distance search stops at the first triangle closer
     // than the floor, sooner than the winding test; the answer, <= floor, is then allowed.
     if (floor > 0.0) {
-      const double d = exact_->distance_above(p, floor);
+      const double d = exact_->distance_above(p, floor, hint);
       if (d <= floor) return d;
       return rays_[0].winding(p) >= 1 ? 0.0 : d;
     }
-    return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor);
+    return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor, hint);
   }
   // One pass along z gives the winding number and that line's crossing nearest to p.
   double best;

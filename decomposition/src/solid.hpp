@@ -60,6 +60,9 @@ class OutsideBound {
   /// `floor`: the caller only needs the bound when it exceeds this; smaller values may be
   /// returned as any number <= floor (the remaining axes are then skipped).
   double operator()(const Vec3& p, double floor = 0.0) const;
+  /// The same, with a hint for the exact distance (see MeshDistance::distance_above): probes
+  /// near each other pass the same one along.
+  double operator()(const Vec3& p, double floor, int& hint) const;
 
  private:
   Mesh permuted_[2];

@@ -69,6 +69,30 @@ TEST_CASE("MeshDistance agrees with brute force", "[distance]") {
   }
 }
 
+TEST_CASE("MeshDistance: a hint changes no distance above the floor", "[distance]") {
+  const Mesh m = torus(1.0, 0.3, 30, 12);
+  const MeshDistance tree(m);
+  Random random(5);
+  int carried = -1;
+  for (int i = 0; i < 400; ++i) {
+    const Vec3 p = random.in_box(Vec3::Constant(-1.8), Vec3::Constant(1.8));
+    const double expected = point_mesh_distance(m, p);
+    for (double floor : {0.0, 0.05, 0.3})
+      for (int hint : {-1, carried, 0, static_cast<int>(m.triangles.size()) - 1, 1 << 30, -7}) {
+        INFO("point " << i << ", floor " << floor << ", hint " << hint);
+        const double d = tree.distance_above(p, floor, hint);
+        if (expected > floor + 1e-12)
+          CHECK(d == tree.distance(p));  // exactly the search's own minimum
+        else
+          CHECK(d <= floor + 1e-12);
+        CHECK(d >= expected - 1e-12);
+        REQUIRE(hint >= 0);
+        REQUIRE(hint < static_cast<int>(m.triangles.size()));
+        carried = hint;
+      }
+  }
+}
+
 TEST_CASE("MeshDistance queries from several threads", "[distance]") {
   const Mesh m = torus(1.0, 0.4, 60, 30);
   const MeshDistance tree(m);

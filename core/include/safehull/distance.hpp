@@ -22,6 +22,11 @@ class MeshDistance {
   /// The same where it exceeds `floor`; otherwise some value <= floor (found sooner: the
   /// search stops at the first triangle that close).
   double distance_above(const Vec3& p, double floor) const;
+  /// The same, seeded with `hint`: -1, or what an earlier query of this object left there (its
+  /// nearest triangle). A query near an earlier one then prunes with that triangle's distance
+  /// from the start, and stops at once where it is within `floor`. Above `floor` the value is
+  /// the same with any hint.
+  double distance_above(const Vec3& p, double floor, int& hint) const;
   /// Nearest point on the mesh to p; `triangle` receives its triangle index when not null.
   Vec3 closest_point(const Vec3& p, int* triangle = nullptr) const;
 
