@@ -26,6 +26,7 @@
 
 #include "decompose_internal.hpp"
 #include "segment_components.hpp"
+#include "segment_estimate.hpp"
 #include "solid.hpp"
 
 namespace safehull::detail {
@@ -79,57 +80,6 @@ Hull3 thickened_hull(std::vector<Vec3>& points, const Vec3& n, double e) {
   return convex_hull(points, hull_epsilon(points));
 }
 
-// Bulge of a convex polytope with n vertices that best encloses a smooth convex body: about
-// c * integral of sqrt(Gauss curvature) dA / n (Gruber's asymptotics); on a polytope the integral
-// is the sum over vertices of sqrt(angle defect * a third of the area around them). c measured
-// on the reductions of bunny, torus and sphere clusters: 0.13-0.43, mean 0.27 on the bunny's.
-constexpr double kReductionFactor = 0.27;
-// The estimate enters the cost only above this fraction of the diagonal (see evaluate).
-constexpr double kReductionTrigger = 0.0225;
-
-// The estimated bulge of reducing the hull of `points` (its `faces`, `vertices` of them) to
-// `cap` vertices, when it exceeds `trigger`; else 0.
-double reduction_estimate(const std::vector<Vec3>& points, const std::vector<Triangle>& faces,
-                          std::size_t vertices, std::size_t cap, double trigger,
-                          std::vector<double>& defect, std::vector<double>& area) {
-  if (vertices <= cap) return 0.0;  // no reduction at all
-  // A hull just above the cap loses only a few vertices: ramp up to the full estimate at 2 cap.
-  const double ramp = std::min(1.0, static_cast<double>(vertices - cap) / static_cast<double>(cap));
-  const double scale = ramp * kReductionFactor / static_cast<double>(cap);
-  // The defects of a convex polytope sum to 4 pi, so by Cauchy-Schwarz the integral is at most
-  // sqrt(4 pi area), and its area at most that of its box: most hulls are ruled out without
-  // computing an angle, many without visiting a face.
-  if (faces.empty()) return 0.0;
-  Vec3 lo = points[0], hi = lo;  // the box of the points is that of their hull
-  for (const Vec3& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-  const Vec3 d = hi - lo;
-  const double box_area = 2.0 * (d.x() * d.y() + d.y() * d.z() + d.z() * d.x());
-  if (scale * std::sqrt(4.0 * M_PI * box_area) <= trigger) return 0.0;
-  double total = 0.0;
-  for (const Triangle& f : faces)
-    total += (points[f[1]] - points[f[0]]).cross(points[f[2]] - points[f[0]]).norm();
-  if (scale * std::sqrt(2.0 * M_PI * total) <= trigger) return 0.0;
-  defect.assign(points.size(), 2.0 * M_PI);
-  area.assign(points.size(), 0.0);
-  for (const Triangle& f : faces) {
-    const Vec3 e[3] = {points[f[1]] - points[f[0]], points[f[2]] - points[f[1]],
-                       points[f[0]] - points[f[2]]};
-    const double a = e[0].cross(e[2]).norm() / 6.0;
-    for (int k = 0; k < 3; ++k) {
-      // The angle at corner k, between the edges leaving it (atan2 is accurate near 0 and pi).
-      const Vec3& out = e[k];
-      const Vec3 in = -e[(k + 2) % 3];
-      defect[f[k]] -= std::atan2(out.cross(in).norm(), out.dot(in));
-      area[f[k]] += a;
-    }
-  }
-  double integral = 0.0;
-  for (std::size_t v = 0; v < points.size(); ++v)
-    integral += std::sqrt(std::max(0.0, defect[v]) * area[v]);
-  const double estimate = scale * integral;
-  return estimate > trigger ? estimate : 0.0;
-}
-
 struct Candidate {
   double cost;  // exact, or a lower bound while `bound`
   double concavity;
@@ -169,6 +119,7 @@ class Segmenter {
   bool coplanar(const Cluster& a, const Cluster& b) const;
   bool bulges_past(const std::vector<int>& hull_ids, const Vec3& normal, double limit);
   double outside(const Vec3& p, double floor);
+  void sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, double edge2, double& bulge);
   void merge(int a, int b);
 
   const Mesh& mesh_;
@@ -199,6 +150,22 @@ class Segmenter {
     Cluster faces;  // only faces and bulge are used
   };
   std::unordered_map<std::uint64_t, Scored> scored_;
+  // The samples' maximum of each new hull face met so far, by its corners in order (see
+  // concavity): exact, or a bound it is known to stay under.
+  using FaceKey = std::array<int, 3>;
+  struct FaceKeyHash {
+    std::size_t operator()(const FaceKey& k) const {
+      const std::uint64_t h = static_cast<std::uint32_t>(k[0]) * 0x9e3779b97f4a7c15ull ^
+                              static_cast<std::uint32_t>(k[1]) * 0xc2b2ae3d27d4eb4full ^
+                              static_cast<std::uint32_t>(k[2]) * 0x165667b19e3779f9ull;
+      return static_cast<std::size_t>(h ^ (h >> 29));
+    }
+  };
+  struct FaceBulge {
+    double value = std::numeric_limits<double>::infinity();
+    bool exact = false;
+  };
+  std::unordered_map<FaceKey, FaceBulge, FaceKeyHash> face_bulge_;
   static std::uint64_t pair_key(int a, int b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
            static_cast<std::uint64_t>(std::max(a, b));
@@ -300,6 +267,28 @@ void Segmenter::build_graph() {
       connect(a, b, 0.0);
 }
 
+// The bulge samples of one new hull face, raising `bulge` to the largest outside bound above
+// it. The centroid and three points towards the corners, at barycentric weights no lattice
+// edge passes through: on an edge of the mesh the line tests may count a crossing twice or not
+// at all and report a point a diagonal away (the samples of a flat union of two grid triangles
+// fell on the other diagonal of their square).
+void Segmenter::sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, double edge2,
+                            double& bulge) {
+  for (const auto& w : kSampleWeights)
+    bulge = std::max(bulge, outside(w[0] * p0 + w[1] * p1 + w[2] * p2, bulge));
+  // A face much longer than the threshold may span a hole between its four samples: the hull
+  // of a ring around a bore (the flange of the demo's base, whose union of two half rings
+  // scored 0.7% and bridged the bore, of radius 22 mm: 9.6% of the diagonal). A grid over it
+  // at the same generic offsets.
+  if (std::sqrt(edge2) <= kGridFaces * options_.concavity) return;
+  const Vec3 du = (p1 - p0) / kGridSide, dv = (p2 - p0) / kGridSide;
+  for (int i = 0; i < kGridSide; ++i)
+    for (int j = 0; i + j < kGridSide; ++j)
+      bulge = std::max(
+          bulge,
+          outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
+}
+
 // Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
 // the hull beyond the input at points of its faces: normal rays see nothing where a hull bridges
 // a gap beside a flat cluster (a fork's top face) or fills a hole (a band around a torus).
@@ -321,7 +310,8 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
   if (reduction) *reduction = 0.0;
   if (hull.dimension < 2) return 0.0;
   const std::size_t hull_vertices = hull.vertices.size();
-  if (hull.dimension == 2) {
+  const bool flat = hull.dimension == 2;
+  if (flat) {
     const std::size_t m = scratch_points_.size();
     hull = thickened_hull(scratch_points_, face_normals_[a.triangles[0]], 1e-9 * diagonal_);
     if (hull.dimension < 3) return 0.0;
@@ -332,11 +322,21 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
         reduction_estimate(scratch_points_, hull.faces, hull_vertices, options_.max_hull_vertices,
                            kReductionTrigger * diagonal_, scratch_defect_, scratch_area_);
   const std::vector<Plane> planes = face_planes(scratch_points_, hull.faces);
-  auto ray = [&](const Vec3& p, const Vec3& dir) {
+  // The hit distance is a minimum over the planes, and only its maximum over the vertices
+  // counts: a ray stops as soon as some plane is hit within the worst so far (the same
+  // maximum, found sooner). Neighbouring vertices (close in id) mostly exit through the same
+  // face, so each ray tries the previous one's exit plane first.
+  const int np = static_cast<int>(planes.size());
+  int exit = 0;
+  auto ray = [&](const Vec3& p, const Vec3& dir, double floor) {
     double t = std::numeric_limits<double>::infinity();
-    for (const Plane& pl : planes) {
+    for (int k = 0, i = exit; k < np; ++k, i = i + 1 == np ? 0 : i + 1) {
+      const Plane& pl = planes[i];
       const double along = pl.n.dot(dir);
-      if (along > 1e-12) t = std::min(t, (pl.d - pl.n.dot(p)) / along);
+      if (!(along > 1e-12)) continue;
+      const double hit = (pl.d - pl.n.dot(p)) / along;
+      if (hit < t) t = hit, exit = i;
+      if (t <= floor) return floor;
     }
     return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
   };
@@ -347,7 +347,7 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     for (int v : c->vertices) {
       if (mark_[v] == stamp_) continue;
       mark_[v] = stamp_;
-      worst = std::max(worst, ray(V[v], normals_[v]));
+      worst = std::max(worst, ray(V[v], normals_[v], worst));
     }
   // Bulge, as an upper bound of the distance (OutsideBound). hull(A u B) contains both hulls, so
   // its bulge is at least theirs; only its new faces need samples.
@@ -372,24 +372,23 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     const double edge2 =
         std::max({(p1 - p0).squaredNorm(), (p2 - p1).squaredNorm(), (p0 - p2).squaredNorm()});
     if (edge2 <= small_face2_) continue;
-    // The centroid and three points towards the corners, at barycentric weights no lattice
-    // edge passes through: on an edge of the mesh the line tests may count a crossing twice or
-    // not at all and report a point a diagonal away (the samples of a flat union of two grid
-    // triangles fell on the other diagonal of their square).
-    for (const auto& w : kSampleWeights)
-      bulge = std::max(bulge, outside(w[0] * p0 + w[1] * p1 + w[2] * p2, bulge));
-    // A face much longer than the threshold may span a hole between its four samples: the
-    // hull of a ring around a bore (the flange of the demo's base, whose union of two half
-    // rings scored 0.7% and bridged the bore, of radius 22 mm: 9.6% of the diagonal). A grid
-    // over it at the same generic offsets.
-    const double longest = std::sqrt(edge2);
-    if (longest <= kGridFaces * options_.concavity) continue;
-    const Vec3 du = (p1 - p0) / kGridSide, dv = (p2 - p0) / kGridSide;
-    for (int i = 0; i < kGridSide; ++i)
-      for (int j = 0; i + j < kGridSide; ++j)
-        bulge = std::max(
-            bulge,
-            outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
+    // The same face (same corners in the same order, so the same samples) comes back in the
+    // evaluations of many pairs around it: its samples' maximum is kept, exact when it raised
+    // the bulge, else as a bound (the floor it stayed under), which is enough wherever the
+    // bulge is already as high. Flat hulls are thickened around a normal of the cluster and
+    // are not kept.
+    FaceBulge* known = nullptr;
+    if (!flat) {
+      known = &face_bulge_[{scratch_ids_[f[0]], scratch_ids_[f[1]], scratch_ids_[f[2]]}];
+      if (known->exact) {
+        bulge = std::max(bulge, known->value);
+        continue;
+      }
+      if (known->value <= bulge) continue;
+    }
+    const double before = bulge;
+    sample_face(p0, p1, p2, edge2, bulge);
+    if (known) *known = bulge > before ? FaceBulge{bulge, true} : FaceBulge{before, false};
   }
   if (store) {
     std::sort(keys.begin(), keys.end());
@@ -488,6 +487,7 @@ bool Segmenter::bulges_past(const std::vector<int>& hull_ids, const Vec3& normal
   if (hull.dimension == 2) hull = thickened_hull(scratch_points_, normal, 1e-9 * diagonal_);
   if (hull.dimension < 3) return false;
   if (!exact_) exact_.emplace(mesh_, true);
+  int hint = -1;  // the grid's points follow each other closely
   for (const Triangle& f : hull.faces) {
     const Vec3& p0 = scratch_points_[f[0]];
     const Vec3& p1 = scratch_points_[f[1]];
@@ -500,7 +500,7 @@ bool Segmenter::bulges_past(const std::vector<int>& hull_ids, const Vec3& normal
       for (int j = 0; i + j <= n; ++j) {
         const Vec3 q = p0 + (p1 - p0) * (static_cast<double>(i) / n) +
                        (p2 - p0) * (static_cast<double>(j) / n);
-        if ((*exact_)(q, limit) > limit) return true;
+        if ((*exact_)(q, limit, hint) > limit) return true;
       }
   }
   return false;
