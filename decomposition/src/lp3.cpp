@@ -1,5 +1,6 @@
 #include "lp3.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -56,11 +57,65 @@ static bool lp_plane(const LpHalfSpace& p, const Vec3& c, const LpHalfSpace* h, 
   return true;
 }
 
+// Where Seidel's loop ends when the optimum is the common point of three planes, found without
+// the loop (most LPs of the reduction are an edge's earlier one, a little changed): the three
+// least satisfied at `guess` (shifted like h) are the candidates. Their point x is the optimum,
+// and the only one, when c is a positive combination of their normals and every other
+// constraint holds at x with a margin above the rounding. The loop then recomputes last at the
+// latest of the three (P), where lp_plane meets the middle one (J) last, and lp_line on that
+// line is bounded by the first (K). That lp_line is run here on the same numbers, so the point
+// comes out bit for bit as the loop's. The loop can also fail on the way, where two planes are
+// nearly parallel (lp_plane's test, which coplanar faces meet): there it runs instead, as it
+// does whenever a margin is missing. Checked against the loop on every LP of the tests' meshes.
+static bool certified_corner(const std::vector<LpHalfSpace>& h, const Vec3& c, const Vec3& guess,
+                             double scale, double tol, double bound, double box, Vec3& v) {
+  const int n = static_cast<int>(h.size());
+  int pos[3] = {-1, -1, -1};
+  double slack[3] = {0.0, 0.0, 0.0};
+  for (int i = 6; i < n; ++i) {
+    double s = h[i].n.dot(guess) - h[i].d;
+    int at = i;  // carried along an insertion into the three lowest
+    for (int r = 0; r < 3 && at >= 0; ++r)
+      if (pos[r] < 0 || s < slack[r]) {
+        std::swap(s, slack[r]);
+        std::swap(at, pos[r]);
+      }
+  }
+  if (pos[2] < 0) return false;
+  std::sort(pos, pos + 3);
+  const LpHalfSpace &K = h[pos[0]], &J = h[pos[1]], &P = h[pos[2]];
+  const Vec3 jp = J.n.cross(P.n), pk = P.n.cross(K.n), kj = K.n.cross(J.n);
+  const double det = K.n.dot(jp);
+  if (!(std::abs(det) > 1e-6)) return false;
+  // c = y_K n_K + y_J n_J + y_P n_P with every y clearly positive: a unique optimum.
+  const double least = 1e-9 * c.norm();
+  if (!(c.dot(jp) / det > least && c.dot(pk) / det > least && c.dot(kj) / det > least))
+    return false;
+  const Vec3 x = (K.d * jp + J.d * pk + P.d * kj) / det;
+  if (!(x.cwiseAbs().maxCoeff() <= 0.25 * box)) return false;
+  const double margin = 2.0 * tol + 1e-8 * scale;
+  for (int i = 6; i < n; ++i)
+    if (i != pos[0] && i != pos[1] && i != pos[2] && !(h[i].n.dot(x) - h[i].d > margin))
+      return false;
+  // lp_plane(P) meeting J: the line and its point, as computed there; then that lp_line.
+  Vec3 dir = P.n.cross(J.n);
+  const double len2 = dir.squaredNorm();
+  if (len2 < 1e-24) return false;
+  const Vec3 q = (P.d * J.n.cross(dir) + J.d * dir.cross(P.n)) / len2;
+  dir /= std::sqrt(len2);
+  if (!lp_line(q, dir, c, h.data(), pos[1], tol, bound, v)) return false;
+  if (!((v - x).cwiseAbs().maxCoeff() <= 1e-9 * scale)) return false;
+  for (int i = 6; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (std::abs(h[i].n.dot(h[j].n)) > 1.0 - 1e-9) return false;
+  return true;
+}
+
 // minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
 // so that the box far larger than them keeps every sub-problem bounded). False when infeasible
 // or unbounded (an optimum on the artificial box).
 bool lp_minimise(const std::vector<LpHalfSpace>& cons, const Vec3& c, const Vec3& centre,
-                 double scale, double tol, Vec3& v) {
+                 double scale, double tol, Vec3& v, const Vec3* guess) {
   const int m = static_cast<int>(cons.size());
   const double box = 1e3 * scale, bound = 1e6 * scale;
   thread_local std::vector<LpHalfSpace> h;  // scratch: the reduction solves about 10^5 of these
@@ -76,6 +131,10 @@ bool lp_minimise(const std::vector<LpHalfSpace>& cons, const Vec3& c, const Vec3
     std::swap(order[i], order[static_cast<int>(state % static_cast<std::uint64_t>(i + 1))]);
   }
   for (int i : order) h.push_back({cons[i].n, cons[i].d - cons[i].n.dot(centre)});
+  if (guess && certified_corner(h, c, *guess - centre, scale, tol, bound, box, v)) {
+    v += centre;
+    return true;
+  }
   v = Vec3(-box * sign_of(c.x()), -box * sign_of(c.y()), -box * sign_of(c.z()));
   for (int i = 6; i < static_cast<int>(h.size()); ++i) {
     if (h[i].n.dot(v) >= h[i].d - tol) continue;

@@ -15,8 +15,11 @@ struct LpHalfSpace {
 };
 
 /// Minimise c.v subject to n.v >= d for `cons`, near `centre` (`scale` about the constraints'
-/// spread around it, `tol` their tolerance). False when infeasible or unbounded.
+/// spread around it, `tol` their tolerance). False when infeasible or unbounded. `guess`, when
+/// given, is a point near the optimum (an earlier one): where the optimum is the clear corner
+/// of the three constraints least satisfied at the guess, it is found without the full solve,
+/// the same point to the last bit.
 bool lp_minimise(const std::vector<LpHalfSpace>& cons, const Vec3& c, const Vec3& centre,
-                 double scale, double tol, Vec3& v);
+                 double scale, double tol, Vec3& v, const Vec3* guess = nullptr);
 
 }  // namespace safehull::detail

@@ -129,10 +129,13 @@ struct Collapse {
   double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
   double growth = 0.0;  // beyond the starting hull (stage >= 2)
+  int near = -1;        // a distance hint for probes about v (see OutsideBound)
 };
 
-// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
-Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
+// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces. `guess` is near
+// the optimum (see lp_minimise).
+Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol,
+               const Vec3& guess) {
   Collapse best;
   const int m = static_cast<int>(star.size());
   if (m == 0) return best;
@@ -149,7 +152,7 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
     c += weight[i] * star[i].n;
   }
   Vec3 v;
-  if (!lp_minimise(cons, c, centre, scale, tol, v)) return best;
+  if (!lp_minimise(cons, c, centre, scale, tol, v, &guess)) return best;
   for (const Plane& pl : star)
     if (pl.n.dot(v) < pl.d - tol) return best;
   best.feasible = true;
@@ -188,6 +191,7 @@ static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vecto
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
                    const OutsideBound& outside) {
   double bulge = c.bulge;
+  int hint = c.near;  // the probes lie about v
   std::vector<int> rim;
   for (int f : faces) {
     const Triangle& t = cur.faces[f];
@@ -196,12 +200,13 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
       if (a == u || a == w) continue;
       rim.push_back(a);
       if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
-        bulge = std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
+        bulge =
+            std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge, hint));
     }
   }
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
-  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
+  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge, hint));
   c.cost = bulge + c.weight * c.growth;
   c.stage = 3;
 }
@@ -383,6 +388,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
   std::vector<Plane> star;
   std::vector<double> weight;
+  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
 
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
@@ -460,7 +466,11 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
           star.clear();
           weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
-          c = place(star, weight, tol);
+          // The optimum lies on the planes the edge's earlier optimum nearly met, as a rule,
+          // and otherwise often on those the edge's midpoint lies deepest behind.
+          const bool earlier = hit && hit->c.feasible;
+          c = place(star, weight, tol,
+                    earlier ? hit->c.v : Vec3(0.5 * (cur.vertices[u] + cur.vertices[w])));
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, original.excess(c.v));
             c.stage = 3;
@@ -474,6 +484,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
             if (hit && hit->c.feasible) {
               const Collapse& old = hit->c;
               c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
+              c.near = old.near;
             }
             c.cost = c.bulge;
             c.stage = 0;
@@ -501,7 +512,9 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
       if (o.c->stage < 3) {
         if (o.c->stage == 0) {
-          o.c->bulge = (*outside)(o.c->v);
+          if (o.c->near < 0) o.c->near = last_near;
+          o.c->bulge = (*outside)(o.c->v, 0.0, o.c->near);
+          last_near = o.c->near;
           o.c->cost = o.c->bulge;
           o.c->stage = 1;
         } else if (o.c->stage == 1) {

@@ -78,6 +78,20 @@ TEST_CASE("lp_minimise: the optimum of every vertex of the constraints, as brute
     }
     Vec3 v;
     REQUIRE(detail::lp_minimise(cons, c, Vec3(0.0, 0.0, 1.0), 2.0, 1e-12, v));
+    // A guess of the optimum only makes the solve faster: the same point to the last bit,
+    // whether the guess is right, near or far; also with a copy of a plane up to rounding
+    // (coplanar faces), where the solve may fail, and then fails with a guess too.
+    std::vector<detail::LpHalfSpace> copied = cons;
+    copied.push_back({(cons[trial % m].n + Vec3(1e-16, 0.0, 0.0)).normalized(), cons[trial % m].d});
+    for (const auto* set : {&cons, &copied}) {
+      Vec3 plain;
+      const bool solved = detail::lp_minimise(*set, c, Vec3(0.0, 0.0, 1.0), 2.0, 1e-12, plain);
+      for (const Vec3& guess : {v, Vec3(v + Vec3(1e-3, -2e-3, 5e-4)), Vec3(3.0, -1.0, 2.0)}) {
+        Vec3 w;
+        CHECK(detail::lp_minimise(*set, c, Vec3(0.0, 0.0, 1.0), 2.0, 1e-12, w, &guess) == solved);
+        if (solved) CHECK((w.array() == plain.array()).all());
+      }
+    }
     double best = std::numeric_limits<double>::infinity();
     for (int i = 0; i < m; ++i)
       for (int j = i + 1; j < m; ++j)
