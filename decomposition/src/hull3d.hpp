@@ -32,4 +32,31 @@ struct Plane {
 };
 std::vector<Plane> face_planes(const std::vector<Vec3>& points, const std::vector<Triangle>& faces);
 
+/// The faces around each vertex of a polytope, in face order, as one flat array (the hull
+/// reduction rebuilds it every round, where a vector per vertex cost an allocation or more).
+class FaceStars {
+ public:
+  struct Span {
+    const int* first;
+    const int* last;
+    const int* begin() const { return first; }
+    const int* end() const { return last; }
+    std::size_t size() const { return static_cast<std::size_t>(last - first); }
+  };
+  void build(int vertices, const std::vector<Triangle>& faces) {
+    start_.assign(static_cast<std::size_t>(vertices) + 1, 0);
+    for (const Triangle& t : faces)
+      for (int k : t) ++start_[k + 1];
+    for (int v = 0; v < vertices; ++v) start_[v + 1] += start_[v];
+    list_.resize(static_cast<std::size_t>(start_[vertices]));
+    fill_.assign(start_.begin(), start_.end() - 1);
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+      for (int k : faces[f]) list_[fill_[k]++] = f;
+  }
+  Span operator[](int v) const { return {list_.data() + start_[v], list_.data() + start_[v + 1]}; }
+
+ private:
+  std::vector<int> start_, list_, fill_;
+};
+
 }  // namespace safehull::detail

@@ -247,11 +247,10 @@ static std::uint64_t point_hash(const Vec3& p) {
 static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps,
                     std::unordered_set<std::uint64_t>& stuck) {
   bool any = false;
+  FaceStars around;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     const int nv = static_cast<int>(cur.vertices.size());
-    std::vector<std::vector<int>> around(nv);
-    for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
-      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
+    around.build(nv, cur.faces);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<LpHalfSpace> cons, all;
     std::vector<const Vec3*> near;
@@ -390,11 +389,11 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   std::vector<double> weight;
   int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
 
+  FaceStars around;
+  std::vector<int> star_faces;
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
-    std::vector<std::vector<int>> around(nv);
-    for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
-      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
+    around.build(nv, cur.faces);
     const std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<double> area(cur.faces.size());
     for (std::size_t f = 0; f < cur.faces.size(); ++f) {
@@ -419,12 +418,12 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         for (std::int64_t x : t) h = mix(h, static_cast<std::uint64_t>(x));
       signature[v] = h;
     }
-    auto star_of = [&](int u, int w) {
-      std::vector<int> faces = around[u];
-      faces.insert(faces.end(), around[w].begin(), around[w].end());
-      std::sort(faces.begin(), faces.end());
-      faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-      return faces;
+    auto star_of = [&](int u, int w) -> const std::vector<int>& {
+      star_faces.assign(around[u].begin(), around[u].end());
+      star_faces.insert(star_faces.end(), around[w].begin(), around[w].end());
+      std::sort(star_faces.begin(), star_faces.end());
+      star_faces.erase(std::unique(star_faces.begin(), star_faces.end()), star_faces.end());
+      return star_faces;
     };
     struct Option {
       double cost;
@@ -462,7 +461,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         if (hit && hit->signature == sig && !retightened) {
           c = hit->c;
         } else {
-          const std::vector<int> faces = star_of(u, w);
+          const std::vector<int>& faces = star_of(u, w);
           star.clear();
           weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
