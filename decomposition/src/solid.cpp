@@ -149,6 +149,13 @@ double OutsideBound::operator()(const Vec3& p, double floor, int& hint) const {
     // Near the surface (most probes) the distance search stops at the first triangle closer
     // than the floor, sooner than the winding test; the answer, <= floor, is then allowed.
     if (floor > 0.0) {
+      // A crossing of the vertical through p is a point of the surface: one well within the
+      // floor answers for the distance without the tree (the margin covers its rounding).
+      const double within = floor - 1e-9 * diagonal_;
+      if (within > 0.0) {
+        const double gap = rays_[0].vertical_gap(p, within);
+        if (gap <= within) return gap;
+      }
       const double d = exact_->distance_above(p, floor, hint);
       if (d <= floor) return d;
       return rays_[0].winding(p) >= 1 ? 0.0 : d;
