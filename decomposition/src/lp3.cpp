@@ -22,7 +22,10 @@ static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const LpHalfSpa
                     double tol, double bound, Vec3& v) {
   double lo = -bound, hi = bound;
   for (int j = 0; j < count; ++j) {
-    const double a = h[j].n.dot(r), b = h[j].d - h[j].n.dot(q);  // a s >= b
+    // h[0..6) are the box's faces +-v_k >= -box: their dot products are single coordinates,
+    // taken directly (the same numbers).
+    const double a = j < 6 ? ((j & 1) ? -r[j >> 1] : r[j >> 1]) : h[j].n.dot(r);
+    const double b = j < 6 ? h[j].d - ((j & 1) ? -q[j >> 1] : q[j >> 1]) : h[j].d - h[j].n.dot(q);
     if (std::abs(a) < 1e-12) {
       if (b > tol) return false;
       continue;
@@ -46,7 +49,8 @@ static bool lp_plane(const LpHalfSpace& p, const Vec3& c, const LpHalfSpace* h, 
   const Vec3 u = p.n.unitOrthogonal(), w = p.n.cross(u);
   v = p.d * p.n - bound * (sign_of(c.dot(u)) * u + sign_of(c.dot(w)) * w);
   for (int j = 0; j < count; ++j) {
-    if (h[j].n.dot(v) >= h[j].d - tol) continue;
+    const double at = j < 6 ? ((j & 1) ? -v[j >> 1] : v[j >> 1]) : h[j].n.dot(v);
+    if (at >= h[j].d - tol) continue;
     Vec3 dir = p.n.cross(h[j].n);
     const double len2 = dir.squaredNorm();
     if (len2 < 1e-24) return false;  // parallel, and violated all over the plane
