@@ -129,10 +129,13 @@ struct Collapse {
   double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
   double growth = 0.0;  // beyond the starting hull (stage >= 2)
+  int near = -1;        // a distance hint for probes about v (see OutsideBound)
 };
 
-// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces.
-Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol) {
+// The LP: minimise sum_f w_f n_f.v subject to n_f.v >= d_f for the star faces. `guess` is near
+// the optimum (see lp_minimise).
+Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight, double tol,
+               const Vec3& guess) {
   Collapse best;
   const int m = static_cast<int>(star.size());
   if (m == 0) return best;
@@ -149,7 +152,7 @@ Collapse place(const std::vector<Plane>& star, const std::vector<double>& weight
     c += weight[i] * star[i].n;
   }
   Vec3 v;
-  if (!lp_minimise(cons, c, centre, scale, tol, v)) return best;
+  if (!lp_minimise(cons, c, centre, scale, tol, v, &guess)) return best;
   for (const Plane& pl : star)
     if (pl.n.dot(v) < pl.d - tol) return best;
   best.feasible = true;
@@ -188,6 +191,7 @@ static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vecto
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
                    const OutsideBound& outside) {
   double bulge = c.bulge;
+  int hint = c.near;  // the probes lie about v
   std::vector<int> rim;
   for (int f : faces) {
     const Triangle& t = cur.faces[f];
@@ -196,12 +200,13 @@ static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& fac
       if (a == u || a == w) continue;
       rim.push_back(a);
       if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
-        bulge = std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge));
+        bulge =
+            std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge, hint));
     }
   }
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
-  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge));
+  for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge, hint));
   c.cost = bulge + c.weight * c.growth;
   c.stage = 3;
 }
@@ -242,11 +247,10 @@ static std::uint64_t point_hash(const Vec3& p) {
 static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, int sweeps,
                     std::unordered_set<std::uint64_t>& stuck) {
   bool any = false;
+  FaceStars around;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     const int nv = static_cast<int>(cur.vertices.size());
-    std::vector<std::vector<int>> around(nv);
-    for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
-      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
+    around.build(nv, cur.faces);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<LpHalfSpace> cons, all;
     std::vector<const Vec3*> near;
@@ -383,12 +387,13 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
   std::vector<Plane> star;
   std::vector<double> weight;
+  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
 
+  FaceStars around;
+  std::vector<int> star_faces;
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
-    std::vector<std::vector<int>> around(nv);
-    for (int f = 0; f < static_cast<int>(cur.faces.size()); ++f)
-      for (int k = 0; k < 3; ++k) around[cur.faces[f][k]].push_back(f);
+    around.build(nv, cur.faces);
     const std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<double> area(cur.faces.size());
     for (std::size_t f = 0; f < cur.faces.size(); ++f) {
@@ -413,12 +418,12 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         for (std::int64_t x : t) h = mix(h, static_cast<std::uint64_t>(x));
       signature[v] = h;
     }
-    auto star_of = [&](int u, int w) {
-      std::vector<int> faces = around[u];
-      faces.insert(faces.end(), around[w].begin(), around[w].end());
-      std::sort(faces.begin(), faces.end());
-      faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-      return faces;
+    auto star_of = [&](int u, int w) -> const std::vector<int>& {
+      star_faces.assign(around[u].begin(), around[u].end());
+      star_faces.insert(star_faces.end(), around[w].begin(), around[w].end());
+      std::sort(star_faces.begin(), star_faces.end());
+      star_faces.erase(std::unique(star_faces.begin(), star_faces.end()), star_faces.end());
+      return star_faces;
     };
     struct Option {
       double cost;
@@ -456,11 +461,15 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
         if (hit && hit->signature == sig && !retightened) {
           c = hit->c;
         } else {
-          const std::vector<int> faces = star_of(u, w);
+          const std::vector<int>& faces = star_of(u, w);
           star.clear();
           weight.clear();
           for (int f : faces) star.push_back(planes[f]), weight.push_back(area[f]);
-          c = place(star, weight, tol);
+          // The optimum lies on the planes the edge's earlier optimum nearly met, as a rule,
+          // and otherwise often on those the edge's midpoint lies deepest behind.
+          const bool earlier = hit && hit->c.feasible;
+          c = place(star, weight, tol,
+                    earlier ? hit->c.v : Vec3(0.5 * (cur.vertices[u] + cur.vertices[w])));
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, original.excess(c.v));
             c.stage = 3;
@@ -474,6 +483,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
             if (hit && hit->c.feasible) {
               const Collapse& old = hit->c;
               c.bulge = std::max(0.0, old.bulge - (c.v - old.v).norm());
+              c.near = old.near;
             }
             c.cost = c.bulge;
             c.stage = 0;
@@ -501,7 +511,9 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
       if (o.c->stage < 3) {
         if (o.c->stage == 0) {
-          o.c->bulge = (*outside)(o.c->v);
+          if (o.c->near < 0) o.c->near = last_near;
+          o.c->bulge = (*outside)(o.c->v, 0.0, o.c->near);
+          last_near = o.c->near;
           o.c->cost = o.c->bulge;
           o.c->stage = 1;
         } else if (o.c->stage == 1) {

@@ -140,15 +140,27 @@ OutsideBound::OutsideBound(const Mesh& mesh, bool exact) : diagonal_(diagonal(me
 }
 
 double OutsideBound::operator()(const Vec3& p, double floor) const {
+  int hint = -1;
+  return (*this)(p, floor, hint);
+}
+
+double OutsideBound::operator()(const Vec3& p, double floor, int& hint) const {
   if (exact_) {
     // Near the surface (most probes) the distance search stops at the first triangle closer
     // than the floor, sooner than the winding test; the answer, <= floor, is then allowed.
     if (floor > 0.0) {
-      const double d = exact_->distance_above(p, floor);
+      // A crossing of the vertical through p is a point of the surface: one well within the
+      // floor answers for the distance without the tree (the margin covers its rounding).
+      const double within = floor - 1e-9 * diagonal_;
+      if (within > 0.0) {
+        const double gap = rays_[0].vertical_gap(p, within);
+        if (gap <= within) return gap;
+      }
+      const double d = exact_->distance_above(p, floor, hint);
       if (d <= floor) return d;
       return rays_[0].winding(p) >= 1 ? 0.0 : d;
     }
-    return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor);
+    return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor, hint);
   }
   // One pass along z gives the winding number and that line's crossing nearest to p.
   double best;
