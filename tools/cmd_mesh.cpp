@@ -75,8 +75,12 @@ int run_mesh(int argc, char** argv) {
   result.input_vertices = mesh.vertices.size();
   result.distance_bound = 0.0;
   result.stop_reason = "target";
-  for (const Mesh& part : repaired.parts) {
+  for (std::size_t pi = 0; pi < repaired.parts.size(); ++pi) {
+    const Mesh& part = repaired.parts[pi];
+    const double extra = repaired.part_extra[pi];
     BoundingMeshOptions part_options = options;
+    // The part already lies up to `extra` from the input: the epsilon stop gets what is left.
+    if (args.has("--epsilon")) part_options.epsilon = std::max(0.0, options.epsilon - extra);
     // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
     part_options.certify_tolerance = 1e-6 * diag;
     // A vertex budget is shared in proportion to the parts' sizes.
@@ -97,7 +101,9 @@ int run_mesh(int argc, char** argv) {
       result.mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
     result.contractions += r.contractions;
     result.max_cost_distance = std::max(result.max_cost_distance, r.max_cost_distance);
-    result.distance_bound = std::max(result.distance_bound, r.distance_bound);
+    // A point of this part's result is within r.distance_bound of the part, whose surface lies
+    // within `extra` of the input.
+    result.distance_bound = std::max(result.distance_bound, r.distance_bound + extra);
     result.rejected_infeasible += r.rejected_infeasible;
     result.rejected_topology += r.rejected_topology;
     result.rejected_geometry += r.rejected_geometry;
@@ -113,9 +119,7 @@ int run_mesh(int argc, char** argv) {
     }
   }
   save_mesh(output, result.mesh);
-  // A result point is within the bounding mesh's bound of its part, whose surface lies within the
-  // repair's extra distance of the input.
-  const double bound = result.distance_bound + repaired.report.extra_distance + rounding;
+  const double bound = result.distance_bound + rounding;
 
   if (args.flag("--json")) {
     cli::Json j;
@@ -146,6 +150,7 @@ int run_mesh(int argc, char** argv) {
         .value("components", repaired.report.components)
         .value("components_closed", repaired.report.components_closed)
         .value("components_wrapped", repaired.report.components_wrapped)
+        .value("components_thickened", repaired.report.components_thickened)
         .value("orientation_flips", repaired.report.orientation_flips)
         .value("nonmanifold_splits", repaired.report.nonmanifold_splits)
         .value("components_capped", repaired.report.components_capped)

@@ -27,8 +27,12 @@
 //     (or flips the shell), which is conservative.
 //  5. Components that are closed but for holes whose caps (fans from the loop centroid) stay
 //     within the wrapper budget of the input are capped and pass through as closed ones.
-//  6. Open, non-orientable, zero-volume and otherwise broken triangles, in their input
-//     coordinates, go to the voxel wrapper (wrap_voxels.cpp), which contains them.
+//  6. Components that are open but oriented and manifold along their edges become thin closed
+//     shells, the surface thickened by a fraction of the budget to both sides
+//     (wrap_shell.cpp): they contain the component and have about twice its vertices.
+//  7. Open components that cannot be thickened, non-orientable, zero-volume and otherwise broken
+//     triangles, in their input coordinates, go to the voxel wrapper (wrap_voxels.cpp), which
+//     contains them.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -41,10 +45,15 @@
 #include "repair_nesting.hpp"
 #include "safehull/error.hpp"
 #include "safehull/repair.hpp"
+#include "wrap_shell.hpp"
 #include "wrap_voxels.hpp"
 
 namespace safehull {
 namespace {
+
+// The thin shell's offset, as a fraction of the wrapper budget: what it does not use is left to
+// the bounding mesh that simplifies it (see tools/cmd_mesh.cpp).
+constexpr double kShellOffset = 0.25;
 
 struct Weld {
   std::vector<int> rep;
@@ -366,7 +375,25 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   std::vector<char> inward;
   std::vector<int> wrap_comps;
   std::vector<int> copies(positions.size(), 0);
+  std::vector<Mesh> thickened;
+  std::vector<double> thickened_extra;
+  const double shell_offset = kShellOffset * (budget - w.max_shift);
   for (int c = 0; c < ncomp; ++c) {
+    if (open[c] == 1) {  // holes only: a thin shell, if it can be built
+      std::vector<Triangle> sheet;
+      for (int t : members[c]) {
+        Triangle tr = tri[t];
+        if (flip[t]) std::swap(tr[1], tr[2]);
+        sheet.push_back(tr);
+      }
+      detail::ShellWrap shell = detail::thicken_surface(positions, sheet, shell_offset);
+      if (!shell.mesh.triangles.empty()) {
+        thickened.push_back(std::move(shell.mesh));
+        thickened_extra.push_back(shell.extra_distance + w.max_shift);
+        ++report.components_thickened;
+        continue;
+      }
+    }
     if (open[c]) {
       wrap_comps.push_back(c);
       continue;
@@ -425,13 +452,21 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     ++report.components_closed;
   }
   std::sort(wrap_comps.begin(), wrap_comps.end());
-  report.components_wrapped = wrap_comps.size();
+  report.components_wrapped = wrap_comps.size() + thickened.size();
 
   // ---- Stage 4: cavities, outward orientation, nested parts.
   double work = 0.0;
   const double touch_tol = 1e-9 * diag;
   detail::attach_cavities(shells, inward, touch_tol, work, report);
   result.parts = detail::assemble_parts(shells, inward, touch_tol, work, report);
+  // Closed parts moved by the weld, capped ones also by their caps (within the same bound).
+  report.extra_distance = std::max(report.extra_distance, w.max_shift);
+  result.part_extra.assign(result.parts.size(), report.extra_distance);
+  for (std::size_t i = 0; i < thickened.size(); ++i) {
+    result.parts.push_back(std::move(thickened[i]));
+    result.part_extra.push_back(thickened_extra[i]);
+    report.extra_distance = std::max(report.extra_distance, thickened_extra[i]);
+  }
 
   // ---- Stage 5: everything else goes to the wrapper, in input coordinates.
   std::vector<std::array<Vec3, 3>> loose;
@@ -467,7 +502,10 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     report.wrapped_triangles = loose.size();
     report.voxel_size = wrap.voxel_size;
     report.extra_distance = std::max(report.extra_distance, wrap.extra_distance);
-    for (Mesh& m : wrap.parts) result.parts.push_back(std::move(m));
+    for (Mesh& m : wrap.parts) {
+      result.parts.push_back(std::move(m));
+      result.part_extra.push_back(wrap.extra_distance);
+    }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

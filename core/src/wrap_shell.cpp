@@ -1,0 +1,343 @@
+// Thin shell around an open surface S: each vertex v (one copy per fan of triangles around it)
+// gets two offset points v+ = v + d_v n_v and v- = v - d_v n_v, with n_v strictly on the front
+// side of every triangle of its fan. Over each triangle T = (a, b, c) stand two half-prisms,
+// T..T+ and T-..T, each cut into three tetrahedra by the order of the vertex copies (for copies
+// v0 < v1 < v2: (v0 v1 v2 v2'), (v0 v1 v1' v2'), (v0 v0' v1' v2'), so a side quad (u, w, w', u')
+// with u < w always gets the diagonal u-w', whichever prism it belongs to). The shell is
+//   top sheet (a+ b+ c+), bottom sheet (a- c- b-), and at each boundary edge ab the side quads
+//   (a b b+ a+) and (b a a- b-), split by that same rule.
+//
+// Why it contains S. As chains, the shell is the sum of the boundaries of all the tetrahedra:
+// faces inside a prism, between the two halves of one prism (T itself), and between the prisms
+// of two triangles across an interior edge (the same quad, split the same way, oriented
+// oppositely) cancel. Each tetrahedron is checked to be positively oriented, with a margin above
+// the rounding of the check, on the very coordinates written. Then the winding number of the
+// shell at any point off the shell is the number of tetrahedra containing it, never negative,
+// and at least one inside any of them; it is constant off the shell, so points on inner faces
+// get the value of their neighbourhood. Every point of T lies in its two half-prisms (T is
+// their common face, its boundary edges are on the shell), so S lies inside or on the shell.
+// Nothing else is needed: the argument does not ask the shell to be embedded. It is checked not
+// to cross itself anyway (the bounding mesh promises an embedded result, and keeps what it gets).
+//
+// Extra distance: a point of a top triangle (a+ b+ c+) is a convex combination of its corners,
+// and the distance to T is convex, so it is at most max |v+ - v| over the corners; likewise for
+// the bottom and the side triangles (whose corners lie within d of the edge ab).
+//
+// Offsets: d_v starts at the requested offset; a vertex whose tetrahedra fail (slivers, sharp
+// folds: the second-order term of a side tetrahedron's volume can beat the first) has its offset
+// halved, a few times at most. Offsets are rounded to float32 when the coordinates allow, so that
+// STL output needs no moves for them.
+#include "wrap_shell.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+
+#include "constrained_minimizer.hpp"
+#include "triangle_grid.hpp"
+#include "triangle_tests.hpp"
+
+namespace safehull::detail {
+namespace {
+
+int find_root(std::vector<int>& parent, int v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+std::uint64_t edge_key(int a, int b) {
+  return std::uint64_t(std::uint32_t(a)) << 32 | std::uint32_t(b);
+}
+
+// The unit direction that is most outward for every unit normal (max min n.x), or zero when
+// the normals face no common open half-space (or only barely).
+Vec3 outward_direction(const std::vector<Vec3>& normals) {
+  std::vector<HalfSpace> cone;
+  for (const Vec3& n : normals) cone.push_back({n, 1.0});
+  const MinimizerResult r = minimize_constrained(Eigen::Matrix3d::Identity(), Vec3::Zero(), cone);
+  const double len = r.x.norm();
+  // |x| = 1 / min n.x at the optimum; beyond 20 the offset leans more than 87 degrees.
+  if (!r.feasible || !(len > 0.0) || len > 20.0) return Vec3::Zero();
+  Vec3 x = r.x / len;
+  for (const Vec3& n : normals)
+    if (!(n.dot(x) > 0.04)) return Vec3::Zero();
+  return x;
+}
+
+// Signed volume test of tetrahedron (p0, p1, p2, p3) with the required sign, against a bound
+// on the rounding of the determinant itself (differences of coordinates up to `magnitude`).
+bool positive(const Vec3& p0, const Vec3& p1, const Vec3& p2, const Vec3& p3, double sign,
+              double magnitude) {
+  const Vec3 e1 = p1 - p0, e2 = p2 - p0, e3 = p3 - p0;
+  const double det = sign * e1.dot(e2.cross(e3));
+  const double l1 = e1.norm(), l2 = e2.norm(), l3 = e3.norm();
+  const double rounding = 1e-13 * (l1 * l2 * l3 + magnitude * (l1 * l2 + l2 * l3 + l1 * l3));
+  return det > rounding;
+}
+
+double to_float(double x) {
+  volatile float f = static_cast<float>(x);  // volatile: see float_rounding.cpp
+  return static_cast<double>(f);
+}
+
+// Two triangles with two vertices in common, their third vertices on opposite sides of the
+// common edge: they meet in that edge only, also when flat with opposite normals (the side quads
+// of two fans that meet at a vertex of S in an X: triangles_intersect calls that a fold).
+bool edge_neighbours_apart(const TriangleRef& a, const TriangleRef& b) {
+  int ia = -1, ib = -1, shared = 0;  // the unshared corners
+  for (int i = 0; i < 3; ++i) {
+    bool in_b = false, in_a = false;
+    for (int j = 0; j < 3; ++j) {
+      in_b = in_b || a.id[i] == b.id[j];
+      in_a = in_a || b.id[i] == a.id[j];
+    }
+    shared += in_b;
+    if (!in_b) ia = i;
+    if (!in_a) ib = i;
+  }
+  if (shared != 2 || ia < 0 || ib < 0) return false;
+  const Vec3& s0 = a.p[(ia + 1) % 3];
+  const Vec3 e = a.p[(ia + 2) % 3] - s0;
+  return e.cross(a.p[ia] - s0).dot(e.cross(b.p[ib] - s0)) < 0.0;
+}
+
+// Does the mesh cross itself? Vertices at equal positions count as one, so shells that touch
+// at a vertex where several fans of S meet pass; anything else that meets, or comes within
+// `tolerance`, does not.
+bool crosses_itself(const Mesh& m, double tolerance) {
+  const std::size_t nv = m.vertices.size(), nt = m.triangles.size();
+  std::vector<int> order(nv), canonical(nv);
+  std::iota(order.begin(), order.end(), 0);
+  auto less = [&](int a, int b) {
+    const Vec3 &p = m.vertices[a], &q = m.vertices[b];
+    for (int i = 0; i < 3; ++i)
+      if (p[i] != q[i]) return p[i] < q[i];
+    return a < b;
+  };
+  std::sort(order.begin(), order.end(), less);
+  for (std::size_t i = 0; i < nv; ++i)
+    canonical[order[i]] = i > 0 && m.vertices[order[i]] == m.vertices[order[i - 1]]
+                              ? canonical[order[i - 1]]
+                              : order[i];
+  std::vector<TriangleRef> ref(nt);
+  std::vector<Vec3> lo(nt), hi(nt);
+  double total = 0.0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      ref[t].p[k] = m.vertices[m.triangles[t][k]];
+      ref[t].id[k] = canonical[m.triangles[t][k]];
+    }
+    set_plane(ref[t]);
+    if (!ref[t].valid) return true;
+    lo[t] = ref[t].p[0].cwiseMin(ref[t].p[1]).cwiseMin(ref[t].p[2]) - Vec3::Constant(tolerance);
+    hi[t] = ref[t].p[0].cwiseMax(ref[t].p[1]).cwiseMax(ref[t].p[2]) + Vec3::Constant(tolerance);
+    total += (hi[t] - lo[t]).norm();
+  }
+  TriangleGrid grid;
+  grid.reset(std::max(2.0 * total / double(std::max<std::size_t>(nt, 1)), 1e-300), nt);
+  for (std::size_t t = 0; t < nt; ++t) grid.insert(int(t), lo[t], hi[t]);
+  std::vector<int> seen(nt, -1);
+  for (std::size_t t = 0; t < nt; ++t) {
+    bool hit = false;
+    grid.query(lo[t], hi[t], [&](int u) {
+      if (hit || u <= int(t) || seen[u] == int(t)) return;
+      seen[u] = int(t);
+      if ((lo[u].array() > hi[t].array()).any() || (hi[u].array() < lo[t].array()).any()) return;
+      hit =
+          !edge_neighbours_apart(ref[t], ref[u]) && triangles_intersect(ref[t], ref[u], tolerance);
+    });
+    if (hit) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+ShellWrap thicken_surface(const std::vector<Vec3>& positions,
+                          const std::vector<Triangle>& triangles, double offset) {
+  ShellWrap out;
+  const int nt = int(triangles.size());
+  if (nt == 0 || !(offset > 0.0)) return out;
+  // Directed edges; the reverse of each, when present, is its neighbour across the edge.
+  std::vector<std::pair<std::uint64_t, int>> directed;  // (a, b) -> corner of a
+  directed.reserve(3 * std::size_t(nt));
+  for (int t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k)
+      directed.emplace_back(edge_key(triangles[t][k], triangles[t][(k + 1) % 3]), 3 * t + k);
+  std::sort(directed.begin(), directed.end());
+  for (std::size_t i = 1; i < directed.size(); ++i)
+    if (directed[i].first == directed[i - 1].first)
+      return out;  // not oriented, not manifold  // not oriented or not manifold
+  auto corner_of = [&](int a, int b) {
+    const auto it =
+        std::lower_bound(directed.begin(), directed.end(), std::make_pair(edge_key(a, b), -1));
+    return it != directed.end() && it->first == edge_key(a, b) ? it->second : -1;
+  };
+  auto vertex_at = [&](int c) { return triangles[c / 3][c % 3]; };
+  auto next = [](int c) { return c % 3 == 2 ? c - 2 : c + 1; };
+
+  // One copy of each vertex per fan: corners at the same vertex joined across interior edges.
+  std::vector<int> parent(3 * std::size_t(nt));
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> boundary;  // corners starting a boundary edge
+  for (int c = 0; c < 3 * nt; ++c) {
+    const int a = vertex_at(c), b = vertex_at(next(c));
+    const int r = corner_of(b, a);
+    if (r < 0) {
+      boundary.push_back(c);
+      continue;
+    }
+    parent[find_root(parent, c)] = find_root(parent, next(r));  // both at a
+  }
+  std::vector<int> copy_of_corner(3 * std::size_t(nt)), copy_of_root(3 * std::size_t(nt), -1);
+  std::vector<int> source;  // vertex of each copy
+  for (int c = 0; c < 3 * nt; ++c) {
+    const int root = find_root(parent, c);
+    if (copy_of_root[root] < 0) {
+      copy_of_root[root] = int(source.size());
+      source.push_back(vertex_at(c));
+    }
+    copy_of_corner[c] = copy_of_root[root];
+  }
+  const int nc = int(source.size());
+
+  // Unit normals; offset directions outward of the whole fan. Copies of one vertex share the
+  // direction of all its triangles when there is one, so their shells meet in one segment.
+  std::vector<Vec3> normal(nt);
+  for (int t = 0; t < nt; ++t) {
+    const Vec3 &a = positions[triangles[t][0]], &b = positions[triangles[t][1]],
+               &c = positions[triangles[t][2]];
+    const Vec3 n = (b - a).cross(c - a);
+    const double len = n.norm();
+    if (!(len > 1e-10 * (b - a).norm() * (c - a).norm())) return out;  // no plane
+    normal[t] = n / len;
+  }
+  std::vector<std::vector<Vec3>> fan(nc), around(positions.size());
+  std::vector<int> copies(positions.size(), 0);
+  for (int c = 0; c < 3 * nt; ++c) {
+    fan[copy_of_corner[c]].push_back(normal[c / 3]);
+    around[vertex_at(c)].push_back(normal[c / 3]);
+  }
+  for (int i = 0; i < nc; ++i) ++copies[source[i]];
+  std::vector<Vec3> direction(nc);
+  for (int i = 0; i < nc; ++i) {
+    const int v = source[i];
+    if (copies[v] > 1) direction[i] = outward_direction(around[v]);
+    if (copies[v] == 1 || direction[i] == Vec3::Zero()) direction[i] = outward_direction(fan[i]);
+    if (direction[i] == Vec3::Zero()) return out;
+  }
+  fan.clear();
+  around.clear();
+
+  double magnitude = 0.0;
+  for (int i = 0; i < nc; ++i)
+    magnitude = std::max(magnitude, positions[source[i]].cwiseAbs().maxCoeff());
+  magnitude += offset;
+  // Float offsets only where float rounding is far below the offset.
+  const bool float_points = std::ldexp(magnitude, -23) < 1e-3 * offset;
+
+  double extent = INFINITY;
+  {
+    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+    for (int i = 0; i < nc; ++i) {
+      lo = lo.cwiseMin(positions[source[i]]);
+      hi = hi.cwiseMax(positions[source[i]]);
+    }
+    extent = (hi - lo).norm();
+  }
+
+  std::vector<double> d(nc);
+  std::vector<Vec3> up(nc), down(nc);
+  std::vector<char> bad(nc);
+  for (double start = offset; start >= offset / 64; start /= 4) {
+    std::fill(d.begin(), d.end(), start);
+    bool ok = false;
+    for (int round = 0; round < 8 && !ok; ++round) {
+      for (int i = 0; i < nc; ++i) {
+        const Vec3& p = positions[source[i]];
+        up[i] = p + d[i] * direction[i];
+        down[i] = p - d[i] * direction[i];
+        if (float_points)
+          for (int k = 0; k < 3; ++k) {
+            up[i][k] = to_float(up[i][k]);
+            down[i][k] = to_float(down[i][k]);
+          }
+      }
+      std::fill(bad.begin(), bad.end(), 0);
+      ok = true;
+      for (int t = 0; t < nt; ++t) {
+        int o[3] = {0, 1, 2};
+        const int* cc = &copy_of_corner[3 * std::size_t(t)];
+        std::sort(o, o + 3, [&](int x, int y) { return cc[x] < cc[y]; });
+        // Sorted copies are an even permutation of the triangle's order when they start a
+        // rotation of (0, 1, 2).
+        const double parity = (o[1] == (o[0] + 1) % 3) ? 1.0 : -1.0;
+        const Vec3 b0 = positions[source[cc[o[0]]]], b1 = positions[source[cc[o[1]]]],
+                   b2 = positions[source[cc[o[2]]]];
+        for (int side = 0; side < 2; ++side) {
+          const std::vector<Vec3>& off = side == 0 ? up : down;
+          const Vec3 &u0 = off[cc[o[0]]], &u1 = off[cc[o[1]]], &u2 = off[cc[o[2]]];
+          const double s = parity * (side == 0 ? 1.0 : -1.0);
+          if (positive(b0, b1, b2, u2, s, magnitude) && positive(b0, b1, u1, u2, -s, magnitude) &&
+              positive(b0, u0, u1, u2, s, magnitude))
+            continue;
+          ok = false;
+          for (int k = 0; k < 3; ++k) bad[cc[k]] = 1;
+        }
+      }
+      for (int i = 0; i < nc; ++i)
+        if (bad[i]) d[i] *= 0.5;
+    }
+    if (!ok) continue;
+
+    // The shell: copies' up points, down points, then the boundary copies themselves.
+    Mesh& m = out.mesh;
+    m = Mesh{};
+    m.vertices = up;
+    m.vertices.insert(m.vertices.end(), down.begin(), down.end());
+    std::vector<int> rim(nc, -1);
+    for (int c : boundary)
+      for (int cc : {c, next(c)}) {
+        const int i = copy_of_corner[cc];
+        if (rim[i] < 0) {
+          rim[i] = int(m.vertices.size());
+          m.vertices.push_back(positions[source[i]]);
+        }
+      }
+    for (int t = 0; t < nt; ++t) {
+      const int* cc = &copy_of_corner[3 * std::size_t(t)];
+      m.triangles.push_back({cc[0], cc[1], cc[2]});
+      m.triangles.push_back({nc + cc[0], nc + cc[2], nc + cc[1]});
+    }
+    for (int c : boundary) {  // the triangle runs a -> b
+      const int a = copy_of_corner[c], b = copy_of_corner[next(c)];
+      const int A = rim[a], B = rim[b];
+      if (a < b) {
+        m.triangles.push_back({A, B, b});
+        m.triangles.push_back({A, b, a});
+        m.triangles.push_back({B, A, nc + b});
+        m.triangles.push_back({A, nc + a, nc + b});
+      } else {
+        m.triangles.push_back({A, B, a});
+        m.triangles.push_back({B, b, a});
+        m.triangles.push_back({B, A, nc + a});
+        m.triangles.push_back({B, nc + a, nc + b});
+      }
+    }
+    if (crosses_itself(m, 1e-9 * extent)) {
+      m = Mesh{};
+      continue;
+    }
+    double extra = 0.0;
+    for (int i = 0; i < nc; ++i) {
+      const Vec3& p = positions[source[i]];
+      extra = std::max({extra, (up[i] - p).norm(), (down[i] - p).norm()});
+    }
+    out.extra_distance = extra * (1.0 + 1e-12);
+    return out;
+  }
+  return out;
+}
+
+}  // namespace safehull::detail
