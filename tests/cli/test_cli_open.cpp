@@ -1,0 +1,89 @@
+// End to end: `safehull mesh` on an open part gives a light result within the requested bound,
+// as OBJ and as STL, that contains the input (independent winding number).
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "checkers.hpp"
+#include "safehull/io.hpp"
+#include "shapes.hpp"
+#include "temp_dir.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+std::string binary() {
+  const char* env = std::getenv("SAFEHULL_BINARY");
+  return env && *env ? env : SAFEHULL_BINARY;
+}
+
+// Runs `safehull ARGS`, returns the exit code and stdout.
+int run(const std::string& args, std::string& out) {
+  const std::string command = "'" + binary() + "' " + args;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  out.clear();
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+double json_number(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  REQUIRE(at != std::string::npos);
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+void write_obj(const std::string& path, const Mesh& m) {
+  std::ofstream f(path);
+  f.precision(17);
+  for (const Vec3& v : m.vertices) f << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const Triangle& t : m.triangles)
+    f << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+}
+
+}  // namespace
+
+TEST_CASE("cli: an open sphere at --epsilon 1% gives few vertices within 1%, OBJ and STL",
+          "[cli][shell]") {
+  TempDir dir("safehull_test_cli_open");
+  // An icosphere (2562 vertices) with a cap cut off: one open component.
+  Mesh open = icosphere(4);
+  std::vector<Triangle> kept;
+  for (const Triangle& t : open.triangles)
+    if ((open.vertices[t[0]] + open.vertices[t[1]] + open.vertices[t[2]]).z() < 3 * 0.6)
+      kept.push_back(t);
+  open.triangles = kept;
+  const std::string in = dir / "open.obj";
+  write_obj(in, open);
+  const std::vector<Vec3> samples = sample_surface(open, 3000, 8);
+  for (const std::string ext : {".obj", ".stl"}) {
+    INFO(ext);
+    const std::string out_path = dir / ("out" + ext);
+    std::string json;
+    REQUIRE(run("mesh '" + in + "' '" + out_path + "' --epsilon 1% --json", json) == 0);
+    const double vertices = json_number(json, "output_vertices");
+    const double percent = json_number(json, "distance_bound_percent");
+    INFO(json);
+    // Before the thin shells: a voxel wrapper whose staircase kept tens of thousands.
+    CHECK(vertices >= 50);
+    CHECK(vertices <= 4000);
+    CHECK(percent <= 1.0);
+    CHECK(json_number(json, "components_thickened") == 1);
+    const Mesh out = load_mesh(out_path);
+    CHECK(check_topology(out).ok());
+    CHECK(max_distance_outside(out, samples) <= 1e-9);
+    // The bound holds against the input, measured independently.
+    const std::vector<Vec3> probes = sample_surface(out, 3000, 9);
+    const double diag = json_number(json, "diagonal");
+    CHECK(max_distance_to(open, probes) <= percent / 100 * diag * (1 + 1e-6));
+  }
+}

@@ -1,0 +1,228 @@
+// Open surfaces: make_closed thickens them into thin closed shells, and the bounding mesh of a
+// shell still contains the input, within the certified bound. Checked with the independent
+// winding number and grid distances of tests/support.
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "checkers.hpp"
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/repair.hpp"
+#include "shapes.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+double own_diagonal(const Mesh& m) {
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (const Triangle& t : m.triangles)
+    for (int v : t) {
+      lo = lo.cwiseMin(m.vertices[v]);
+      hi = hi.cwiseMax(m.vertices[v]);
+    }
+  return (hi - lo).norm();
+}
+
+Mesh drop_if(const Mesh& m, bool (*drop)(const Vec3& centroid)) {
+  Mesh out = m;
+  out.triangles.clear();
+  for (const Triangle& t : m.triangles)
+    if (!drop((m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0))
+      out.triangles.push_back(t);
+  return out;
+}
+
+// A flat square sheet of n x n cells, slightly bent (z = 0.1 x^2) so no plane holds it.
+Mesh bent_sheet(int n) {
+  Mesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = double(i) / n - 0.5, y = double(j) / n - 0.5;
+      m.vertices.emplace_back(x, y, 0.1 * x * x);
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      m.triangles.push_back({a, a + 1, a + n + 2});
+      m.triangles.push_back({a, a + n + 2, a + n + 1});
+    }
+  return m;
+}
+
+// A sphere with two triangles removed that share only a vertex: the two holes meet there, as
+// in the assimp test model sphereWithHole.stl.
+Mesh sphere_with_touching_holes() {
+  Mesh m = icosphere(3);
+  const Triangle first = m.triangles[0];
+  std::size_t other = 0;
+  for (std::size_t t = 1; t < m.triangles.size() && !other; ++t) {
+    int shared = 0;
+    for (int a : m.triangles[t])
+      for (int b : first) shared += a == b;
+    if (shared == 1) {
+      // Not adjacent to any neighbour of the first either: the holes touch in one vertex only.
+      bool ok = true;
+      for (std::size_t u = 1; u < m.triangles.size() && ok; ++u) {
+        int with_first = 0, with_t = 0;
+        for (int a : m.triangles[u]) {
+          for (int b : first) with_first += a == b;
+          for (int b : m.triangles[t]) with_t += a == b;
+        }
+        if (with_first == 2 && with_t == 2) ok = false;
+      }
+      if (ok) other = t;
+    }
+  }
+  REQUIRE(other > 0);
+  m.triangles.erase(m.triangles.begin() + long(other));
+  m.triangles.erase(m.triangles.begin());
+  return m;
+}
+
+// Every input vertex, a random point on every triangle and area-weighted samples.
+std::vector<Vec3> input_points(const Mesh& m) {
+  std::vector<Vec3> pts;
+  for (const Triangle& t : m.triangles)
+    for (int v : t) pts.push_back(m.vertices[v]);
+  Random rng(4242);
+  for (const Triangle& t : m.triangles) {
+    double u = rng.uniform(), v = rng.uniform();
+    if (u + v > 1.0) u = 1.0 - u, v = 1.0 - v;
+    pts.push_back(m.vertices[t[0]] + u * (m.vertices[t[1]] - m.vertices[t[0]]) +
+                  v * (m.vertices[t[2]] - m.vertices[t[0]]));
+  }
+  const std::vector<Vec3> s = sample_surface(m, 3000, 31);
+  pts.insert(pts.end(), s.begin(), s.end());
+  return pts;
+}
+
+// Points of `pts` neither inside (winding number >= 0.5) nor within `tol` of any of `parts`.
+std::size_t outside_all(const std::vector<Mesh>& parts, const std::vector<Vec3>& pts, double tol) {
+  std::vector<char> in(pts.size(), 0);
+  for (const Mesh& p : parts) {
+    const std::vector<double> w = winding_numbers(p, pts);
+    const std::vector<double> d = surface_distances(p, pts);
+    for (std::size_t i = 0; i < pts.size(); ++i) in[i] = in[i] || w[i] >= 0.5 || d[i] <= tol;
+  }
+  return std::size_t(std::count(in.begin(), in.end(), 0));
+}
+
+// Largest distance from the surface of `m` (samples and vertices) to the input.
+double measured_distance(const Mesh& m, const Mesh& input) {
+  std::vector<Vec3> probes = sample_surface(m, 4000, 5);
+  probes.insert(probes.end(), m.vertices.begin(), m.vertices.end());
+  const std::vector<double> d = surface_distances(input, probes);
+  return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+}
+
+struct Case {
+  std::string name;
+  Mesh mesh;
+  bool touching;  ///< holes meet in a vertex: the shell touches itself there
+};
+
+std::vector<Case> open_cases() {
+  return {
+      {"sphere with a cap cut off",
+       drop_if(icosphere(4), [](const Vec3& c) { return c.z() > 0.6; }), false},
+      {"open cup", drop_if(box(Vec3(1, 1, 1), 4), [](const Vec3& c) { return c.z() > 0.49; }),
+       false},
+      {"bent sheet", bent_sheet(12), false},
+      {"sphere with touching holes", sphere_with_touching_holes(), true},
+  };
+}
+
+}  // namespace
+
+TEST_CASE("open shell: open surfaces become thin shells that contain them", "[repair][shell]") {
+  for (const Case& c : open_cases()) {
+    INFO(c.name);
+    const double diag = own_diagonal(c.mesh);
+    const RepairResult r = make_closed(c.mesh);
+    CHECK(r.report.components_thickened == 1);
+    CHECK(r.report.components_wrapped == 1);
+    REQUIRE(r.parts.size() == 1);
+    REQUIRE(r.part_extra.size() == 1);
+    const Mesh& shell = r.parts[0];
+    const TopologyCheck topo = check_topology(shell);
+    CHECK(topo.ok());
+    CHECK(enclosed_volume(shell) > 0.0);
+    if (!c.touching) CHECK(count_self_intersections(shell) == 0);
+    // About twice the input's vertices, not a voxel staircase.
+    CHECK(shell.vertices.size() <= 3 * c.mesh.vertices.size());
+    CHECK(outside_all(r.parts, input_points(c.mesh), 1e-9 * diag) == 0);
+    const double measured = measured_distance(shell, c.mesh);
+    CHECK(measured <= r.part_extra[0] * (1 + 1e-9));
+    CHECK(r.part_extra[0] <= r.report.extra_distance);
+    CHECK(r.report.extra_distance <= 0.005 * diag);
+    CHECK(measured > 0.1 * r.part_extra[0]);  // the bound is not vacuous
+  }
+}
+
+TEST_CASE("open shell: the bounding mesh of a shell keeps the promise against the input",
+          "[bounding_mesh][shell]") {
+  for (const Case& c : open_cases()) {
+    INFO(c.name);
+    const double diag = own_diagonal(c.mesh);
+    RepairOptions ro;
+    ro.wrapper_distance = 0.005 * diag;  // what `safehull mesh --epsilon 1%` passes
+    const RepairResult r = make_closed(c.mesh, ro);
+    REQUIRE(r.parts.size() == 1);
+    const double extra = r.part_extra[0];
+    for (int mode = 0; mode < 2; ++mode) {
+      BoundingMeshOptions o;
+      if (mode == 0)
+        o.epsilon = 0.01 * diag - extra;  // the stop gets what the shell left
+      else
+        o.target_vertices = 200;
+      INFO("mode " << mode);
+      const BoundingMeshResult b = bounding_mesh(r.parts[0], o);
+      CHECK(check_topology(b.mesh).ok());
+      CHECK(outside_all({b.mesh}, input_points(c.mesh), 1e-9 * diag) == 0);
+      const double bound = b.distance_bound + extra;
+      const double measured = measured_distance(b.mesh, c.mesh);
+      INFO("vertices " << b.mesh.vertices.size() << ", bound " << 100 * bound / diag
+                       << "%, measured " << 100 * measured / diag << "%");
+      CHECK(measured <= bound * (1 + 1e-6));
+      if (mode == 0) {
+        CHECK(bound <= 0.01 * diag);
+        CHECK(b.mesh.vertices.size() <= 4000);
+      } else {
+        CHECK(b.mesh.vertices.size() <= 200);
+        CHECK(bound <= 0.05 * diag);
+      }
+    }
+  }
+}
+
+TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wrapper",
+          "[repair][shell]") {
+  // A fin: three triangles on one edge (non-manifold), and a zero-area triangle in a sheet.
+  Mesh fin;
+  fin.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.5, -1, 0.2),
+                  Vec3(0.5, 0.1, 1)};
+  fin.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  Mesh flat = bent_sheet(4);
+  flat.vertices.push_back(0.5 * (flat.vertices[0] + flat.vertices[1]));
+  flat.triangles.push_back({0, 1, int(flat.vertices.size()) - 1});
+  for (const Mesh* m : {&fin, &flat}) {
+    const RepairResult r = make_closed(*m);
+    CHECK(r.report.components_wrapped >= 1);
+    CHECK(outside_all(r.parts, input_points(*m), 1e-9 * own_diagonal(*m)) == 0);
+    for (const Mesh& p : r.parts) CHECK(check_topology(p).ok());
+  }
+}
+
+TEST_CASE("open shell: deterministic", "[repair][shell]") {
+  const Mesh m = sphere_with_touching_holes();
+  const RepairResult a = make_closed(m), b = make_closed(m);
+  REQUIRE(a.parts.size() == b.parts.size());
+  for (std::size_t i = 0; i < a.parts.size(); ++i) {
+    CHECK(a.parts[i].vertices == b.parts[i].vertices);
+    CHECK(a.parts[i].triangles == b.parts[i].triangles);
+  }
+}
