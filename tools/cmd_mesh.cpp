@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "safehull/bounding_mesh.hpp"
@@ -71,6 +72,15 @@ int run_mesh(int argc, char** argv) {
   std::size_t part_vertices = 0;
   for (const Mesh& part : repaired.parts) part_vertices += part.vertices.size();
 
+  // A vertex budget is shared in proportion to the parts' sizes, but no part goes below 16
+  // vertices (or its own count), even when the total then exceeds the target: a thin shell of a
+  // few triangles squeezed into a tetrahedron reached 3.3 diagonals out (Wuson.stl at 1000
+  // vertices, 52 parts; floors that fit inside the target squeezed its large part instead: 28%).
+  std::vector<std::size_t> share(repaired.parts.size(), 0);
+  for (std::size_t i = 0; i < share.size() && options.target_vertices > 0; ++i)
+    share[i] = std::max(std::min<std::size_t>(16, repaired.parts[i].vertices.size()),
+                        options.target_vertices * repaired.parts[i].vertices.size() /
+                            std::max<std::size_t>(part_vertices, 1));
   BoundingMeshResult result;
   result.input_vertices = mesh.vertices.size();
   result.distance_bound = 0.0;
@@ -83,11 +93,7 @@ int run_mesh(int argc, char** argv) {
     if (args.has("--epsilon")) part_options.epsilon = std::max(0.0, options.epsilon - extra);
     // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
     part_options.certify_tolerance = 1e-6 * diag;
-    // A vertex budget is shared in proportion to the parts' sizes.
-    if (options.target_vertices > 0)
-      part_options.target_vertices =
-          std::max<std::size_t>(4, options.target_vertices * part.vertices.size() /
-                                       std::max<std::size_t>(part_vertices, 1));
+    if (options.target_vertices > 0) part_options.target_vertices = share[pi];
     BoundingMeshResult r;
     try {
       r = bounding_mesh(part, part_options);
