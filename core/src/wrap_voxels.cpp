@@ -401,6 +401,23 @@ double added_face_bound(const Grid& g, const Marks& marks,
   return square(square, 0.0, 0.0, 1.0, 0);
 }
 
+// Grid step and origin such that every grid coordinate origin + i h is a float32 value, so that
+// a wrapper written as STL needs no rounding moves (a staircase's saddle vertices have no
+// outward float point nearby: round_to_float refused them). h = m 2^k with an integer m of b
+// bits and the origin a multiple of 2^k, b chosen so that each coordinate, and each midpoint of
+// two (wrap_surface.cpp's fan centres), is 2^k times an integer below 2^24. h shrinks by less
+// than 2^(1-b); where the coordinates are too large against h for b >= 4, nothing is snapped.
+void snap_to_floats(Grid& g, double h, const Vec3& lo, const Vec3& hi) {
+  g.h = h;
+  g.origin = lo - Vec3::Constant(2.0 * h);
+  const double reach = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) + 4.0 * h;
+  const int b = int(std::floor(22.0 - std::log2(reach / h)));
+  if (!(h > 0.0) || b < 4) return;
+  const double unit = std::ldexp(1.0, int(std::floor(std::log2(h))) - (b - 1));
+  g.h = std::floor(h / unit) * unit;
+  for (int a = 0; a < 3; ++a) g.origin[a] = std::floor((lo[a] - 2.0 * g.h) / unit) * unit;
+}
+
 }  // namespace
 
 VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
@@ -430,11 +447,10 @@ VoxelWrap wrap_with_voxels(const std::vector<std::array<Vec3, 3>>& triangles,
     Grid g;
     bool coarsened = false;
     for (;;) {
-      g.h = h;
-      g.origin = lo - Vec3::Constant(2.0 * h);
+      snap_to_floats(g, h, lo, hi);
       double cells = 1.0;
       for (int a = 0; a < 3; ++a) {
-        g.n[a] = static_cast<long>(std::floor((hi[a] - g.origin[a]) / h)) + 3;
+        g.n[a] = static_cast<long>(std::floor((hi[a] - g.origin[a]) / g.h)) + 3;
         cells *= static_cast<double>(g.n[a]);
       }
       if (cells <= static_cast<double>(max_cells)) break;

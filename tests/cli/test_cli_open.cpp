@@ -87,3 +87,22 @@ TEST_CASE("cli: an open sphere at --epsilon 1% gives few vertices within 1%, OBJ
     CHECK(max_distance_to(open, probes) <= percent / 100 * diag * (1 + 1e-6));
   }
 }
+
+TEST_CASE("cli: STL output of a voxel-wrapped part", "[cli]") {
+  // Three triangles on one edge are wrapped in voxels, whose staircase once had vertices that
+  // could not be rounded to float32.
+  TempDir dir("safehull_test_cli_fin");
+  Mesh fin;
+  fin.vertices = {Vec3(0.1, 0.2, 0.3), Vec3(1.3, 0.1, 0.2), Vec3(0.5, 1.1, 0.05),
+                  Vec3(0.7, -0.9, 0.3), Vec3(0.6, 0.1, 1.2)};
+  fin.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  const std::string in = dir / "fin.obj", out_path = dir / "fin.stl";
+  write_obj(in, fin);
+  std::string json;
+  REQUIRE(run("mesh '" + in + "' '" + out_path + "' --epsilon 1% --json", json) == 0);
+  INFO(json);
+  CHECK(json_number(json, "distance_bound_percent") <= 1.0);
+  const Mesh out = load_mesh(out_path);
+  CHECK(check_topology(out).ok());
+  CHECK(max_distance_outside(out, sample_surface(fin, 2000, 3)) <= 1e-9);
+}

@@ -217,6 +217,23 @@ TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wra
   }
 }
 
+TEST_CASE("voxel wrapper: grid coordinates are float32 values, for STL output", "[repair]") {
+  // Three triangles on one edge: no thin shell, a voxel wrapper.
+  Mesh fin;
+  fin.vertices = {Vec3(0.1, 0.2, 0.3), Vec3(1.3, 0.1, 0.2), Vec3(0.5, 1.1, 0.05),
+                  Vec3(0.7, -0.9, 0.3), Vec3(0.6, 0.1, 1.2)};
+  fin.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  const RepairResult r = make_closed(fin);
+  REQUIRE(r.report.components_thickened == 0);
+  REQUIRE(!r.parts.empty());
+  std::size_t not_float = 0;
+  for (const Mesh& p : r.parts)
+    for (const Vec3& v : p.vertices)
+      for (int k = 0; k < 3; ++k) not_float += double(float(v[k])) != v[k];
+  CHECK(not_float == 0);
+  CHECK(outside_all(r.parts, input_points(fin), 1e-9 * own_diagonal(fin)) == 0);
+}
+
 TEST_CASE("open shell: deterministic", "[repair][shell]") {
   const Mesh m = sphere_with_touching_holes();
   const RepairResult a = make_closed(m), b = make_closed(m);
