@@ -89,6 +89,7 @@ int run_mesh(int argc, char** argv) {
     const Mesh& part = repaired.parts[pi];
     const double extra = repaired.part_extra[pi];
     BoundingMeshOptions part_options = options;
+    part_options.plane_weights = repaired.part_plane_weights[pi];
     // The part already lies up to `extra` from the input: the epsilon stop gets what is left.
     if (args.has("--epsilon")) part_options.epsilon = std::max(0.0, options.epsilon - extra);
     // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).

@@ -30,15 +30,25 @@ Vec3 Simplifier::unit_normal_of_input(int t) const {
   return len > 0 ? Vec3(n / len) : Vec3::Zero();
 }
 
+// The weight of input triangle i's plane in the quadrics (BoundingMeshOptions::plane_weights).
+static double plane_weight(const BoundingMeshOptions& options, int i) {
+  return options.plane_weights.empty() ? 1.0 : double(options.plane_weights[std::size_t(i)]);
+}
+
 Quadric Simplifier::triangle_quadric(int t) const {
   const Vec3 n = unit_normal_of_input(t);
   return Quadric::plane(n,
-                        n.dot(input_.vertices[input_.triangles[input_triangle_[t]][0]] - origin_));
+                        n.dot(input_.vertices[input_.triangles[input_triangle_[t]][0]] - origin_),
+                        plane_weight(options_, input_triangle_[t]));
 }
 
 void Simplifier::build() {
   const std::size_t nv = input_.vertices.size(), nt = input_.triangles.size();
   if (nt == 0) throw Error("", "bounding mesh: the mesh has no triangles");
+  if (!options_.plane_weights.empty() && options_.plane_weights.size() != nt)
+    throw Error("", "bounding mesh: plane_weights needs one weight per triangle");
+  for (float w : options_.plane_weights)
+    if (!(w > 0.0f && w < 1e30f)) throw Error("", "bounding mesh: plane weights must be positive");
   for (const Vec3& p : input_.vertices)
     if (!p.allFinite()) throw Error("", "bounding mesh: the mesh has non-finite coordinates");
   const Box box = bounding_box(input_);
@@ -191,7 +201,8 @@ void Simplifier::build() {
     std::vector<Vec3> normal(nt);
     for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
     auto plane_of = [&](int t) {
-      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_));
+      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_),
+                            plane_weight(options_, input_triangle_[t]));
     };
     std::vector<Quadric> vertex_sum(nv);
     for (std::size_t t = 0; t < nt; ++t) {

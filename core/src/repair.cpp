@@ -54,6 +54,10 @@ namespace {
 // The thin shell's offset, as a fraction of the wrapper budget: what it does not use is left to
 // the bounding mesh that simplifies it (see tools/cmd_mesh.cpp).
 constexpr double kShellOffset = 0.25;
+// The quadric weight of a shell's side strips: with unit weights the few side planes let
+// contractions flare the open edge outward (an icosphere with a cap cut off, at 1000 vertices:
+// 1.21% of the diagonal, 0.53% with 10, no better with 100; the epsilon stop barely changes).
+constexpr float kSideWeight = 10.0f;
 
 struct Weld {
   std::vector<int> rep;
@@ -377,6 +381,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   std::vector<int> copies(positions.size(), 0);
   std::vector<Mesh> thickened;
   std::vector<double> thickened_extra;
+  std::vector<std::vector<float>> thickened_weights;
   const double shell_offset = kShellOffset * (budget - w.max_shift);
   for (int c = 0; c < ncomp; ++c) {
     if (open[c] == 1) {  // holes only: a thin shell, if it can be built
@@ -388,6 +393,9 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
       }
       detail::ShellWrap shell = detail::thicken_surface(positions, sheet, shell_offset);
       if (!shell.mesh.triangles.empty()) {
+        std::vector<float> weights(shell.mesh.triangles.size(), 1.0f);
+        std::fill(weights.begin() + long(shell.first_side), weights.end(), kSideWeight);
+        thickened_weights.push_back(std::move(weights));
         thickened.push_back(std::move(shell.mesh));
         thickened_extra.push_back(shell.extra_distance + w.max_shift);
         ++report.components_thickened;
@@ -462,9 +470,11 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   // Closed parts moved by the weld, capped ones also by their caps (within the same bound).
   report.extra_distance = std::max(report.extra_distance, w.max_shift);
   result.part_extra.assign(result.parts.size(), report.extra_distance);
+  result.part_plane_weights.resize(result.parts.size());
   for (std::size_t i = 0; i < thickened.size(); ++i) {
     result.parts.push_back(std::move(thickened[i]));
     result.part_extra.push_back(thickened_extra[i]);
+    result.part_plane_weights.push_back(std::move(thickened_weights[i]));
     report.extra_distance = std::max(report.extra_distance, thickened_extra[i]);
   }
 
@@ -505,6 +515,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     for (Mesh& m : wrap.parts) {
       result.parts.push_back(std::move(m));
       result.part_extra.push_back(wrap.extra_distance);
+      result.part_plane_weights.emplace_back();
     }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

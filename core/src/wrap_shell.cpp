@@ -310,6 +310,7 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions,
       m.triangles.push_back({cc[0], cc[1], cc[2]});
       m.triangles.push_back({nc + cc[0], nc + cc[2], nc + cc[1]});
     }
+    out.first_side = m.triangles.size();
     for (int c : boundary) {  // the triangle runs a -> b
       const int a = copy_of_corner[c], b = copy_of_corner[next(c)];
       const int A = rim[a], B = rim[b];

@@ -2,6 +2,7 @@
 // sides. Internal to core (make_closed uses it before the voxel wrapper).
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "safehull/mesh.hpp"
@@ -9,8 +10,9 @@
 namespace safehull::detail {
 
 struct ShellWrap {
-  Mesh mesh;                  ///< closed, outward, manifold; empty when the surface was refused
-  double extra_distance = 0;  ///< every point of the shell lies within this of the surface
+  Mesh mesh;                   ///< closed, outward, manifold; empty when the surface was refused
+  double extra_distance = 0;   ///< every point of the shell lies within this of the surface
+  std::size_t first_side = 0;  ///< triangles from here on are the side strips at the boundary
 };
 
 /// `triangles` index `positions` and form one consistently oriented surface with boundary: every

@@ -9,6 +9,7 @@
 
 #include "checkers.hpp"
 #include "safehull/bounding_mesh.hpp"
+#include "safehull/error.hpp"
 #include "safehull/repair.hpp"
 #include "shapes.hpp"
 
@@ -175,6 +176,7 @@ TEST_CASE("open shell: the bounding mesh of a shell keeps the promise against th
     const double extra = r.part_extra[0];
     for (int mode = 0; mode < 2; ++mode) {
       BoundingMeshOptions o;
+      o.plane_weights = r.part_plane_weights[0];  // as safehull mesh passes them
       if (mode == 0)
         o.epsilon = 0.01 * diag - extra;  // the stop gets what the shell left
       else
@@ -197,6 +199,27 @@ TEST_CASE("open shell: the bounding mesh of a shell keeps the promise against th
       }
     }
   }
+}
+
+TEST_CASE("open shell: weighted side strips keep the open edge at a vertex target",
+          "[bounding_mesh][shell]") {
+  const Mesh cut = drop_if(icosphere(4), [](const Vec3& c) { return c.z() > 0.6; });
+  const double diag = own_diagonal(cut);
+  const RepairResult r = make_closed(cut);
+  REQUIRE(r.parts.size() == 1);
+  REQUIRE(r.part_plane_weights[0].size() == r.parts[0].triangles.size());
+  BoundingMeshOptions o;
+  o.target_vertices = 1000;
+  o.plane_weights = r.part_plane_weights[0];
+  const BoundingMeshResult b = bounding_mesh(r.parts[0], o);
+  const double bound = b.distance_bound + r.part_extra[0];
+  INFO("bound " << 100 * bound / diag << "%");
+  // Unit weights let the open edge flare out: 1.21% of the diagonal; weighted 0.53%.
+  CHECK(bound <= 0.008 * diag);
+  CHECK(measured_distance(b.mesh, cut) <= bound * (1 + 1e-6));
+  CHECK(outside_all({b.mesh}, input_points(cut), 1e-9 * diag) == 0);
+  o.plane_weights.pop_back();
+  CHECK_THROWS_AS(bounding_mesh(r.parts[0], o), Error);
 }
 
 TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wrapper",

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "safehull/mesh.hpp"
 
@@ -41,6 +42,10 @@ struct BoundingMeshOptions {
   /// of the whole mesh's diagonal: a part that barely moves has a tiny distance, which 5% of
   /// would take endless refinement along every edge it crosses to certify.
   double certify_tolerance = 0.0;
+  /// Weight of each input triangle's plane in the quadrics (empty: 1 each). Only costs and
+  /// placement change, never the constraints: a thin shell of an open surface weights its side
+  /// strips (RepairResult::part_plane_weights) so that simplifying keeps the open boundary.
+  std::vector<float> plane_weights;
 };
 
 struct BoundingMeshResult {

@@ -51,6 +51,9 @@ struct RepairResult {
   std::vector<Mesh> parts;  ///< each closed, consistently outward-oriented, manifold
   /// parts[i]'s surface lies within part_extra[i] of the input (at most report.extra_distance).
   std::vector<double> part_extra;
+  /// Per part, a weight per triangle for BoundingMeshOptions::plane_weights (empty: none). A thin
+  /// shell's side strips get more, so that simplifying it keeps the outline of the open edge.
+  std::vector<std::vector<float>> part_plane_weights;
   RepairReport report;
 };
 
