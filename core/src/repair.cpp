@@ -391,7 +391,8 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
         if (flip[t]) std::swap(tr[1], tr[2]);
         sheet.push_back(tr);
       }
-      detail::ShellWrap shell = detail::thicken_surface(positions, sheet, shell_offset);
+      detail::ShellWrap shell = detail::thicken_surface(positions, std::move(sheet), shell_offset,
+                                                        std::max(weld_tol, 0.0));
       if (!shell.mesh.triangles.empty()) {
         std::vector<float> weights(shell.mesh.triangles.size(), 1.0f);
         std::fill(weights.begin() + long(shell.first_side), weights.end(), kSideWeight);

@@ -152,13 +152,85 @@ bool crosses_itself(const Mesh& m, double tolerance) {
   return false;
 }
 
+// Height of triangle t over its longest edge, and that edge's corner (the edge runs from it).
+double height(const std::vector<Vec3>& p, const Triangle& t, int& longest) {
+  double best = -1.0;
+  for (int k = 0; k < 3; ++k) {
+    const double l = (p[t[(k + 1) % 3]] - p[t[k]]).squaredNorm();
+    if (l > best) best = l, longest = k;
+  }
+  const Vec3 n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+  return best > 0.0 ? n.norm() / std::sqrt(best) : 0.0;
+}
+
+bool flat(const std::vector<Vec3>& p, const Triangle& t, double& h) {
+  int k = 0;
+  h = height(p, t, k);
+  return !(h > 1e-9 * (p[t[(k + 1) % 3]] - p[t[k]]).norm());
+}
+
+// Zero-area caps (a vertex c on the opposite edge ab) have no plane for the prisms. Flipping ab
+// with the neighbour across it, (a b c) + (b a x) -> (a x c) + (x b c), covers the same points
+// when c lies on ab exactly and moves none farther than the cap's height otherwise: allowed up
+// to `slack` (make_closed passes its weld tolerance, which the promise allows anyway). Fails for
+// caps on the boundary, needles (two vertices nearly equal) and flips that would pinch an edge.
+bool flip_caps(const std::vector<Vec3>& p, std::vector<Triangle>& tris, double slack,
+               double& moved) {
+  std::vector<int> caps;
+  double h = 0.0;
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    if (flat(p, tris[t], h)) caps.push_back(int(t));
+  if (caps.empty()) return true;
+  std::vector<std::pair<std::uint64_t, int>> edges;  // directed edge -> triangle
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    for (int k = 0; k < 3; ++k) edges.emplace_back(edge_key(tris[t][k], tris[t][(k + 1) % 3]), t);
+  std::sort(edges.begin(), edges.end());
+  auto find = [&](int a, int b) -> std::pair<std::uint64_t, int>* {
+    const auto it =
+        std::lower_bound(edges.begin(), edges.end(), std::make_pair(edge_key(a, b), -1));
+    return it != edges.end() && it->first == edge_key(a, b) ? &*it : nullptr;
+  };
+  for (std::size_t round = 0; !caps.empty(); ++round) {
+    if (round > tris.size()) return false;
+    const int t = caps.back();
+    caps.pop_back();
+    int k = 0;
+    h = height(p, tris[t], k);
+    if (!flat(p, tris[t], h)) continue;  // an earlier flip fixed it
+    const int a = tris[t][k], b = tris[t][(k + 1) % 3], c = tris[t][(k + 2) % 3];
+    const auto* across = find(b, a);
+    if (!(h <= slack) || !across) return false;
+    const int u = across->second;
+    int x = -1;
+    for (int v : tris[u])
+      if (v != a && v != b) x = v;
+    if (x == c || find(c, x) || find(x, c)) return false;
+    const Triangle t1 = {a, x, c}, t2 = {x, b, c};
+    double h1 = 0.0, h2 = 0.0;
+    if (flat(p, t1, h1) || flat(p, t2, h2)) return false;
+    moved = std::max(moved, h);
+    // Relink: (a b) becomes the diagonal (c x) of u's new triangle, (b a) its twin (x c) in
+    // t's; (a x) moves to t, (b c) to u. All found before any key changes (binary search).
+    auto *ab = find(a, b), *ba = find(b, a), *ax = find(a, x), *bc = find(b, c);
+    *ab = {edge_key(c, x), u};
+    *ba = {edge_key(x, c), t};
+    ax->second = t;
+    bc->second = u;
+    tris[t] = t1;
+    tris[u] = t2;
+    std::sort(edges.begin(), edges.end());
+  }
+  return true;
+}
+
 }  // namespace
 
-ShellWrap thicken_surface(const std::vector<Vec3>& positions,
-                          const std::vector<Triangle>& triangles, double offset) {
+ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triangle> triangles,
+                          double offset, double slack) {
   ShellWrap out;
   const int nt = int(triangles.size());
-  if (nt == 0 || !(offset > 0.0)) return out;
+  double moved = 0.0;
+  if (nt == 0 || !(offset > 0.0) || !flip_caps(positions, triangles, slack, moved)) return out;
   // Directed edges; the reverse of each, when present, is its neighbour across the edge.
   std::vector<std::pair<std::uint64_t, int>> directed;  // (a, b) -> corner of a
   directed.reserve(3 * std::size_t(nt));
@@ -167,8 +239,7 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions,
       directed.emplace_back(edge_key(triangles[t][k], triangles[t][(k + 1) % 3]), 3 * t + k);
   std::sort(directed.begin(), directed.end());
   for (std::size_t i = 1; i < directed.size(); ++i)
-    if (directed[i].first == directed[i - 1].first)
-      return out;  // not oriented, not manifold  // not oriented or not manifold
+    if (directed[i].first == directed[i - 1].first) return out;  // not oriented, or not manifold
   auto corner_of = [&](int a, int b) {
     const auto it =
         std::lower_bound(directed.begin(), directed.end(), std::make_pair(edge_key(a, b), -1));
@@ -335,7 +406,7 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions,
       const Vec3& p = positions[source[i]];
       extra = std::max({extra, (up[i] - p).norm(), (down[i] - p).norm()});
     }
-    out.extra_distance = extra * (1.0 + 1e-12);
+    out.extra_distance = (extra + moved) * (1.0 + 1e-12);
     return out;
   }
   return out;

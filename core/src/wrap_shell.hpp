@@ -20,10 +20,12 @@ struct ShellWrap {
 /// meet are allowed). Returns the boundary of the union of thin prisms over its triangles, each
 /// vertex offset by at most `offset` along a direction outward of all its triangles, to both
 /// sides: it contains every point of every triangle (see wrap_shell.cpp) and has about twice
-/// the surface's vertices. Refused (empty mesh) for zero-area triangles, vertices whose triangles
-/// face no common side, and surfaces whose shell would cross itself (sheets closer than the
-/// offset, or the surface crossing itself): the caller wraps those in voxels instead.
-ShellWrap thicken_surface(const std::vector<Vec3>& positions,
-                          const std::vector<Triangle>& triangles, double offset);
+/// the surface's vertices. Zero-area caps are first flipped away, moving the surface by at most
+/// `slack` (included in the extra distance). Refused (empty mesh) for other zero-area
+/// triangles, vertices whose triangles face no common side, and surfaces whose shell would cross
+/// itself (sheets closer than the offset, or the surface crossing itself): the caller wraps
+/// those in voxels instead.
+ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triangle> triangles,
+                          double offset, double slack);
 
 }  // namespace safehull::detail

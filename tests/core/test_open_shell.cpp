@@ -257,6 +257,32 @@ TEST_CASE("voxel wrapper: grid coordinates are float32 values, for STL output", 
   CHECK(outside_all(r.parts, input_points(fin), 1e-9 * own_diagonal(fin)) == 0);
 }
 
+TEST_CASE("open shell: a zero-area cap inside the surface is flipped away", "[repair][shell]") {
+  // An interior edge ab of a sheet split at its midpoint c on one side only, closed by the cap
+  // (a b c), which has no plane: the prisms need one.
+  Mesh m = bent_sheet(4);
+  const int a = 6, b = 12;  // the diagonal of an interior cell: (6 7 12) and (6 12 11)
+  std::size_t t1 = 0, t2 = 0;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    if (m.triangles[t] == Triangle{a, a + 1, b}) t2 = t;
+    if (m.triangles[t] == Triangle{a, b, b - 1}) t1 = t;
+  }
+  REQUIRE(m.triangles[t1] == (Triangle{a, b, b - 1}));
+  REQUIRE(m.triangles[t2] == (Triangle{a, a + 1, b}));
+  const int c = int(m.vertices.size());
+  m.vertices.push_back(0.5 * (m.vertices[a] + m.vertices[b]));
+  m.triangles[t1] = {a, c, b - 1};
+  m.triangles.push_back({c, b, b - 1});
+  m.triangles.push_back({a, b, c});
+  const double diag = own_diagonal(m);
+  const RepairResult r = make_closed(m);
+  CHECK(r.report.components_thickened == 1);
+  REQUIRE(r.parts.size() == 1);
+  CHECK(check_topology(r.parts[0]).ok());
+  CHECK(outside_all(r.parts, input_points(m), 1e-9 * diag) == 0);
+  CHECK(measured_distance(r.parts[0], m) <= r.part_extra[0] * (1 + 1e-9));
+}
+
 TEST_CASE("open shell: deterministic", "[repair][shell]") {
   const Mesh m = sphere_with_touching_holes();
   const RepairResult a = make_closed(m), b = make_closed(m);
