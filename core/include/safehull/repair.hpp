@@ -20,8 +20,10 @@ struct RepairOptions {
   /// Weld tolerance as a fraction of the bounding-box diagonal (0: exact positions only,
   /// negative: no welding). No vertex moves farther than this.
   double weld_tolerance = 1e-6;
-  /// Resolution target of the conservative wrapper for parts that stay open: its extra distance
-  /// is at most this (mesh units). <= 0 picks 0.5% of the diagonal.
+  /// Distance budget of the conservative wrapper for parts that stay open: its extra distance
+  /// is at most this (mesh units); a thin shell uses a quarter of it, leaving the rest to the
+  /// simplification that follows. Holes are capped only within it. <= 0 picks 0.5% of the
+  /// diagonal.
   double wrapper_distance = 0.0;
 };
 
