@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "safehull/bounding_mesh.hpp"
@@ -71,19 +72,29 @@ int run_mesh(int argc, char** argv) {
   std::size_t part_vertices = 0;
   for (const Mesh& part : repaired.parts) part_vertices += part.vertices.size();
 
+  // A vertex budget is shared in proportion to the parts' sizes, but no part goes below 16
+  // vertices (or its own count), even when the total then exceeds the target: a thin shell of a
+  // few triangles squeezed into a tetrahedron reached 3.3 diagonals out (Wuson.stl at 1000
+  // vertices, 52 parts; floors that fit inside the target squeezed its large part instead: 28%).
+  std::vector<std::size_t> share(repaired.parts.size(), 0);
+  for (std::size_t i = 0; i < share.size() && options.target_vertices > 0; ++i)
+    share[i] = std::max(std::min<std::size_t>(16, repaired.parts[i].vertices.size()),
+                        options.target_vertices * repaired.parts[i].vertices.size() /
+                            std::max<std::size_t>(part_vertices, 1));
   BoundingMeshResult result;
   result.input_vertices = mesh.vertices.size();
   result.distance_bound = 0.0;
   result.stop_reason = "target";
-  for (const Mesh& part : repaired.parts) {
+  for (std::size_t pi = 0; pi < repaired.parts.size(); ++pi) {
+    const Mesh& part = repaired.parts[pi];
+    const double extra = repaired.part_extra[pi];
     BoundingMeshOptions part_options = options;
+    part_options.plane_weights = repaired.part_plane_weights[pi];
+    // The part already lies up to `extra` from the input: the epsilon stop gets what is left.
+    if (args.has("--epsilon")) part_options.epsilon = std::max(0.0, options.epsilon - extra);
     // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
     part_options.certify_tolerance = 1e-6 * diag;
-    // A vertex budget is shared in proportion to the parts' sizes.
-    if (options.target_vertices > 0)
-      part_options.target_vertices =
-          std::max<std::size_t>(4, options.target_vertices * part.vertices.size() /
-                                       std::max<std::size_t>(part_vertices, 1));
+    if (options.target_vertices > 0) part_options.target_vertices = share[pi];
     BoundingMeshResult r;
     try {
       r = bounding_mesh(part, part_options);
@@ -97,7 +108,9 @@ int run_mesh(int argc, char** argv) {
       result.mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
     result.contractions += r.contractions;
     result.max_cost_distance = std::max(result.max_cost_distance, r.max_cost_distance);
-    result.distance_bound = std::max(result.distance_bound, r.distance_bound);
+    // A point of this part's result is within r.distance_bound of the part, whose surface lies
+    // within `extra` of the input.
+    result.distance_bound = std::max(result.distance_bound, r.distance_bound + extra);
     result.rejected_infeasible += r.rejected_infeasible;
     result.rejected_topology += r.rejected_topology;
     result.rejected_geometry += r.rejected_geometry;
@@ -113,9 +126,7 @@ int run_mesh(int argc, char** argv) {
     }
   }
   save_mesh(output, result.mesh);
-  // A result point is within the bounding mesh's bound of its part, whose surface lies within the
-  // repair's extra distance of the input.
-  const double bound = result.distance_bound + repaired.report.extra_distance + rounding;
+  const double bound = result.distance_bound + rounding;
 
   if (args.flag("--json")) {
     cli::Json j;
@@ -146,6 +157,7 @@ int run_mesh(int argc, char** argv) {
         .value("components", repaired.report.components)
         .value("components_closed", repaired.report.components_closed)
         .value("components_wrapped", repaired.report.components_wrapped)
+        .value("components_thickened", repaired.report.components_thickened)
         .value("orientation_flips", repaired.report.orientation_flips)
         .value("nonmanifold_splits", repaired.report.nonmanifold_splits)
         .value("components_capped", repaired.report.components_capped)

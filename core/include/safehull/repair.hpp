@@ -4,8 +4,9 @@
 // splitting at non-manifold edges and vertices, and consistent outward orientation), and so do
 // components whose holes are small enough to cap within the wrapper's distance budget; inward
 // shells proven to lie inside a closed shell stay with it as cavities; parts proven to lie inside
-// another part are dropped. Whatever stays open or broken is replaced by a voxel wrapper that
-// contains it. See repair.cpp and wrap_voxels.cpp for the containment arguments.
+// another part are dropped. Open but oriented components become thin closed shells around
+// them; whatever else stays open or broken is replaced by a voxel wrapper that contains it. See
+// repair.cpp, wrap_shell.cpp and wrap_voxels.cpp for the containment arguments.
 #pragma once
 
 #include <cstddef>
@@ -19,8 +20,10 @@ struct RepairOptions {
   /// Weld tolerance as a fraction of the bounding-box diagonal (0: exact positions only,
   /// negative: no welding). No vertex moves farther than this.
   double weld_tolerance = 1e-6;
-  /// Resolution target of the conservative wrapper for parts that stay open: its extra distance
-  /// is at most this (mesh units). <= 0 picks 0.5% of the diagonal.
+  /// Distance budget of the conservative wrapper for parts that stay open: its extra distance
+  /// is at most this (mesh units); a thin shell uses a quarter of it, leaving the rest to the
+  /// simplification that follows. Holes are capped only within it. <= 0 picks 0.5% of the
+  /// diagonal.
   double wrapper_distance = 0.0;
 };
 
@@ -33,6 +36,7 @@ struct RepairReport {
   std::size_t components = 0;            ///< joined across edges with exactly two triangles
   std::size_t components_closed = 0;     ///< passed through (after repair) as closed manifolds
   std::size_t components_wrapped = 0;    ///< replaced by a conservative closed wrapper
+  std::size_t components_thickened = 0;  ///< of those, wrapped by a thin shell (the rest: voxels)
   std::size_t components_capped = 0;     ///< closed by capping holes within the wrapper budget
   std::size_t holes_capped = 0;          ///< boundary loops closed by a fan from their centroid
   std::size_t orientation_flips = 0;     ///< triangles reversed
@@ -47,6 +51,11 @@ struct RepairReport {
 
 struct RepairResult {
   std::vector<Mesh> parts;  ///< each closed, consistently outward-oriented, manifold
+  /// parts[i]'s surface lies within part_extra[i] of the input (at most report.extra_distance).
+  std::vector<double> part_extra;
+  /// Per part, a weight per triangle for BoundingMeshOptions::plane_weights (empty: none). A thin
+  /// shell's side strips get more, so that simplifying it keeps the outline of the open edge.
+  std::vector<std::vector<float>> part_plane_weights;
   RepairReport report;
 };
 
