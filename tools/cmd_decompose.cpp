@@ -71,15 +71,19 @@ int run_decompose(int argc, char** argv) {
   double bound = 0.0;
   try {
     repaired = make_closed(mesh, repair_options);
-    for (const Mesh& part : repaired.parts) {
+    for (std::size_t i = 0; i < repaired.parts.size(); ++i) {
+      const Mesh& part = repaired.parts[i];
       append_mesh(closed, part);
       BoundingMeshOptions bm;
       bm.epsilon = epsilon;
       bm.certify_tolerance = 1e-6 * diag;  // the containment tolerance, of the whole mesh
       // Only epsilon stops the bounding mesh (a vertex target above the part's count would stop
       // it before the first contraction), except on a voxel wrapper: see options_for_part.
-      const BoundingMeshResult r =
-          bounding_mesh(part, options_for_part(bm, part.vertices.size(), mesh.vertices.size()));
+      BoundingMeshOptions part_options =
+          options_for_part(bm, part.vertices.size(), mesh.vertices.size());
+      // A thin shell's side strips weigh more, so the open edge does not flare out.
+      part_options.plane_weights = repaired.part_plane_weights[i];
+      const BoundingMeshResult r = bounding_mesh(part, part_options);
       append_mesh(bounding, r.mesh);
       bound = std::max(bound, r.distance_bound);
     }

@@ -38,23 +38,28 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   bm_options.certify_distance = false;
   Mesh bounding;
   std::vector<Mesh> bounding_parts;
-  for (const Mesh& part : repaired.parts) {
+  for (std::size_t i = 0; i < repaired.parts.size(); ++i) {
+    const Mesh& part = repaired.parts[i];
     // A voxel wrapper of an open part is reduced to a vertex count, not stopped on epsilon (see
     // options_for_part); the bound below is certified either way.
-    BoundingMeshResult bm = bounding_mesh(
-        part, options_for_part(bm_options, part.vertices.size(), original.vertices.size()));
+    BoundingMeshOptions part_options =
+        options_for_part(bm_options, part.vertices.size(), original.vertices.size());
+    // A thin shell's side strips weigh more, so the open edge does not flare out.
+    part_options.plane_weights = repaired.part_plane_weights[i];
+    BoundingMeshResult bm = bounding_mesh(part, part_options);
     append_mesh(bounding, bm.mesh);
     bounding_parts.push_back(std::move(bm.mesh));
   }
   // Each bounding mesh part's surface within its certified bound of its part's surface, which
-  // lies within extra_distance of the input triangles: the triangle inequality certifies the sum.
+  // lies within part_extra of the input triangles: the triangle inequality certifies the sum.
   auto certify_bounding_mesh = [&] {
     double bound = 0.0;
     for (std::size_t i = 0; i < bounding_parts.size(); ++i)
-      bound = std::max(bound, one_sided_distance(bounding_parts[i], repaired.parts[i], 0.05, {},
-                                                 1e-6 * diag)  // the containment tolerance
-                                  .upper);
-    return repaired.report.extra_distance + bound;
+      bound = std::max(bound, repaired.part_extra[i] +
+                                  one_sided_distance(bounding_parts[i], repaired.parts[i], 0.05, {},
+                                                     1e-6 * diag)  // the containment tolerance
+                                      .upper);
+    return bound;
   };
 
   if (options.mode == ConvertMode::mesh) {
