@@ -18,16 +18,6 @@ using namespace safehull::test;
 
 namespace {
 
-double own_diagonal(const Mesh& m) {
-  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
-  for (const Triangle& t : m.triangles)
-    for (int v : t) {
-      lo = lo.cwiseMin(m.vertices[v]);
-      hi = hi.cwiseMax(m.vertices[v]);
-    }
-  return (hi - lo).norm();
-}
-
 Mesh drop_if(const Mesh& m, bool (*drop)(const Vec3& centroid)) {
   Mesh out = m;
   out.triangles.clear();
@@ -142,7 +132,7 @@ std::vector<Case> open_cases() {
 TEST_CASE("open shell: open surfaces become thin shells that contain them", "[repair][shell]") {
   for (const Case& c : open_cases()) {
     INFO(c.name);
-    const double diag = own_diagonal(c.mesh);
+    const double diag = used_diagonal(c.mesh);
     const RepairResult r = make_closed(c.mesh);
     CHECK(r.report.components_thickened == 1);
     CHECK(r.report.components_wrapped == 1);
@@ -168,7 +158,7 @@ TEST_CASE("open shell: the bounding mesh of a shell keeps the promise against th
           "[bounding_mesh][shell]") {
   for (const Case& c : open_cases()) {
     INFO(c.name);
-    const double diag = own_diagonal(c.mesh);
+    const double diag = used_diagonal(c.mesh);
     RepairOptions ro;
     ro.wrapper_distance = 0.005 * diag;  // what `safehull mesh --epsilon 1%` passes
     const RepairResult r = make_closed(c.mesh, ro);
@@ -204,7 +194,7 @@ TEST_CASE("open shell: the bounding mesh of a shell keeps the promise against th
 TEST_CASE("open shell: weighted side strips keep the open edge at a vertex target",
           "[bounding_mesh][shell]") {
   const Mesh cut = drop_if(icosphere(4), [](const Vec3& c) { return c.z() > 0.6; });
-  const double diag = own_diagonal(cut);
+  const double diag = used_diagonal(cut);
   const RepairResult r = make_closed(cut);
   REQUIRE(r.parts.size() == 1);
   REQUIRE(r.part_plane_weights[0].size() == r.parts[0].triangles.size());
@@ -235,7 +225,7 @@ TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wra
   for (const Mesh* m : {&fin, &flat}) {
     const RepairResult r = make_closed(*m);
     CHECK(r.report.components_wrapped >= 1);
-    CHECK(outside_all(r.parts, input_points(*m), 1e-9 * own_diagonal(*m)) == 0);
+    CHECK(outside_all(r.parts, input_points(*m), 1e-9 * used_diagonal(*m)) == 0);
     for (const Mesh& p : r.parts) CHECK(check_topology(p).ok());
   }
 }
@@ -254,7 +244,7 @@ TEST_CASE("voxel wrapper: grid coordinates are float32 values, for STL output", 
     for (const Vec3& v : p.vertices)
       for (int k = 0; k < 3; ++k) not_float += double(float(v[k])) != v[k];
   CHECK(not_float == 0);
-  CHECK(outside_all(r.parts, input_points(fin), 1e-9 * own_diagonal(fin)) == 0);
+  CHECK(outside_all(r.parts, input_points(fin), 1e-9 * used_diagonal(fin)) == 0);
 }
 
 TEST_CASE("open shell: a zero-area cap inside the surface is flipped away", "[repair][shell]") {
@@ -274,7 +264,7 @@ TEST_CASE("open shell: a zero-area cap inside the surface is flipped away", "[re
   m.triangles[t1] = {a, c, b - 1};
   m.triangles.push_back({c, b, b - 1});
   m.triangles.push_back({a, b, c});
-  const double diag = own_diagonal(m);
+  const double diag = used_diagonal(m);
   const RepairResult r = make_closed(m);
   CHECK(r.report.components_thickened == 1);
   REQUIRE(r.parts.size() == 1);

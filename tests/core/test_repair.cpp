@@ -21,16 +21,6 @@ using namespace safehull::test;
 
 namespace {
 
-double own_diagonal(const Mesh& m) {
-  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
-  for (const Triangle& t : m.triangles)
-    for (int v : t) {
-      lo = lo.cwiseMin(m.vertices[v]);
-      hi = hi.cwiseMax(m.vertices[v]);
-    }
-  return (hi - lo).norm();
-}
-
 double own_volume(const Mesh& m) {
   double six = 0.0;
   for (const Triangle& t : m.triangles)
@@ -75,7 +65,7 @@ std::vector<Vec3> input_points(const Mesh& m, std::size_t cap) {
 
 Verdict verify(const Mesh& input, const RepairResult& r, std::size_t cap = 20000) {
   Verdict out;
-  const double diag = own_diagonal(input);
+  const double diag = used_diagonal(input);
   const double tol = 1e-6 * diag;
   for (const Mesh& part : r.parts) {
     const TopologyCheck topo = check_topology(part);
@@ -122,7 +112,7 @@ Verdict verify(const Mesh& input, const RepairResult& r, std::size_t cap = 20000
 
 void require_promise(const Mesh& input, const RepairResult& r) {
   const Verdict v = verify(input, r);
-  const double diag = own_diagonal(input);
+  const double diag = used_diagonal(input);
   INFO("parts " << r.parts.size() << ", bad " << v.bad_parts << ", outside " << v.outside
                 << " (worst " << v.worst_outside << " diag), extra " << v.measured_extra
                 << " reported " << r.report.extra_distance);
@@ -165,7 +155,7 @@ TEST_CASE("repair: a closed cube passes through unchanged", "[repair]") {
 TEST_CASE("repair: an open box is wrapped within the distance budget", "[repair]") {
   const Mesh open =
       remove_if_centroid(box(Vec3(1, 1, 1), 4), [](const Vec3& c) { return c.z() > 0.49; });
-  const double diag = own_diagonal(open);
+  const double diag = used_diagonal(open);
   const RepairResult r = make_closed(open);
   CHECK(r.report.components_wrapped == 1);
   CHECK(r.report.extra_distance <= 0.005 * diag * 1.1);
@@ -277,7 +267,7 @@ TEST_CASE("repair: a single triangle and a two-sided sheet are wrapped", "[repai
   tri.triangles = {{0, 1, 2}};
   const RepairResult r = make_closed(tri);
   CHECK(r.report.components_wrapped == 1);
-  CHECK(r.report.extra_distance <= 0.005 * own_diagonal(tri) * 1.1);
+  CHECK(r.report.extra_distance <= 0.005 * used_diagonal(tri) * 1.1);
   require_promise(tri, r);
 
   Mesh sheet;
@@ -438,9 +428,9 @@ TEST_CASE("repair: a 45k-triangle open multi-component mesh", "[repair][slow]") 
       "repair 45k open soup: %zu triangles -> %zu parts, %zu triangles, extra %.3g%%, "
       "%.3f s\n",
       soup.triangles.size(), r.parts.size(), out,
-      100 * r.report.extra_distance / own_diagonal(soup), seconds);
+      100 * r.report.extra_distance / used_diagonal(soup), seconds);
   CHECK(r.report.components_wrapped == 10);
-  CHECK(r.report.extra_distance <= 0.005 * own_diagonal(soup) * 1.1);
+  CHECK(r.report.extra_distance <= 0.005 * used_diagonal(soup) * 1.1);
   require_promise(soup, r);
 }
 
@@ -464,7 +454,7 @@ TEST_CASE("repair: timing of the 45k-triangle open soup", "[repair][.report]") {
       "repair 45k open soup: %zu triangles -> %zu wrapper triangles, voxel %.4g, extra %.4f%% "
       "of the diagonal, median of 5 %.3f s (%.3f-%.3f)\n",
       soup.triangles.size(), out, r.report.voxel_size,
-      100 * r.report.extra_distance / own_diagonal(soup), seconds[2], seconds[0], seconds[4]);
+      100 * r.report.extra_distance / used_diagonal(soup), seconds[2], seconds[0], seconds[4]);
   require_promise(soup, r);
 }
 
@@ -499,7 +489,7 @@ TEST_CASE("repair: every mesh in the shared data", "[repair][shared][slow]") {
     const TopologyCheck in_topo = check_topology(input);
     const RepairResult r = make_closed(input);
     const Verdict v = verify(input, r);
-    const double diag = own_diagonal(input);
+    const double diag = used_diagonal(input);
     std::printf("%-58s %8zu %6zu %5zu %5zu %5zu %5zu %6zu %8zu %8.4f %7.3f\n",
                 rel.substr(rel.size() > 58 ? rel.size() - 58 : 0).c_str(), input.triangles.size(),
                 in_topo.boundary_edges, in_topo.nonmanifold_edges, r.report.components,

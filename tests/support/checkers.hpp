@@ -51,6 +51,9 @@ std::vector<double> winding_numbers(const Mesh& mesh, const std::vector<Vec3>& p
 
 // ---- Distances ----------------------------------------------------------------------------
 
+/// Diagonal of the bounding box of the vertices the triangles use (unused vertices ignored).
+double used_diagonal(const Mesh& mesh);
+
 /// Distance from p to triangle (a, b, c): projection onto the plane when it falls inside,
 /// otherwise the nearest of the three edges. Degenerate triangles are handled as segments.
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);

@@ -21,6 +21,16 @@ double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
+double used_diagonal(const Mesh& mesh) {
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (const Triangle& t : mesh.triangles)
+    for (int v : t) {
+      lo = lo.cwiseMin(mesh.vertices[v]);
+      hi = hi.cwiseMax(mesh.vertices[v]);
+    }
+  return (hi - lo).norm();
+}
+
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   // Independent of core's Voronoi-region code on purpose: when the projection onto the plane
   // falls inside, that is the nearest point; otherwise the nearest point is on an edge.
