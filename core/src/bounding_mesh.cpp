@@ -86,7 +86,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
       if (vertex(3 * tk + i) == apex) vertex_corner_[apex] = 3 * tk + i;
       if (vertex(3 * tk + i) == k) vertex_corner_[k] = 3 * tk + i;
     }
-    triangle_alive_[t] = 0;
+    triangle_mark_[t] = kDeadTriangle;
     --live_triangles_;
   };
   close_triangle(t0, c);
@@ -133,9 +133,9 @@ void Simplifier::contract(int edge, const Vec3& x) {
   scratch_edges_.clear();
   for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
   for (int e : scratch_edges_) {
-    edge_flags_[e] = 0;
-    edge_floor_[e] = unconstrained_bound(e);
-    heap_.set(e, edge_floor_[e]);
+    edge_[e].flags = 0;
+    edge_[e].floor = unconstrained_bound(e);
+    heap_.set(e, edge_[e].floor);
   }
   // Each 2-ring edge once: an edge between two ring vertices is met from the first walked.
   const std::uint32_t walked = ++mark_stamp_;
@@ -157,8 +157,8 @@ Mesh Simplifier::extract() const {
       remap[v] = int(out.vertices.size());
       out.vertices.push_back(position_[v]);
     }
-  for (std::size_t t = 0; t < triangle_alive_.size(); ++t)
-    if (triangle_alive_[t])
+  for (std::size_t t = 0; t < triangle_mark_.size(); ++t)
+    if (alive(int(t)))
       out.triangles.push_back({remap[corner_vertex_[3 * t]], remap[corner_vertex_[3 * t + 1]],
                                remap[corner_vertex_[3 * t + 2]]});
   return out;
@@ -179,8 +179,8 @@ BoundingMeshResult Simplifier::run() {
 
   // Every edge starts waiting with its bound: many change before they come near the top.
   for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
-    edge_floor_[e] = unconstrained_bound(int(e));
-    heap_.set(int(e), edge_floor_[e]);
+    edge_[e].floor = unconstrained_bound(int(e));
+    heap_.set(int(e), edge_[e].floor);
   }
   result_.stop_reason = "no valid contraction";
   double max_cost = 0.0;
@@ -192,11 +192,11 @@ BoundingMeshResult Simplifier::run() {
       result_.stop_reason = "epsilon";
       break;
     }
-    if (!(edge_flags_[edge] & kExact)) {
+    if (!(edge_[edge].flags & kExact)) {
       // A lower bound: first the tighter subset bound, which often sends the edge back down the
       // heap; then the exact cost.
-      if (!(edge_flags_[edge] & kRefined)) {
-        edge_flags_[edge] |= kRefined;
+      if (!(edge_[edge].flags & kRefined)) {
+        edge_[edge].flags |= kRefined;
         const float bound = subset_bound(edge);
         if (bound > cost) {
           heap_.set(edge, bound);
@@ -213,14 +213,14 @@ BoundingMeshResult Simplifier::run() {
     // A refused edge leaves the heap; its next change brings it back.
     if (!link_condition(k, r, vertex(c), vertex(co))) {
       ++result_.rejected_topology;
-      edge_flags_[edge] &= std::uint8_t(~kExact);
+      edge_[edge].flags &= std::uint8_t(~kExact);
       heap_.remove(edge);
       continue;
     }
     const Vec3 x = edge_point_[edge];
     if (!geometry_valid(k, r, c / 3, co / 3, x)) {
       ++result_.rejected_geometry;
-      edge_flags_[edge] &= std::uint8_t(~kExact);
+      edge_[edge].flags &= std::uint8_t(~kExact);
       heap_.remove(edge);
       continue;
     }

@@ -217,12 +217,9 @@ void Simplifier::build() {
       vertex_quadric_[v] = PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
   }
 
-  triangle_alive_.assign(nt, 1);
   heap_.reset(ne);
   edge_point_.assign(ne, Vec3::Zero());
-  edge_active_.assign(ne, {-1, -1, -1});
-  edge_flags_.assign(ne, 0);
-  edge_floor_.assign(ne, 0.0f);
+  edge_.assign(ne, EdgeState());
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
   rebuild_grid();
@@ -233,8 +230,8 @@ void Simplifier::rebuild_grid() {
   // whenever the triangle count halves, as triangles grow.
   double total = 0;
   std::size_t count = 0;
-  for (std::size_t t = 0; t < triangle_alive_.size(); ++t) {
-    if (!triangle_alive_[t]) continue;
+  for (std::size_t t = 0; t < triangle_mark_.size(); ++t) {
+    if (!alive(int(t))) continue;
     Vec3 lo, hi;
     tri_box(int(t), lo, hi);
     total += (hi - lo).norm();
@@ -242,8 +239,8 @@ void Simplifier::rebuild_grid() {
   }
   const double cell = std::max(count ? 2.0 * total / double(count) : diagonal_, 1e-6 * diagonal_);
   grid_.reset(cell, live_triangles_);
-  for (std::size_t t = 0; t < triangle_alive_.size(); ++t) {
-    if (!triangle_alive_[t]) continue;
+  for (std::size_t t = 0; t < triangle_mark_.size(); ++t) {
+    if (!alive(int(t))) continue;
     Vec3 lo, hi;
     tri_box(int(t), lo, hi);
     grid_.insert(int(t), lo, hi);

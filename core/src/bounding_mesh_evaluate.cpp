@@ -50,7 +50,7 @@ float Simplifier::subset_bound(int edge) {
   subset_.clear();
   int ids[5], n = 0;
   auto add = [&](int t) {
-    if (t < 0 || !triangle_alive_[t]) return;
+    if (t < 0 || !alive(t)) return;
     for (int j = 0; j < n; ++j)
       if (ids[j] == t) return;
     const int* tv = &corner_vertex_[3 * t];
@@ -60,23 +60,23 @@ float Simplifier::subset_bound(int edge) {
     ids[n++] = t;
     subset_.push_back(h);
   };
-  for (int j = 0; j < 3; ++j) add(edge_active_[edge][j]);
+  for (int j = 0; j < 3; ++j) add(edge_[edge].active[j]);
   // Those planes were active together: the minimiser's first guess.
   int start[3] = {-1, -1, -1};
   for (int j = 0; j < n; ++j) start[j] = j;
   add(c / 3);
   add(opposite_[c] / 3);
-  if (n == 0) return edge_floor_[edge];
+  if (n == 0) return edge_[edge].floor;
   Relaxation& rx = relaxation_;
   objective(edge, rx.G, rx.g, rx.q);
   const detail::MinimizerResult m = detail::minimize_constrained(rx.G, rx.g, subset_, start);
-  if (!m.feasible || !m.x.allFinite()) return edge_floor_[edge];
+  if (!m.feasible || !m.x.allFinite()) return edge_[edge].floor;
   rx.edge = edge;
   rx.x = m.x;
   for (int j = 0; j < 3; ++j) rx.active[j] = m.active[j] >= 0 ? ids[m.active[j]] : -1;
   const double bound = rx.q(m.x);
-  if (!(bound > 0)) return edge_floor_[edge];
-  return std::max(edge_floor_[edge], detail::key_below(bound));
+  if (!(bound > 0)) return edge_[edge].floor;
+  return std::max(edge_[edge].floor, detail::key_below(bound));
 }
 
 // The corners around vertex(su) and around vertex(sw), each in the order of for_corners_around
@@ -169,7 +169,7 @@ Candidate Simplifier::evaluate(int edge) {
     else
       objective(edge, G, g, q);
     // First guess: the planes active in the relaxation, else at the last solve.
-    const int* guess = rx.edge == edge ? rx.active : edge_active_[edge].data();
+    const int* guess = rx.edge == edge ? rx.active : edge_[edge].active.data();
     int start[3] = {-1, -1, -1};
     for (int j = 0; j < 3; ++j)
       for (std::size_t i = 0; guess[j] >= 0 && i < constraint_triangles_.size(); ++i)
@@ -195,14 +195,14 @@ void Simplifier::solve(int edge) {
   const Candidate cand = evaluate(edge);
   ++result_.evaluations;
   if (!cand.feasible) {
-    edge_flags_[edge] = 0;
+    edge_[edge].flags = 0;
     heap_.remove(edge);
     ++result_.rejected_infeasible;
     return;
   }
-  edge_flags_[edge] = kHasPoint | kExact;
+  edge_[edge].flags = kHasPoint | kExact;
   edge_point_[edge] = cand.x;
-  edge_active_[edge] = {cand.active[0], cand.active[1], cand.active[2]};
+  edge_[edge].active = {cand.active[0], cand.active[1], cand.active[2]};
   heap_.set(edge, detail::key_above(cand.cost));
 }
 
@@ -233,18 +233,18 @@ bool Simplifier::satisfies_changed(int edge) const {
 // when the active planes survive, and that is rare: the planes next to a contraction are the
 // ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
-  std::uint8_t& flags = edge_flags_[edge];
+  std::uint8_t& flags = edge_[edge].flags;
   // Already waiting with its floor (flags 0 are set with it), or refused and out of the heap:
   // only the re-entry is left. Neither its active triangles nor its heap slot (anywhere in
   // memory) need be fetched.
   if (flags == 0) {
-    if (!heap_.contains(edge)) heap_.set(edge, edge_floor_[edge]);
+    if (!heap_.contains(edge)) heap_.set(edge, edge_[edge].floor);
     return;
   }
   auto changed = [&](int t) {
-    return t >= 0 && (!triangle_alive_[t] || triangle_mark_[t] == changed_stamp);
+    return t >= 0 && (triangle_mark_[t] == kDeadTriangle || triangle_mark_[t] == changed_stamp);
   };
-  const std::array<int, 3>& active = edge_active_[edge];
+  const std::array<int, 3>& active = edge_[edge].active;
   const bool active_changed = changed(active[0]) || changed(active[1]) || changed(active[2]);
   if (!active_changed) {
     if ((flags & kExact) && satisfies_changed(edge)) {

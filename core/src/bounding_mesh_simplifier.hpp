@@ -43,7 +43,7 @@ struct Candidate {
 
 // Per-edge flags of the last exact evaluation.
 enum : std::uint8_t {
-  kHasPoint = 1,  // edge_point_ and edge_active_ hold the last feasible optimum
+  kHasPoint = 1,  // edge_point_ and edge_[].active hold the last feasible optimum
   kExact = 2,     // ... and that optimum is still exact (the edge is in the heap with its cost)
   kRefined = 4,   // the heap holds the edge's subset bound (see subset_bound)
 };
@@ -124,16 +124,24 @@ class Simplifier {
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
   std::vector<Vec3> edge_point_;
-  std::vector<std::array<int, 3>> edge_active_;
-  std::vector<std::uint8_t> edge_flags_;
-  // Unconstrained minimum of the edge's current objective, rounded down to a float: still a lower
-  // bound, in half the memory.
-  std::vector<float> edge_floor_;
-  std::vector<std::uint8_t> triangle_alive_;
+  // What dirty() reads of every 2-ring edge, side by side: one cache line an edge rather than
+  // one an array (the 2-ring's edges lie anywhere in them).
+  struct EdgeState {
+    // Unconstrained minimum of the edge's current objective, rounded down to a float: still a
+    // lower bound, in half the memory.
+    float floor = 0.0f;
+    std::array<int, 3> active = {-1, -1, -1};
+    std::uint8_t flags = 0;
+  };
+  std::vector<EdgeState> edge_;
   std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
+  // Per triangle: a stamp, or kDeadTriangle once contracted away (the stamps, two a contraction,
+  // never reach it). Liveness and the stamp are tested together, so they share the load.
   std::vector<std::uint32_t> triangle_mark_;
   std::uint32_t triangle_stamp_ = 0;
+  static constexpr std::uint32_t kDeadTriangle = 0xffffffffu;
+  bool alive(int t) const { return triangle_mark_[t] != kDeadTriangle; }
   EdgeHeap heap_;
   std::size_t live_vertices_ = 0, live_triangles_ = 0, live_edges_ = 0;
   std::size_t grid_built_at_ = 0;
