@@ -133,7 +133,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   scratch_edges_.clear();
   for_corners_around(k, [&](int cc) { scratch_edges_.push_back(corner_edge_[prev_corner(cc)]); });
   for (int e : scratch_edges_) {
-    edge_[e].flags = 0;
+    edge_flags_[e] = 0;
     edge_[e].floor = unconstrained_bound(e);
     heap_.set(e, edge_[e].floor);
   }
@@ -192,11 +192,11 @@ BoundingMeshResult Simplifier::run() {
       result_.stop_reason = "epsilon";
       break;
     }
-    if (!(edge_[edge].flags & kExact)) {
+    if (!(edge_flags_[edge] & kExact)) {
       // A lower bound: first the tighter subset bound, which often sends the edge back down the
       // heap; then the exact cost.
-      if (!(edge_[edge].flags & kRefined)) {
-        edge_[edge].flags |= kRefined;
+      if (!(edge_flags_[edge] & kRefined)) {
+        edge_flags_[edge] |= kRefined;
         const float bound = subset_bound(edge);
         if (bound > cost) {
           heap_.set(edge, bound);
@@ -213,14 +213,14 @@ BoundingMeshResult Simplifier::run() {
     // A refused edge leaves the heap; its next change brings it back.
     if (!link_condition(k, r, vertex(c), vertex(co))) {
       ++result_.rejected_topology;
-      edge_[edge].flags &= std::uint8_t(~kExact);
+      edge_flags_[edge] &= std::uint8_t(~kExact);
       heap_.remove(edge);
       continue;
     }
     const Vec3 x = edge_point_[edge];
     if (!geometry_valid(k, r, c / 3, co / 3, x)) {
       ++result_.rejected_geometry;
-      edge_[edge].flags &= std::uint8_t(~kExact);
+      edge_flags_[edge] &= std::uint8_t(~kExact);
       heap_.remove(edge);
       continue;
     }

@@ -220,6 +220,7 @@ void Simplifier::build() {
   heap_.reset(ne);
   edge_point_.assign(ne, Vec3::Zero());
   edge_.assign(ne, EdgeState());
+  edge_flags_.assign(ne, 0);
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
   rebuild_grid();

@@ -195,12 +195,12 @@ void Simplifier::solve(int edge) {
   const Candidate cand = evaluate(edge);
   ++result_.evaluations;
   if (!cand.feasible) {
-    edge_[edge].flags = 0;
+    edge_flags_[edge] = 0;
     heap_.remove(edge);
     ++result_.rejected_infeasible;
     return;
   }
-  edge_[edge].flags = kHasPoint | kExact;
+  edge_flags_[edge] = kHasPoint | kExact;
   edge_point_[edge] = cand.x;
   edge_[edge].active = {cand.active[0], cand.active[1], cand.active[2]};
   heap_.set(edge, detail::key_above(cand.cost));
@@ -233,7 +233,7 @@ bool Simplifier::satisfies_changed(int edge) const {
 // when the active planes survive, and that is rare: the planes next to a contraction are the
 // ones active.)
 void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
-  std::uint8_t& flags = edge_[edge].flags;
+  std::uint8_t& flags = edge_flags_[edge];
   // Already waiting with its floor (flags 0 are set with it), or refused and out of the heap:
   // only the re-entry is left. Neither its active triangles nor its heap slot (anywhere in
   // memory) need be fetched.

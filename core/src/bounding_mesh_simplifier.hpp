@@ -124,17 +124,17 @@ class Simplifier {
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
   std::vector<Vec3> edge_point_;
-  // What dirty() reads of every 2-ring edge, side by side: one cache line an edge rather than
-  // one an array (the 2-ring's edges lie anywhere in them).
+  // What dirty() reads of a 2-ring edge once its flags say it must look further, side by side:
+  // one cache line an edge rather than one an array, and 16 bytes, so never two lines.
   struct EdgeState {
     // Unconstrained minimum of the edge's current objective, rounded down to a float: still a
     // lower bound, in half the memory.
     float floor = 0.0f;
     std::array<int, 3> active = {-1, -1, -1};
-    std::uint8_t flags = 0;
   };
   std::vector<EdgeState> edge_;
-  std::vector<std::uint32_t> mark_;  // per vertex, for the link condition
+  std::vector<std::uint8_t> edge_flags_;  // apart: every 2-ring edge reads them, 64 a line
+  std::vector<std::uint32_t> mark_;       // per vertex, for the link condition
   std::uint32_t mark_stamp_ = 0;
   // Per triangle: a stamp, or kDeadTriangle once contracted away (the stamps, two a contraction,
   // never reach it). Liveness and the stamp are tested together, so they share the load.
