@@ -228,6 +228,7 @@ BoundingMeshResult Simplifier::run() {
     max_cost = std::max(max_cost, q(x - origin_));
     contract(edge, x);
     ++result_.contractions;
+    if (options_.record_costs) result_.cost_history.push_back(max_cost);
     if (live_triangles_ * 2 < grid_built_at_) rebuild_grid();
   }
   if (live_vertices_ <= target) result_.stop_reason = "target";

@@ -46,6 +46,9 @@ struct BoundingMeshOptions {
   /// placement change, never the constraints: a thin shell of an open surface weights its side
   /// strips (RepairResult::part_plane_weights) so that simplifying keeps the open boundary.
   std::vector<float> plane_weights;
+  /// Record BoundingMeshResult::cost_history (one value per contraction): lets a caller share a
+  /// vertex budget between parts by cost instead of by size.
+  bool record_costs = false;
 };
 
 struct BoundingMeshResult {
@@ -64,6 +67,11 @@ struct BoundingMeshResult {
   std::size_t evaluations = 0;          ///< constrained minimisations solved
   std::size_t kept_optimal = 0;         ///< 2-ring edges whose point provably stayed optimal
   double seconds = 0.0;                 ///< simplification time, certification excluded
+  /// With record_costs: entry i is the largest cost (squared distance, mesh units) of the first
+  /// i + 1 contractions, so the mesh had input_vertices - i - 1 vertices once all costs up to
+  /// cost_history[i] were spent. Non-decreasing. The same run stopped at a vertex target
+  /// (or epsilon) makes the same first contractions: the history predicts its cost.
+  std::vector<double> cost_history;
 };
 
 /// Simplify a closed, consistently oriented, manifold mesh one-sidedly. Throws Error when the
