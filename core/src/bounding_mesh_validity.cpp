@@ -25,12 +25,12 @@ bool Simplifier::link_condition(int k, int r, int a, int b) {
 // meet in shared vertices (or the shared edge) only. Nearly every pair tested shares a vertex (a
 // neighbour at a ring vertex, or two new triangles at the contraction point), which sits on both
 // planes and kept the plain side test from deciding; the full test took 70 calls a contraction.
-static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+// a_shared, b_shared: bit i set when vertex i of a (of b) is also the other's. Once apart is false,
+// triangles_intersect's own quick rejection (the same side tests, reached only for valid
+// triangles sharing at most one vertex) is false too: callers tell it to skip them.
+static bool apart_sharing(const detail::TriangleRef& a, const detail::TriangleRef& b,
+                          unsigned a_shared, unsigned b_shared, double tol) {
   if (!a.valid || !b.valid) return false;
-  unsigned a_shared = 0, b_shared = 0;  // bit i: vertex i is also the other's
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (a.id[i] == b.id[j]) a_shared |= 1u << i, b_shared |= 1u << j;
   // Every unshared vertex strictly on the same side; the first that is not ends the test.
   auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
                         unsigned shared) {
@@ -47,6 +47,24 @@ static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, do
     return true;
   };
   return one_side(a, b, b_shared) || one_side(b, a, a_shared);
+}
+
+// Two new triangles (x, p, q) share x (vertex k, id 0) and otherwise only ring vertices, which
+// are never k: the masks apart finds, from four comparisons instead of nine.
+static bool fan_pair_apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+  const unsigned a1 = (a.id[1] == b.id[1]) | (a.id[1] == b.id[2]);
+  const unsigned a2 = (a.id[2] == b.id[1]) | (a.id[2] == b.id[2]);
+  const unsigned b1 = (b.id[1] == a.id[1]) | (b.id[1] == a.id[2]);
+  const unsigned b2 = (b.id[2] == a.id[1]) | (b.id[2] == a.id[2]);
+  return apart_sharing(a, b, 1u | a1 << 1 | a2 << 2, 1u | b1 << 1 | b2 << 2, tol);
+}
+
+static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+  unsigned a_shared = 0, b_shared = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (a.id[i] == b.id[j]) a_shared |= 1u << i, b_shared |= 1u << j;
+  return apart_sharing(a, b, a_shared, b_shared, tol);
 }
 
 bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
@@ -125,14 +143,14 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         box.ready = true;
       }
       if (apart(a, box.ref, tolerance_)) continue;
-      if (detail::triangles_intersect(a, box.ref, tolerance_)) return false;
+      if (detail::triangles_intersect(a, box.ref, tolerance_, true)) return false;
     }
   }
   // New triangles against each other: they share x, so only folds between neighbours matter.
   for (std::size_t i = 0; i < scratch_refs_.size(); ++i)
     for (std::size_t j = i + 1; j < scratch_refs_.size(); ++j)
-      if (!apart(scratch_refs_[i], scratch_refs_[j], tolerance_) &&
-          detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_))
+      if (!fan_pair_apart(scratch_refs_[i], scratch_refs_[j], tolerance_) &&
+          detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_, true))
         return false;
   return true;
 }

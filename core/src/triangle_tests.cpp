@@ -108,7 +108,8 @@ void set_plane(TriangleRef& t) {
   t.valid = pl.valid;
 }
 
-bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tol) {
+bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tol,
+                         bool sides_tested) {
   int shared_a[3], shared_b[3], shared = 0;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
@@ -133,7 +134,7 @@ bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tol)
     }
     return pos == count || neg == count;
   };
-  if (separated(pa, b, shared_b) || separated(pb, a, shared_a)) return false;
+  if (!sides_tested && (separated(pa, b, shared_b) || separated(pb, a, shared_a))) return false;
   if (shared == 1) {
     // Beyond the shared vertex s, the triangles meet iff the edge of one opposite s meets the
     // other.

@@ -22,6 +22,10 @@ void set_plane(TriangleRef& t);
 /// True when the two triangles intersect anywhere except in the vertices (or the edge) they share.
 /// A triangle without a valid plane (degenerate) counts as intersecting.
 /// `tolerance` is a length below which distances count as zero.
-bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tolerance);
+/// `sides_tested`: the caller has already found that neither triangle's unshared vertices lie
+/// strictly on one side of the other's plane (that quick rejection is then skipped; the answer is
+/// the same).
+bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tolerance,
+                         bool sides_tested = false);
 
 }  // namespace safehull::detail
