@@ -49,22 +49,24 @@ class EdgeHeap {
     heap_.reserve(edges);
   }
   bool empty() const { return heap_.empty(); }
-  int top() const { return heap_[0].edge; }
+  int top() const { return edge_of(heap_[0]); }
   bool contains(int e) const { return pos_[e] >= 0; }
-  float top_key() const { return heap_[0].key; }
+  float top_key() const { return key_of(heap_[0]); }
+  /// Keys must not be NaN.
   void set(int e, float key) {
     const int i = pos_[e];
+    const Entry x = entry(key, e);
     if (i < 0) {
       pos_[e] = int(heap_.size());
-      heap_.push_back({key, e});
+      heap_.push_back(x);
       up(pos_[e]);
       return;
     }
-    const float old = heap_[i].key;
-    if (old == key) return;
-    heap_[i].key = key;
+    const Entry old = heap_[i];
+    if (old == x) return;
+    heap_[i] = x;
     // Only one way can be out of order: a lower key moves up, a higher one down.
-    if (key < old)
+    if (x < old)
       up(i);
     else
       down(i);
@@ -75,27 +77,40 @@ class EdgeHeap {
     pos_[e] = -1;
     const Entry last = heap_.back();
     heap_.pop_back();
-    if (last.edge == e) return;
+    if (edge_of(last) == e) return;
     place(i, last);
     up(i);
-    down(pos_[last.edge]);
+    down(pos_[edge_of(last)]);
   }
 
  private:
-  struct Entry {  // the key is kept inline: sifting reads neighbouring slots only
-    float key;
-    int edge;
-  };
-  static bool less(const Entry& a, const Entry& b) {
-    return a.key < b.key || (a.key == b.key && a.edge < b.edge);
+  // An entry is the key and the edge in one integer whose order is the order by key, then edge:
+  // the key's bits mapped so that unsigned order is float order (non-negative floats get the top
+  // bit, negative ones are inverted), above the edge. Sifting then compares one integer instead
+  // of a float, its equality and an index. -0 is made +0 first: the two compare equal as floats.
+  using Entry = std::uint64_t;
+  static Entry entry(float key, int e) {
+    key += 0.0f;
+    std::uint32_t bits;
+    std::memcpy(&bits, &key, sizeof bits);
+    bits = bits >> 31 ? ~bits : bits | 0x80000000u;
+    return Entry(bits) << 32 | std::uint32_t(e);
   }
-  void place(int i, const Entry& x) {
+  static int edge_of(Entry x) { return int(std::uint32_t(x)); }
+  static float key_of(Entry x) {
+    std::uint32_t bits = std::uint32_t(x >> 32);
+    bits = bits >> 31 ? bits & 0x7fffffffu : ~bits;
+    float key;
+    std::memcpy(&key, &bits, sizeof key);
+    return key;
+  }
+  void place(int i, Entry x) {
     heap_[i] = x;
-    pos_[x.edge] = i;
+    pos_[edge_of(x)] = i;
   }
   void up(int i) {
     const Entry x = heap_[i];
-    while (i > 0 && less(x, heap_[(i - 1) / 4])) {
+    while (i > 0 && x < heap_[(i - 1) / 4]) {
       place(i, heap_[(i - 1) / 4]);
       i = (i - 1) / 4;
     }
@@ -110,8 +125,8 @@ class EdgeHeap {
       int child = first;
       const int last = first + 4 < n ? first + 4 : n;
       for (int j = first + 1; j < last; ++j)
-        if (less(heap_[j], heap_[child])) child = j;
-      if (!less(heap_[child], x)) break;
+        if (heap_[j] < heap_[child]) child = j;
+      if (!(heap_[child] < x)) break;
       place(i, heap_[child]);
       i = child;
     }

@@ -86,3 +86,28 @@ TEST_CASE("edge heap: float steps as std::nextafter", "[core]") {
     if (x != -inf) CHECK(float_step(x, false) == std::nextafter(x, -inf));
   }
 }
+
+TEST_CASE("edge heap: negative, signed-zero and infinite keys order as floats", "[core]") {
+  // Entries are integers mapped from the keys' bits: check every sign and the ties at zero
+  // against a float-ordered set.
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::vector<float> keys = {3.5f,    -0.0f, 0.0f,  -2.0f, inf,   -inf, 1e-40f,
+                                   -1e-40f, 0.0f,  -0.0f, 7.0f,  -7.0f, inf,  2.0f};
+  safehull::detail::EdgeHeap heap;
+  heap.reset(keys.size());
+  std::set<std::pair<float, int>> reference;
+  for (std::size_t e = 0; e < keys.size(); ++e) {
+    heap.set(int(e), keys[e]);
+    reference.insert({keys[e], int(e)});
+  }
+  // A key changed to an equal float (-0 for +0) keeps the entry where it is.
+  heap.set(1, 0.0f);
+  while (!reference.empty()) {
+    REQUIRE(!heap.empty());
+    CHECK(heap.top() == reference.begin()->second);
+    CHECK(heap.top_key() == reference.begin()->first);
+    heap.remove(heap.top());
+    reference.erase(reference.begin());
+  }
+  CHECK(heap.empty());
+}
