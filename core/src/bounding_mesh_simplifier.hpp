@@ -25,13 +25,17 @@ using detail::HalfSpace;
 using detail::PackedQuadric;
 using detail::Quadric;
 
-// Corners are never negative here; the unsigned remainder is a few instructions shorter, and
-// these run in every fan walk.
+// These run in every fan walk. Corners are never negative (nor near 2^31); n is a multiple of 3
+// exactly when n * (1/3 mod 2^32) <= (2^32 - 1) / 3, a multiply and a compare instead of a
+// remainder, and c % 3 == 2 is (c + 1) % 3 == 0.
+inline bool multiple_of_3(unsigned n) {
+  return n * 0xaaaaaaabu <= 0x55555555u;
+}
 inline int next_corner(int c) {
-  return unsigned(c) % 3u == 2u ? c - 2 : c + 1;
+  return multiple_of_3(unsigned(c) + 1u) ? c - 2 : c + 1;
 }
 inline int prev_corner(int c) {
-  return unsigned(c) % 3u == 0u ? c + 2 : c - 1;
+  return multiple_of_3(unsigned(c)) ? c + 2 : c - 1;
 }
 
 struct Candidate {

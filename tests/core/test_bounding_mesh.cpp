@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "bounding_mesh_simplifier.hpp"
 #include "checkers.hpp"
 #include "constrained_minimizer.hpp"
 #include "quadric.hpp"
@@ -128,6 +129,21 @@ TEST_CASE("bevel bound: the paper's alpha = <n1,n2> fails on sharp edges",
   CHECK(q(x) >= 1.0 - 1e-12);
   (void)t0;
   (void)t1;
+}
+
+TEST_CASE("corner steps equal the remainder arithmetic", "[bounding_mesh]") {
+  // next/prev_corner test divisibility by 3 with a multiply: check them against % at small
+  // corners and up to the largest a 32-bit corner table can hold.
+  using bounding_detail::next_corner;
+  using bounding_detail::prev_corner;
+  auto check = [](int c) {
+    const int r = c % 3;
+    return next_corner(c) == (r == 2 ? c - 2 : c + 1) && prev_corner(c) == (r == 0 ? c + 2 : c - 1);
+  };
+  bool ok = true;
+  for (int c = 0; c < 3000000; ++c) ok &= check(c);
+  for (int c = 2147483647 - 3000000; c < 2147483645; ++c) ok &= check(c);
+  CHECK(ok);
 }
 
 TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
