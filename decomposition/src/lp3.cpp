@@ -17,24 +17,30 @@ static int sign_of(double x) {
   return (x > 0.0) - (x < 0.0);
 }
 
+// The bound a s >= b on the line parameter; false when the line misses the half-space.
+static inline bool clip(double a, double b, double tol, double& lo, double& hi) {
+  if (std::abs(a) < 1e-12) return !(b > tol);
+  if (a > 0.0)
+    lo = std::max(lo, b / a);
+  else
+    hi = std::min(hi, b / a);
+  return true;
+}
+
 // On the line q + s r (r unit), |s| <= bound, under h[0..count).
 static bool lp_line(const Vec3& q, const Vec3& r, const Vec3& c, const LpHalfSpace* h, int count,
                     double tol, double bound, Vec3& v) {
   double lo = -bound, hi = bound;
-  for (int j = 0; j < count; ++j) {
-    // h[0..6) are the box's faces +-v_k >= -box: their dot products are single coordinates,
-    // taken directly (the same numbers).
-    const double a = j < 6 ? ((j & 1) ? -r[j >> 1] : r[j >> 1]) : h[j].n.dot(r);
-    const double b = j < 6 ? h[j].d - ((j & 1) ? -q[j >> 1] : q[j >> 1]) : h[j].d - h[j].n.dot(q);
-    if (std::abs(a) < 1e-12) {
-      if (b > tol) return false;
-      continue;
-    }
-    if (a > 0.0)
-      lo = std::max(lo, b / a);
-    else
-      hi = std::min(hi, b / a);
+  // h[0..6) are the box's faces +-v_k >= -box: their dot products are single coordinates,
+  // taken directly (the same numbers), in a loop of their own.
+  const int box = std::min(count, 6);
+  for (int j = 0; j < box; ++j) {
+    const double a = (j & 1) ? -r[j >> 1] : r[j >> 1];
+    const double b = h[j].d - ((j & 1) ? -q[j >> 1] : q[j >> 1]);
+    if (!clip(a, b, tol, lo, hi)) return false;
   }
+  for (int j = 6; j < count; ++j)
+    if (!clip(h[j].n.dot(r), h[j].d - h[j].n.dot(q), tol, lo, hi)) return false;
   if (lo > hi + tol) return false;
   if (lo > hi) lo = hi = 0.5 * (lo + hi);
   const int g = sign_of(c.dot(r));
