@@ -25,6 +25,7 @@
 #include <unordered_map>
 
 #include "decompose_internal.hpp"
+#include "face_table.hpp"
 #include "segment_components.hpp"
 #include "segment_estimate.hpp"
 #include "solid.hpp"
@@ -152,20 +153,11 @@ class Segmenter {
   std::unordered_map<std::uint64_t, Scored> scored_;
   // The samples' maximum of each new hull face met so far, by its corners in order (see
   // concavity): exact, or a bound it is known to stay under.
-  using FaceKey = std::array<int, 3>;
-  struct FaceKeyHash {
-    std::size_t operator()(const FaceKey& k) const {
-      const std::uint64_t h = static_cast<std::uint32_t>(k[0]) * 0x9e3779b97f4a7c15ull ^
-                              static_cast<std::uint32_t>(k[1]) * 0xc2b2ae3d27d4eb4full ^
-                              static_cast<std::uint32_t>(k[2]) * 0x165667b19e3779f9ull;
-      return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-  };
   struct FaceBulge {
     double value = std::numeric_limits<double>::infinity();
     bool exact = false;
   };
-  std::unordered_map<FaceKey, FaceBulge, FaceKeyHash> face_bulge_;
+  FaceTable<FaceBulge> face_bulge_;
   static std::uint64_t pair_key(int a, int b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
            static_cast<std::uint64_t>(std::max(a, b));
