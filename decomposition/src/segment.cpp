@@ -82,17 +82,29 @@ Hull3 thickened_hull(std::vector<Vec3>& points, const Vec3& n, double e) {
 }
 
 struct Candidate {
-  double cost;  // exact, or a lower bound while `bound`
+  double cost;  // exact at stage 2, else a lower bound
   double concavity;
   int a, b;
   unsigned va, vb;
   std::size_t hull_vertices;
-  bool bound;
+  // 0: from the clusters' own concavities (bound); 1: with the union's hull, its rays and its
+  // reduction estimate, the samples of its new faces still to come (sample); 2: exact.
+  int stage;
   bool operator<(const Candidate& o) const {  // std::priority_queue pops the largest
     if (cost != o.cost) return cost > o.cost;
     if (a != o.a) return a > o.a;
     return b > o.b;
   }
+};
+
+// The hull of a union during its evaluation, kept between the two stages of concavity().
+struct Union {
+  std::vector<int> ids;      // mesh vertex ids of the points (of their first copies when flat)
+  std::vector<Vec3> points;  // thickened (doubled) when flat
+  std::vector<Triangle> faces;
+  bool flat = false;
+  bool done = true;   // nothing to sample: the concavity is `rays`, nothing is stored
+  double rays = 0.0;  // the largest ray distance to the hull boundary
 };
 
 class Segmenter {
@@ -114,6 +126,10 @@ class Segmenter {
   // when it exceeds kReductionTrigger, else 0.
   double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr,
                    double* reduction = nullptr);
+  // The two stages of concavity(): the hull and its rays, then the samples of its new faces.
+  void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction);
+  double union_bulge(int a, int b, const Union& u, Cluster* store);
+  Candidate score(int a, int b, double shared);
   double aspect(const Cluster& a, const Cluster& b, double shared) const;
   Candidate evaluate(int a, int b, double shared);
   Candidate bound(int a, int b, double shared) const;
@@ -139,7 +155,7 @@ class Segmenter {
   std::vector<unsigned> mark_;
   unsigned stamp_ = 0;
   std::vector<Vec3> scratch_points_;
-  std::vector<int> scratch_ids_;
+  Union scratch_union_;
   std::vector<double> scratch_defect_, scratch_area_;
   // The last exact evaluation of each pair, for its merge to reuse while both clusters are
   // unchanged (a merge needs the same hull, faces and bulge its candidate was scored with).
@@ -147,6 +163,8 @@ class Segmenter {
     unsigned va = 0, vb = 0;
     double concavity = 0.0;
     bool verified = false;  // a flat union whose hull bulges_past() cleared
+    double reduced = 0.0;   // reduction estimate (stage 1)
+    Union pending;          // the hull between the stages
     std::vector<int> hull;
     Cluster faces;  // only faces and bulge are used
   };
@@ -281,39 +299,37 @@ void Segmenter::sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, doub
           outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
 }
 
-// Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
-// the hull beyond the input at points of its faces: normal rays see nothing where a hull bridges
-// a gap beside a flat cluster (a fork's top face) or fills a hole (a band around a torus).
-double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster* store,
-                            double* reduction) {
+void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
+                           double* reduction) {
   const Cluster& a = clusters_[ia];
   const Cluster& b = clusters_[ib];
   const auto& V = mesh_.vertices;
-  scratch_ids_.clear();
+  u.ids.clear();
   std::set_union(a.hull.begin(), a.hull.end(), b.hull.begin(), b.hull.end(),
-                 std::back_inserter(scratch_ids_));
-  scratch_points_.clear();
-  for (int v : scratch_ids_) scratch_points_.push_back(V[v]);
-  Hull3 hull = convex_hull(scratch_points_, hull_epsilon(scratch_points_));
+                 std::back_inserter(u.ids));
+  u.points.clear();
+  for (int v : u.ids) u.points.push_back(V[v]);
+  u.done = true;
+  u.rays = 0.0;
+  Hull3 hull = convex_hull(u.points, hull_epsilon(u.points));
   if (hull_out) {
     hull_out->clear();
-    for (int i : hull.vertices) hull_out->push_back(scratch_ids_[i]);
+    for (int i : hull.vertices) hull_out->push_back(u.ids[i]);
   }
   if (reduction) *reduction = 0.0;
-  if (hull.dimension < 2) return 0.0;
+  if (hull.dimension < 2) return;
   const std::size_t hull_vertices = hull.vertices.size();
-  const bool flat = hull.dimension == 2;
-  if (flat) {
-    const std::size_t m = scratch_points_.size();
-    hull = thickened_hull(scratch_points_, face_normals_[a.triangles[0]], 1e-9 * diagonal_);
-    if (hull.dimension < 3) return 0.0;
+  u.flat = hull.dimension == 2;
+  if (u.flat) {
+    const std::size_t m = u.points.size();
+    hull = thickened_hull(u.points, face_normals_[a.triangles[0]], 1e-9 * diagonal_);
+    if (hull.dimension < 3) return;
     for (int& i : hull.vertices) i = i % static_cast<int>(m);
   }
   if (reduction)
-    *reduction =
-        reduction_estimate(scratch_points_, hull.faces, hull_vertices, options_.max_hull_vertices,
-                           kReductionTrigger * diagonal_, scratch_defect_, scratch_area_);
-  const std::vector<Plane> planes = face_planes(scratch_points_, hull.faces);
+    *reduction = reduction_estimate(u.points, hull.faces, hull_vertices, options_.max_hull_vertices,
+                                    kReductionTrigger * diagonal_, scratch_defect_, scratch_area_);
+  const std::vector<Plane> planes = face_planes(u.points, hull.faces);
   // The hit distance is a minimum over the planes, and only its maximum over the vertices
   // counts: a ray stops as soon as some plane is hit within the worst so far (the same
   // maximum, found sooner). Neighbouring vertices (close in id) mostly exit through the same
@@ -333,7 +349,7 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
   };
   ++stamp_;
-  for (int i : hull.vertices) mark_[scratch_ids_[i]] = stamp_;
+  for (int i : hull.vertices) mark_[u.ids[i]] = stamp_;
   double worst = 0.0;
   for (const Cluster* c : {&a, &b})
     for (int v : c->vertices) {
@@ -341,14 +357,23 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
       mark_[v] = stamp_;
       worst = std::max(worst, ray(V[v], normals_[v], worst));
     }
+  u.rays = worst;
+  u.faces = std::move(hull.faces);
+  u.done = false;
+}
+
+double Segmenter::union_bulge(int ia, int ib, const Union& u, Cluster* store) {
+  if (u.done) return u.rays;
+  const Cluster& a = clusters_[ia];
+  const Cluster& b = clusters_[ib];
   // Bulge, as an upper bound of the distance (OutsideBound). hull(A u B) contains both hulls, so
   // its bulge is at least theirs; only its new faces need samples.
   double bulge = std::max(a.bulge, b.bulge);
   std::vector<std::uint64_t> keys;
-  const int m = static_cast<int>(scratch_ids_.size());
-  for (const Triangle& f : hull.faces) {
+  const int m = static_cast<int>(u.ids.size());
+  for (const Triangle& f : u.faces) {
     std::array<std::uint64_t, 3> id;
-    for (int k = 0; k < 3; ++k) id[k] = static_cast<std::uint64_t>(scratch_ids_[f[k] % m]);
+    for (int k = 0; k < 3; ++k) id[k] = static_cast<std::uint64_t>(u.ids[f[k] % m]);
     std::sort(id.begin(), id.end());
     const std::uint64_t key = (id[0] * 0x9e3779b97f4a7c15ull) ^ (id[1] * 0xc2b2ae3d27d4eb4full) ^
                               (id[2] * 0x165667b19e3779f9ull);
@@ -356,9 +381,9 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     if (std::binary_search(a.faces.begin(), a.faces.end(), key) ||
         std::binary_search(b.faces.begin(), b.faces.end(), key))
       continue;
-    const Vec3& p0 = scratch_points_[f[0]];
-    const Vec3& p1 = scratch_points_[f[1]];
-    const Vec3& p2 = scratch_points_[f[2]];
+    const Vec3& p0 = u.points[f[0]];
+    const Vec3& p1 = u.points[f[1]];
+    const Vec3& p2 = u.points[f[2]];
     // Every point of a face lies within its longest edge of a vertex, which is on the surface:
     // small faces cannot bulge past half the threshold and are not sampled.
     const double edge2 =
@@ -370,8 +395,8 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     // bulge is already as high. Flat hulls are thickened around a normal of the cluster and
     // are not kept.
     FaceBulge* known = nullptr;
-    if (!flat) {
-      known = &face_bulge_[{scratch_ids_[f[0]], scratch_ids_[f[1]], scratch_ids_[f[2]]}];
+    if (!u.flat) {
+      known = &face_bulge_[{u.ids[f[0]], u.ids[f[1]], u.ids[f[2]]}];
       if (known->exact) {
         bulge = std::max(bulge, known->value);
         continue;
@@ -387,8 +412,16 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
     store->faces = std::move(keys);
     store->bulge = bulge;
   }
-  worst = std::max(worst, bulge);
-  return worst;
+  return std::max(u.rays, bulge);
+}
+
+// Rays from the cluster's vertices along their normals to the hull boundary, and the bulge of
+// the hull beyond the input at points of its faces: normal rays see nothing where a hull bridges
+// a gap beside a flat cluster (a fork's top face) or fills a hole (a band around a torus).
+double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster* store,
+                            double* reduction) {
+  hull_union(ia, ib, scratch_union_, hull_out, reduction);
+  return union_bulge(ia, ib, scratch_union_, store);
 }
 
 double Segmenter::aspect(const Cluster& A, const Cluster& B, double shared) const {
@@ -408,14 +441,33 @@ bool Segmenter::coplanar(const Cluster& a, const Cluster& b) const {
          std::abs(a.plane_d - b.plane_d) <= 1e-9 * diagonal_;
 }
 
+// The union's hull, its rays and its reduction estimate: a cost without the samples of the new
+// faces, which only raise the concavity, so a lower bound; most unions evaluated are never
+// merged (a neighbour goes first), and the samples, half of the evaluation, wait until the bound
+// comes up again (score). Coplanar unions, and those with nothing to sample, are scored at once.
 Candidate Segmenter::evaluate(int a, int b, double shared) {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
   Scored& keep = scored_[pair_key(a, b)];
   keep.va = clusters_[std::min(a, b)].version;
   keep.vb = clusters_[std::max(a, b)].version;
-  double reduced = 0.0;
-  const double c = concavity(a, b, &keep.hull, &keep.faces, &reduced);
+  hull_union(a, b, keep.pending, &keep.hull, &keep.reduced);
+  if (keep.pending.done || coplanar(A, B)) return score(a, b, shared);
+  const double c = std::max(keep.pending.rays, std::max(A.bulge, B.bulge));
+  const double cost = kPhase + std::max(c, keep.reduced) / diagonal_ +
+                      options_.aspect_weight * aspect(A, B, shared) +
+                      options_.size_weight * (A.area + B.area) / total_area_;
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), 1};
+}
+
+// The exact cost of a union whose hull evaluate() has built.
+Candidate Segmenter::score(int a, int b, double shared) {
+  const Cluster& A = clusters_[a];
+  const Cluster& B = clusters_[b];
+  Scored& keep = scored_[pair_key(a, b)];
+  const double c = union_bulge(a, b, keep.pending, &keep.faces);
+  keep.pending = Union{};
+  const double reduced = keep.reduced;
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
   keep.verified = coplanar(A, B) && c <= options_.concavity &&
@@ -430,7 +482,7 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
   const double cost = phase + std::max(c, reduced) / diagonal_ +
                       options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
-  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), false};
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), 2};
 }
 
 // The hull of A u B contains both hulls, so a ray from a point of A leaves it no earlier than
@@ -443,7 +495,7 @@ Candidate Segmenter::bound(int a, int b, double shared) const {
   const double phase = coplanar(A, B) ? 0.0 : kPhase;
   const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
-  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, 0, true};
+  return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, 0, 0};
 }
 
 // The line bound of how far p lies outside, or the exact distance where no line through p
@@ -569,11 +621,11 @@ std::vector<std::vector<int>> Segmenter::run() {
     const Cluster& A = clusters_[top.a];
     const Cluster& B = clusters_[top.b];
     if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) continue;
-    if (top.bound) {
+    if (top.stage < 2) {
       double shared = 0.0;
       for (const auto& [o, s] : A.neighbours)
         if (o == top.b) shared = s;
-      push(evaluate(top.a, top.b, shared));
+      push(top.stage == 0 ? evaluate(top.a, top.b, shared) : score(top.a, top.b, shared));
       continue;
     }
     // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
