@@ -156,6 +156,7 @@ class Segmenter {
   unsigned stamp_ = 0;
   std::vector<Vec3> scratch_points_;
   Union scratch_union_;
+  std::vector<Union> spare_;
   std::vector<double> scratch_defect_, scratch_area_;
   // The last exact evaluation of each pair, for its merge to reuse while both clusters are
   // unchanged (a merge needs the same hull, faces and bulge its candidate was scored with).
@@ -451,6 +452,10 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
   Scored& keep = scored_[pair_key(a, b)];
   keep.va = clusters_[std::min(a, b)].version;
   keep.vb = clusters_[std::max(a, b)].version;
+  if (!spare_.empty()) {  // buffers of a union scored earlier, instead of fresh allocations
+    keep.pending = std::move(spare_.back());
+    spare_.pop_back();
+  }
   hull_union(a, b, keep.pending, &keep.hull, &keep.reduced);
   if (keep.pending.done || coplanar(A, B)) return score(a, b, shared);
   const double c = std::max(keep.pending.rays, std::max(A.bulge, B.bulge));
@@ -466,7 +471,8 @@ Candidate Segmenter::score(int a, int b, double shared) {
   const Cluster& B = clusters_[b];
   Scored& keep = scored_[pair_key(a, b)];
   const double c = union_bulge(a, b, keep.pending, &keep.faces);
-  keep.pending = Union{};
+  spare_.push_back(std::move(keep.pending));
+  keep.pending.done = true;
   const double reduced = keep.reduced;
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
