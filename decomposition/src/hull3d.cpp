@@ -30,6 +30,9 @@ struct Scratch {
   std::vector<int> stack, visible, pending;
   std::vector<std::pair<int, int>> horizon;  // (face, edge)
   std::vector<char> used;
+  // Per point, for the horizon of the current eye: the stamp of that eye, and the new faces
+  // whose first (second) corner the point is.
+  std::vector<int> mark, first, second;
 };
 
 void push_outside(Face& f, std::vector<int>& next, int q) {
@@ -178,6 +181,9 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
   std::vector<double>& lift = S.lift;
   faces.clear();
   next.assign(static_cast<std::size_t>(count), -1);
+  S.mark.assign(static_cast<std::size_t>(count), -1);
+  S.first.resize(static_cast<std::size_t>(count));
+  S.second.resize(static_cast<std::size_t>(count));
   lift.resize(static_cast<std::size_t>(count));
   int a = i0, b = i1, c = i2, d = i3;
   if (normal.dot(p[d] - p[a]) > 0.0) std::swap(b, c);  // d below plane (a, b, c)
@@ -241,13 +247,11 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
       // The horizon must be one simple loop; near-degenerate configurations can break that in
       // floating point. Such an eye is within rounding of the hull: drop it (callers verify).
       bool simple = true;
-      for (std::size_t x = 0; x < horizon.size() && simple; ++x)
-        for (std::size_t y = x + 1; y < horizon.size(); ++y)
-          if (faces[horizon[x].first].v[horizon[x].second] ==
-              faces[horizon[y].first].v[horizon[y].second]) {
-            simple = false;
-            break;
-          }
+      for (const auto& [g, e] : horizon) {
+        int& m = S.mark[faces[g].v[e]];
+        if (m == stamp) simple = false;
+        m = stamp;
+      }
       if (!simple || horizon.size() < 3) {
         erase_outside(faces[fi], next, eye);
         for (int g : visible) faces[g].stamp = -1;
@@ -270,17 +274,21 @@ Hull3 convex_hull(const std::vector<Vec3>& p, double eps) {
         for (int g : visible) faces[g].stamp = -1;
         continue;
       }
+      // The new faces around the eye meet at the horizon's corners: the face starting at a
+      // face's end corner follows it, the one ending at its start corner precedes it (the
+      // corners are distinct, the horizon being simple).
       const int made = static_cast<int>(horizon.size());
+      for (int k = 0; k < made; ++k) {
+        S.first[faces[first_new + k].v[0]] = first_new + k;
+        S.second[faces[first_new + k].v[1]] = first_new + k;
+      }
       for (int k = 0; k < made; ++k) {
         Face& f = faces[first_new + k];
         Face& outer = faces[f.nb[0]];
         for (int e = 0; e < 3; ++e)
           if (outer.v[e] == f.v[1] && outer.v[(e + 1) % 3] == f.v[0]) outer.nb[e] = first_new + k;
-        for (int m = 0; m < made; ++m) {
-          const Face& o = faces[first_new + m];
-          if (o.v[0] == f.v[1]) f.nb[1] = first_new + m;
-          if (o.v[1] == f.v[0]) f.nb[2] = first_new + m;
-        }
+        f.nb[1] = S.first[f.v[1]];
+        f.nb[2] = S.second[f.v[0]];
       }
       pending.clear();
       for (int g : visible) {
