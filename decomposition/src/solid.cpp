@@ -52,12 +52,8 @@ VerticalRays::VerticalRays(const Mesh& mesh) : mesh_(mesh) {
   const Box box = bounding_box(mesh);
   lo_ = box.min;
   const Vec3 size = box.size();
-  // Square cells, two per triangle over the footprint's area (not its longest side: the
-  // footprint of a flat part along its thin side was cut into few cells, each crossed by many
-  // triangles' boxes).
-  const double cells = 2.0 * std::max<double>(1.0, static_cast<double>(mesh.triangles.size()));
-  const double longest = std::max({size.x(), size.y(), 1e-300});
-  cell_ = std::max(std::sqrt(size.x() * size.y() / cells), longest / cells);
+  const double n = std::max<double>(1.0, std::sqrt(static_cast<double>(mesh.triangles.size())));
+  cell_ = std::max({size.x(), size.y(), 1e-300}) / n;
   nx_ = std::max(1, static_cast<int>(std::ceil(size.x() / cell_)));
   ny_ = std::max(1, static_cast<int>(std::ceil(size.y() / cell_)));
   // Two passes over the triangles (count, then place) build the bins as one flat array.
