@@ -130,6 +130,10 @@ class Segmenter {
   void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction);
   double union_bulge(int a, int b, const Union& u, Cluster* store);
   Candidate score(int a, int b, double shared);
+  void release(Union& u) {
+    if (spare_.size() < 64) spare_.push_back(std::move(u));
+    u = Union{};
+  }
   double aspect(const Cluster& a, const Cluster& b, double shared) const;
   Candidate evaluate(int a, int b, double shared);
   Candidate bound(int a, int b, double shared) const;
@@ -471,8 +475,7 @@ Candidate Segmenter::score(int a, int b, double shared) {
   const Cluster& B = clusters_[b];
   Scored& keep = scored_[pair_key(a, b)];
   const double c = union_bulge(a, b, keep.pending, &keep.faces);
-  spare_.push_back(std::move(keep.pending));
-  keep.pending.done = true;
+  release(keep.pending);
   const double reduced = keep.reduced;
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
@@ -626,7 +629,16 @@ std::vector<std::vector<int>> Segmenter::run() {
     queue_.pop();
     const Cluster& A = clusters_[top.a];
     const Cluster& B = clusters_[top.b];
-    if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) continue;
+    if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) {
+      // A union that went stale before its samples: its hull's buffers serve the next one.
+      if (top.stage == 1) {
+        auto it = scored_.find(pair_key(top.a, top.b));
+        if (it != scored_.end() && it->second.va == top.va && it->second.vb == top.vb &&
+            !it->second.pending.done)
+          release(it->second.pending);
+      }
+      continue;
+    }
     if (top.stage < 2) {
       double shared = 0.0;
       for (const auto& [o, s] : A.neighbours)
