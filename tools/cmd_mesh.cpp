@@ -1,11 +1,13 @@
 // safehull mesh: the bounding mesh of one mesh file.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "cli.hpp"
 #include "safehull/bounding_mesh.hpp"
+#include "safehull/bounding_parts.hpp"
 #include "safehull/error.hpp"
 #include "safehull/io.hpp"
 #include "safehull/repair.hpp"
@@ -69,53 +71,22 @@ int run_mesh(int argc, char** argv) {
     throw Error(input, "an inner bounding mesh needs a closed input, but " +
                            std::to_string(opened) +
                            " component(s) are open or broken (an open surface has no inside)");
-  std::size_t part_vertices = 0;
-  for (const Mesh& part : repaired.parts) part_vertices += part.vertices.size();
-
-  // A vertex budget is shared in proportion to the parts' sizes, but no part goes below 16
-  // vertices (or its own count), even when the total then exceeds the target: a thin shell of a
-  // few triangles squeezed into a tetrahedron reached 3.3 diagonals out (Wuson.stl at 1000
-  // vertices, 52 parts; floors that fit inside the target squeezed its large part instead: 28%).
-  std::vector<std::size_t> share(repaired.parts.size(), 0);
-  for (std::size_t i = 0; i < share.size() && options.target_vertices > 0; ++i)
-    share[i] = std::max(std::min<std::size_t>(16, repaired.parts[i].vertices.size()),
-                        options.target_vertices * repaired.parts[i].vertices.size() /
-                            std::max<std::size_t>(part_vertices, 1));
-  BoundingMeshResult result;
-  result.input_vertices = mesh.vertices.size();
-  result.distance_bound = 0.0;
-  result.stop_reason = "target";
-  for (std::size_t pi = 0; pi < repaired.parts.size(); ++pi) {
-    const Mesh& part = repaired.parts[pi];
-    const double extra = repaired.part_extra[pi];
-    BoundingMeshOptions part_options = options;
-    part_options.plane_weights = repaired.part_plane_weights[pi];
-    // The part already lies up to `extra` from the input: the epsilon stop gets what is left.
-    if (args.has("--epsilon")) part_options.epsilon = std::max(0.0, options.epsilon - extra);
-    // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
-    part_options.certify_tolerance = 1e-6 * diag;
-    if (options.target_vertices > 0) part_options.target_vertices = share[pi];
-    BoundingMeshResult r;
-    try {
-      r = bounding_mesh(part, part_options);
-    } catch (const Error& e) {
-      throw Error(input, e.problem());
-    }
-    const int offset = int(result.mesh.vertices.size());
-    result.mesh.vertices.insert(result.mesh.vertices.end(), r.mesh.vertices.begin(),
-                                r.mesh.vertices.end());
-    for (Triangle t : r.mesh.triangles)
-      result.mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-    result.contractions += r.contractions;
-    result.max_cost_distance = std::max(result.max_cost_distance, r.max_cost_distance);
-    // A point of this part's result is within r.distance_bound of the part, whose surface lies
-    // within `extra` of the input.
-    result.distance_bound = std::max(result.distance_bound, r.distance_bound + extra);
-    result.rejected_infeasible += r.rejected_infeasible;
-    result.rejected_topology += r.rejected_topology;
-    result.rejected_geometry += r.rejected_geometry;
-    result.seconds += r.seconds;
-    if (r.stop_reason != "target") result.stop_reason = r.stop_reason;
+  // The parts share one vertex budget by cost (bounding_parts.hpp). --ratio counts the input's
+  // vertices, not the parts' (a thin shell doubles an open surface's).
+  BoundingMeshOptions parts_options = options;
+  if (options.target_ratio > 0) {
+    parts_options.target_ratio = 0.0;
+    parts_options.target_vertices =
+        std::max(options.target_vertices,
+                 std::size_t(std::ceil(options.target_ratio * double(mesh.vertices.size()))));
+  }
+  // Certified to within 1e-6 of the whole input's diagonal (the containment tolerance).
+  parts_options.certify_tolerance = 1e-6 * diag;
+  BoundingPartsResult result;
+  try {
+    result = bounding_parts(repaired, parts_options);
+  } catch (const Error& e) {
+    throw Error(input, e.problem());
   }
   double rounding = 0.0;
   if (ends_with_stl(output)) {
@@ -127,6 +98,9 @@ int run_mesh(int argc, char** argv) {
   }
   save_mesh(output, result.mesh);
   const double bound = result.distance_bound + rounding;
+  // Not progress: said even with --quiet.
+  if (!result.warning.empty())
+    std::fprintf(stderr, "warning: %s: %s\n", input.c_str(), result.warning.c_str());
 
   if (args.flag("--json")) {
     cli::Json j;
@@ -135,20 +109,37 @@ int run_mesh(int argc, char** argv) {
         .value("output", output)
         .value("side", options.side == Side::outer ? "outer" : "inner")
         .value("metric", metric)
-        .value("input_vertices", result.input_vertices)
+        .value("input_vertices", mesh.vertices.size())
         .value("input_triangles", mesh.triangles.size())
         .value("output_vertices", result.mesh.vertices.size())
         .value("output_triangles", result.mesh.triangles.size())
         .value("contractions", result.contractions)
         .value("stop_reason", result.stop_reason)
+        .value("target_vertices", result.target_vertices)
+        .value("minimum_vertices", result.minimum_vertices)
+        .value("warning", result.warning)
         .value("diagonal", diag)
         .value("distance_bound", bound)
         .value("distance_bound_percent", 100.0 * bound / diag)
         .value("quadric_distance", result.max_cost_distance)
+        .value("budget_distance", result.budget_distance)
         .value("rejected_infeasible", result.rejected_infeasible)
         .value("rejected_topology", result.rejected_topology)
         .value("rejected_geometry", result.rejected_geometry)
         .value("seconds", result.seconds)
+        .value("budget_seconds", result.budget_seconds)
+        .begin_array("part_results");
+    for (std::size_t i = 0; i < result.parts.size(); ++i) {
+      const BoundingMeshResult& r = result.parts[i];
+      j.begin_object()
+          .value("input_vertices", r.input_vertices)
+          .value("output_vertices", r.mesh.vertices.size())
+          .value("stop_reason", r.stop_reason)
+          .value("repair_distance", repaired.part_extra[i])
+          .value("distance_bound", r.distance_bound + repaired.part_extra[i])
+          .end_object();
+    }
+    j.end_array()
         .begin_object("repair")
         .value("vertices_welded", repaired.report.vertices_welded)
         .value("degenerate_removed", repaired.report.degenerate_removed)
@@ -176,7 +167,7 @@ int run_mesh(int argc, char** argv) {
     std::printf(
         "%s: %zu -> %zu vertices (%s), %s distance to the input <= %.6g (%.3f%% of the diagonal), "
         "%.3f s\n",
-        output.c_str(), result.input_vertices, result.mesh.vertices.size(),
+        output.c_str(), mesh.vertices.size(), result.mesh.vertices.size(),
         result.stop_reason.c_str(), options.side == Side::outer ? "outer" : "inner", bound,
         100.0 * bound / diag, result.seconds);
   }

@@ -1,0 +1,59 @@
+// The bounding mesh of an input that make_closed split into several closed parts, with one
+// vertex budget shared between them by cost.
+//
+// Each part is simplified on its own (the union of the results contains the union of the parts,
+// which contains the input). A vertex budget N is spent where it buys the most: every part is
+// first simplified as far as it goes, recording its running largest cost; the budget then goes
+// to the smallest common distance d = sqrt(cost) + part_extra at which the parts' vertex counts
+// sum to at most N, and each part is simplified again to its count (the same first
+// contractions, so the same cost). A part whose surface already lies part_extra from the input
+// thus gets the contractions that leave it no farther out than the others.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "safehull/bounding_mesh.hpp"
+#include "safehull/repair.hpp"
+
+namespace safehull {
+
+struct BoundingPartsResult {
+  Mesh mesh;                              ///< every part's bounding mesh, appended in order
+  std::vector<BoundingMeshResult> parts;  ///< per part of the RepairResult, in order
+  std::size_t input_vertices = 0;         ///< the parts' vertices, summed
+  std::size_t target_vertices = 0;        ///< the budget N (0: none, epsilon only)
+  /// The parts' smallest counts summed, where known (probed, or the budget was not met).
+  std::size_t minimum_vertices = 0;
+  std::size_t contractions = 0;    ///< summed over parts (final runs only)
+  double max_cost_distance = 0.0;  ///< max over parts of sqrt(largest cost)
+  /// With a budget shared by cost: the distance sqrt(cost) + part_extra that every part's count
+  /// is chosen for (0 otherwise).
+  double budget_distance = 0.0;
+  /// Certified: max over parts of the part's distance_bound + its part_extra (mesh units);
+  /// negative when not computed.
+  double distance_bound = -1.0;
+  /// "target" (the budget was met), "epsilon" (every part's epsilon stop came first somewhere
+  /// it mattered), "no valid contraction", or "minimum above target": the parts cannot get
+  /// below N together (each is as small as it goes; `warning` says so).
+  std::string stop_reason;
+  std::string warning;  ///< empty, or why N was not met
+  std::size_t rejected_infeasible = 0, rejected_topology = 0, rejected_geometry = 0;
+  double seconds = 0.0;         ///< simplification time, budget probes included, certification not
+  double budget_seconds = 0.0;  ///< of that, the probes that find each part's count
+};
+
+/// Simplifies every part of `repaired` with `options`, except:
+/// - plane_weights: each part takes its own (RepairResult::part_plane_weights);
+/// - epsilon: each part stops at epsilon - part_extra (at 0 if that is negative), so that its
+///   final distance stays within epsilon of the input;
+/// - target_vertices / target_ratio: one budget N for all parts together, the larger of
+///   target_vertices and target_ratio times the parts' summed vertices, shared by cost (see
+///   above). Where even the parts' smallest counts exceed N, each part is as small as it goes.
+/// With both a budget and epsilon, each part stops at the first it reaches, as one part would.
+/// Deterministic; a single part is simplified directly (no probe).
+BoundingPartsResult bounding_parts(const RepairResult& repaired,
+                                   const BoundingMeshOptions& options);
+
+}  // namespace safehull

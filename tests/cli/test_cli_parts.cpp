@@ -1,0 +1,129 @@
+// End to end: `safehull mesh --vertices N` on input of several closed parts keeps the total
+// within N, contains every input sample (independent winding number) and reports a bound that
+// holds (independent distances); where the parts cannot get below N it says so.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "checkers.hpp"
+#include "safehull/io.hpp"
+#include "shapes.hpp"
+#include "shared_data.hpp"
+#include "temp_dir.hpp"
+
+using namespace safehull;
+using namespace safehull::test;
+
+namespace {
+
+std::string binary() {
+  const char* env = std::getenv("SAFEHULL_BINARY");
+  return env && *env ? env : SAFEHULL_BINARY;
+}
+
+// Runs `safehull ARGS`, returns the exit code, stdout and stderr.
+int run(const std::string& args, const TempDir& dir, std::string& out, std::string& err) {
+  const std::string err_path = dir / "stderr.txt";
+  const std::string command = "'" + binary() + "' " + args + " 2>'" + err_path + "'";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  out.clear();
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  std::ifstream in(err_path);
+  err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+double json_number(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  REQUIRE(at != std::string::npos);
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+bool json_has(const std::string& json, const std::string& key, const std::string& value) {
+  return json.find("\"" + key + "\":\"" + value + "\"") != std::string::npos;
+}
+
+void write_obj(const std::string& path, const Mesh& m) {
+  std::ofstream f(path);
+  f.precision(17);
+  for (const Vec3& v : m.vertices) f << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const Triangle& t : m.triangles)
+    f << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+}
+
+// Containment of input samples and the reported bound, checked on the file written.
+void check_output(const Mesh& input, const std::string& out_path, const std::string& json) {
+  const Mesh out = load_mesh(out_path);
+  CHECK(double(out.vertices.size()) == json_number(json, "output_vertices"));
+  CHECK(check_topology(out).ok());
+  const double diag = json_number(json, "diagonal");
+  CHECK(max_distance_outside(out, sample_surface(input, 3000, 3)) <= 2e-6 * diag);
+  const double bound = json_number(json, "distance_bound");
+  CHECK(max_distance_to(input, sample_surface(out, 3000, 4)) <= bound * (1 + 1e-6));
+}
+
+}  // namespace
+
+TEST_CASE("cli: --vertices N over parts of very different sizes", "[cli][parts]") {
+  TempDir dir("safehull_test_cli_parts");
+  const Mesh input =
+      merged(merged(icosphere(4, 1.0), translated(icosphere(3, 0.05), Vec3(1.5, 0.0, 0.0))),
+             translated(box(Vec3(0.3, 0.2, 0.1), 4), Vec3(0.0, 1.5, 0.0)));
+  const std::string in = dir / "parts.obj";
+  write_obj(in, input);
+  for (const std::string vertices : {"200", "12"}) {
+    INFO("--vertices " << vertices);
+    const std::string out_path = dir / "out.obj";
+    std::string json, err;
+    REQUIRE(run("mesh '" + in + "' '" + out_path + "' --vertices " + vertices + " --json", dir,
+                json, err) == 0);
+    INFO(json);
+    CHECK(json_number(json, "parts") == 3);
+    CHECK(json_number(json, "output_vertices") <= std::stod(vertices));
+    CHECK(json_has(json, "stop_reason", "target"));
+    CHECK(err.empty());
+    check_output(input, out_path, json);
+  }
+  // Three closed parts cannot share 8 vertices (4 each at least): said on stderr and in the JSON.
+  const std::string out_path = dir / "out.stl";
+  std::string json, err;
+  REQUIRE(run("mesh '" + in + "' '" + out_path + "' --vertices 8 --json", dir, json, err) == 0);
+  INFO(json);
+  CHECK(json_number(json, "output_vertices") > 8);
+  CHECK(json_number(json, "output_vertices") == json_number(json, "minimum_vertices"));
+  CHECK(json_has(json, "stop_reason", "minimum above target"));
+  CHECK(err.find("warning") != std::string::npos);
+  CHECK(json.find("\"warning\":\"8 vertices") != std::string::npos);
+  check_output(input, out_path, json);
+}
+
+TEST_CASE("cli: Wuson.stl (53 parts) at --vertices 1000 and --ratio", "[cli][parts][shared]") {
+  const std::string in = shared_path("meshes/assimp_testmodels/models/STL/Wuson.stl");
+  if (in.empty()) return;
+  TempDir dir("safehull_test_cli_wuson");
+  const Mesh input = load_mesh(in);
+  for (const std::string stop : {"--vertices 1000", "--ratio 0.2"}) {
+    INFO(stop);
+    const std::string out_path = dir / "wuson.obj";
+    std::string json, err;
+    REQUIRE(run("mesh '" + in + "' '" + out_path + "' " + stop + " --json", dir, json, err) == 0);
+    INFO(json);
+    const double target = json_number(json, "target_vertices");
+    CHECK(target == (stop == "--vertices 1000"
+                         ? 1000.0
+                         : std::ceil(0.2 * json_number(json, "input_vertices"))));
+    CHECK(json_number(json, "output_vertices") <= target);
+    CHECK(json_has(json, "stop_reason", "target"));
+    CHECK(json_number(json, "distance_bound_percent") > 0);
+    check_output(input, out_path, json);
+  }
+}
