@@ -22,6 +22,11 @@
 namespace safehull {
 namespace {
 
+// Rounds of rescaling each part's costs by its certified distance (see bounding_parts).
+constexpr int kRounds = 2;
+// How far (whole diagonals, by cost) a probe may go.
+constexpr double kCapDiagonals = 10.0;
+
 // Part i's own options: its plane weights, its epsilon less the distance its repair spent, no
 // count target (the caller sets the part's count).
 BoundingMeshOptions options_of_part(const BoundingMeshOptions& options,
@@ -35,42 +40,59 @@ BoundingMeshOptions options_of_part(const BoundingMeshOptions& options,
   return o;
 }
 
-// One contraction of one part's probe, at the distance it leaves the part from the input.
+// One contraction of one part's probe, at the distance it is predicted to leave the part at.
 struct Step {
   double distance;
   std::uint32_t part;
 };
 
-// How many of each probe's contractions to keep so that the parts' vertices sum to at most
-// `budget`: contractions in order of their distance sqrt(cost) + extra (the history is
-// non-decreasing, so a part's own contractions stay in order), ties by part index. Stops as soon
-// as the sum fits, so the budget is spent to the last vertex. `threshold` receives the distance
-// of the last contraction kept.
-std::vector<std::size_t> contractions_within(const std::vector<std::size_t>& vertices,
-                                             const std::vector<std::vector<double>>& history,
-                                             const std::vector<double>& extra, std::size_t budget,
-                                             double& threshold) {
+// A part's probe: its running largest cost per contraction, its repair distance, and the scale
+// that turns sqrt(cost) into a certified distance (measured, see bounding_parts).
+struct Curve {
+  std::vector<double> history;
+  double extra = 0.0;
+  double scale = 1.0;
+};
+
+// Each part's vertex count under the budget: the contractions of every part are taken in order
+// of the distance they are predicted to leave their part at, scale sqrt(cost) + extra (a part's
+// history is non-decreasing, so its own contractions stay in order), ties by part index, until
+// the sum fits: the budget is spent to the last vertex. `threshold` receives the predicted
+// distance of the last contraction taken.
+std::vector<std::size_t> counts_within(const std::vector<std::size_t>& vertices,
+                                       const std::vector<Curve>& curves, std::size_t budget,
+                                       double& threshold) {
   std::vector<Step> steps;
   std::size_t total = 0, count = 0;
-  for (std::size_t i = 0; i < history.size(); ++i) {
+  for (std::size_t i = 0; i < curves.size(); ++i) {
     total += vertices[i];
-    count += history[i].size();
+    count += curves[i].history.size();
   }
   steps.reserve(count);
-  for (std::size_t i = 0; i < history.size(); ++i)
-    for (double cost : history[i]) steps.push_back({std::sqrt(cost) + extra[i], std::uint32_t(i)});
+  for (std::size_t i = 0; i < curves.size(); ++i)
+    for (double cost : curves[i].history)
+      steps.push_back({curves[i].scale * std::sqrt(cost) + curves[i].extra, std::uint32_t(i)});
   std::sort(steps.begin(), steps.end(), [](const Step& a, const Step& b) {
     return a.distance < b.distance || (a.distance == b.distance && a.part < b.part);
   });
-  std::vector<std::size_t> kept(history.size(), 0);
+  std::vector<std::size_t> counts(vertices);
   threshold = 0.0;
   for (const Step& s : steps) {
     if (total <= budget) break;
-    ++kept[s.part];
+    --counts[s.part];
     --total;
     threshold = s.distance;
   }
-  return kept;
+  return counts;
+}
+
+// The largest certified part bound plus repair distance.
+double combined_bound(const std::vector<BoundingMeshResult>& results,
+                      const std::vector<Curve>& curves) {
+  double bound = 0.0;
+  for (std::size_t i = 0; i < results.size(); ++i)
+    bound = std::max(bound, results[i].distance_bound + curves[i].extra);
+  return bound;
 }
 
 }  // namespace
@@ -96,52 +118,90 @@ BoundingPartsResult bounding_parts(const RepairResult& repaired,
   // Probes: each part as far as it goes (its epsilon still applies), costs recorded, not
   // certified. Not needed without a budget, for one part (its count is the budget), or when
   // the parts fit as they are.
-  std::vector<BoundingMeshResult> probes(n);
-  std::vector<std::size_t> counts(vertices);
   const bool probe = budget > 0 && n > 1 && result.input_vertices > budget;
+  std::vector<BoundingMeshResult> probes(probe ? n : 0);
+  std::vector<Curve> curves(n);
+  for (std::size_t i = 0; i < n; ++i) curves[i].extra = repaired.part_extra[i];
+  // A probe stops where a contraction's cost passes the whole diagonal: no budget is worth
+  // that, and near a tetrahedron the far-flung triangles of the last contractions can make the
+  // simplifier's grid (and the certification) take minutes.
+  double cap = 0.0;
   if (probe) {
-    std::vector<std::vector<double>> history(n);
+    Mesh all;
+    for (const Mesh& p : repaired.parts) append_mesh(all, p);
+    cap = kCapDiagonals * diagonal(all);
+  }
+  auto capped = [&](std::size_t i) {
+    BoundingMeshOptions o = options_of_part(options, repaired, i);
+    o.epsilon = std::min(o.epsilon, cap);
+    return o;
+  };
+  if (probe)
     for (std::size_t i = 0; i < n; ++i) {
-      BoundingMeshOptions o = options_of_part(options, repaired, i);
+      BoundingMeshOptions o = capped(i);
       o.record_costs = true;
       o.certify_distance = false;
       probes[i] = bounding_mesh(repaired.parts[i], o);
-      history[i] = std::move(probes[i].cost_history);
+      curves[i].history = std::move(probes[i].cost_history);
+      probes[i].cost_history.clear();
       result.minimum_vertices += probes[i].mesh.vertices.size();
       result.budget_seconds += probes[i].seconds;
     }
-    double threshold = 0.0;
-    const std::vector<std::size_t> kept =
-        contractions_within(vertices, history, repaired.part_extra, budget, threshold);
-    result.budget_distance = threshold;
-    for (std::size_t i = 0; i < n; ++i) {
-      counts[i] = vertices[i] - kept[i];
-      // A part kept at its probe's end is the probe's mesh: no need to simplify it again.
-      if (kept[i] < history[i].size())
-        probes[i] = BoundingMeshResult{};
-      else if (options.record_costs)
-        probes[i].cost_history = std::move(history[i]);
+
+  // Part i simplified to `count` vertices (0: by epsilon alone), certified. A count a probe
+  // ended at is the probe's mesh: no need to simplify again.
+  auto simplify = [&](std::size_t i, std::size_t count) {
+    if (probe && count == probes[i].mesh.vertices.size()) {
+      BoundingMeshResult r = probes[i];
+      r.seconds = 0.0;  // counted with the probes
+      if (options.certify_distance)
+        r.distance_bound =
+            one_sided_distance(r.mesh, repaired.parts[i], 0.05, {}, options.certify_tolerance)
+                .upper;
+      if (options.record_costs) r.cost_history = curves[i].history;
+      return r;
     }
+    BoundingMeshOptions o = probe ? capped(i) : options_of_part(options, repaired, i);
+    o.target_vertices = count;
+    return bounding_mesh(repaired.parts[i], o);
+  };
+
+  // Without a budget, 0 (epsilon alone); parts that fit keep every vertex.
+  std::vector<std::size_t> counts(n, 0);
+  if (probe)
+    counts = counts_within(vertices, curves, budget, result.budget_distance);
+  else if (budget > 0)
+    counts = n == 1 ? std::vector<std::size_t>{budget} : vertices;
+  for (std::size_t i = 0; i < n; ++i) result.parts.push_back(simplify(i, counts[i]));
+
+  // The cost is a sum over the planes merged, not the distance reached: it overstates a thin
+  // shell's (many planes per vertex, side strips weighted 10) and understates a part whose
+  // coarse triangles bridge its concavities. So each part's certified distance rescales its
+  // costs, the budget is shared again, and the new split is kept while it lowers the bound.
+  for (int round = 0; probe && options.certify_distance && round < kRounds; ++round) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t taken = vertices[i] - counts[i];
+      const double cost = taken > 0 ? curves[i].history[taken - 1] : 0.0;
+      const double moved = result.parts[i].distance_bound;
+      if (cost > 0.0 && moved > 0.0) curves[i].scale = moved / std::sqrt(cost);
+    }
+    double threshold = 0.0;
+    const std::vector<std::size_t> next = counts_within(vertices, curves, budget, threshold);
+    if (next == counts) break;
+    std::vector<BoundingMeshResult> parts(n);
+    for (std::size_t i = 0; i < n; ++i)
+      parts[i] = next[i] == counts[i] ? result.parts[i] : simplify(i, next[i]);
+    if (!(combined_bound(parts, curves) < combined_bound(result.parts, curves))) break;
+    counts = next;
+    result.parts = std::move(parts);
+    result.budget_distance = threshold;
   }
 
-  result.parts.resize(n);
   result.distance_bound = options.certify_distance ? 0.0 : -1.0;
   result.seconds = result.budget_seconds;
   bool any_epsilon = false;
   for (std::size_t i = 0; i < n; ++i) {
-    const Mesh& part = repaired.parts[i];
-    BoundingMeshResult& r = result.parts[i];
-    if (probe && !probes[i].mesh.vertices.empty()) {
-      r = std::move(probes[i]);
-      r.seconds = 0.0;  // counted with the probes
-      if (options.certify_distance)
-        r.distance_bound =
-            one_sided_distance(r.mesh, part, 0.05, {}, options.certify_tolerance).upper;
-    } else {
-      BoundingMeshOptions o = options_of_part(options, repaired, i);
-      if (budget > 0) o.target_vertices = n == 1 ? budget : counts[i];
-      r = bounding_mesh(part, o);
-    }
+    const BoundingMeshResult& r = result.parts[i];
     append_mesh(result.mesh, r.mesh);
     result.contractions += r.contractions;
     result.max_cost_distance = std::max(result.max_cost_distance, r.max_cost_distance);
@@ -154,7 +214,9 @@ BoundingPartsResult bounding_parts(const RepairResult& repaired,
     result.rejected_topology += r.rejected_topology;
     result.rejected_geometry += r.rejected_geometry;
     result.seconds += r.seconds;
-    any_epsilon = any_epsilon || r.stop_reason == "epsilon";
+    // Only the caller's epsilon counts, not the probe's cap.
+    any_epsilon = any_epsilon || (r.stop_reason == "epsilon" &&
+                                  !(probe && options.epsilon - repaired.part_extra[i] > cap));
     if (r.stop_reason == "no valid contraction" || result.stop_reason.empty())
       result.stop_reason = r.stop_reason;
   }
@@ -169,7 +231,7 @@ BoundingPartsResult bounding_parts(const RepairResult& repaired,
       result.warning = std::to_string(budget) + " vertices asked for, but the " +
                        std::to_string(n) + " part(s) cannot get below " +
                        std::to_string(result.mesh.vertices.size()) +
-                       " together; each is as small as it goes";
+                       " together; each is as small as it goes (at most 10 diagonals by cost)";
     }
   }
   if (result.stop_reason.empty()) result.stop_reason = "target";

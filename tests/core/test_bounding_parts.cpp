@@ -51,8 +51,12 @@ void check_promise(const Mesh& input, const BoundingPartsResult& r) {
   const double diag = used_diagonal(input);
   CHECK(max_distance_outside(r.mesh, sample_surface(input, 4000, 5)) <= 1e-9 * diag);
   REQUIRE(r.distance_bound >= 0.0);
-  CHECK(max_distance_to(input, sample_surface(r.mesh, 4000, 6)) <=
-        r.distance_bound * (1 + 1e-9) + 1e-12 * diag);
+  // Brute force: parts at their smallest lie far out, where the grid search of max_distance_to
+  // would visit a great many empty cells.
+  double farthest = 0.0;
+  for (const Vec3& p : sample_surface(r.mesh, 500, 6))
+    farthest = std::max(farthest, point_mesh_distance(input, p));
+  CHECK(farthest <= r.distance_bound * (1 + 1e-9) + 1e-12 * diag);
 }
 
 }  // namespace
