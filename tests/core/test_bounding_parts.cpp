@@ -24,8 +24,8 @@ namespace {
 // A large sphere, a small one and a torus of middling size, apart: closed parts whose vertex
 // counts say little about how far each moves when simplified.
 Mesh three_parts() {
-  Mesh m = merged(icosphere(4, 1.0), translated(icosphere(3, 0.1), Vec3(2.0, 0.0, 0.0)));
-  return merged(m, translated(torus(0.5, 0.15, 48, 16), Vec3(0.0, 2.5, 0.0)));
+  Mesh m = merged(icosphere(3, 1.0), translated(icosphere(3, 0.1), Vec3(2.0, 0.0, 0.0)));
+  return merged(m, translated(torus(0.5, 0.15, 32, 12), Vec3(0.0, 2.5, 0.0)));
 }
 
 // The budget shared in proportion to the parts' sizes (at least 4 each), as safehull mesh did:
@@ -66,7 +66,7 @@ TEST_CASE("bounding parts: a budget shared by cost stays within it and beats siz
   const Mesh input = three_parts();
   const RepairResult repaired = make_closed(input);
   REQUIRE(repaired.parts.size() == 3);
-  for (std::size_t budget : {120, 400}) {
+  for (std::size_t budget : {60, 200}) {
     INFO("budget " << budget);
     BoundingMeshOptions options;
     options.target_vertices = budget;
