@@ -3,13 +3,17 @@
 // Why by cost: a budget shared in proportion to the parts' sizes gives a small part as many
 // vertices per unit of its own size as a large one, so it ends as far from the input relative to
 // its size, which is much nearer in mesh units: the large part sets the reported distance while
-// the small ones hold vertices they do not need (Wuson.stl, 53 parts at 1000 vertices: 1654
+// the small ones hold vertices they do not need (Wuson.stl, 52 parts at 1000 vertices: 1654
 // vertices at 2.53% of the diagonal with a floor of 16 per part). Distances in mesh units are
 // what a collision check loses, so the parts are compared there.
 //
 // Why a probe: the cost of the next contraction is known only by simplifying. A run that records
 // its running largest cost (record_costs) tells, for every vertex count, the cost that count
 // needs; a run stopped at that count makes the same first contractions, so it attains that cost.
+// The probes cost about one more simplification of every part, and each round of rescaling a
+// simplification and certification of the parts whose count changed: Wuson.stl at 1000 vertices
+// takes 3.04G instructions instead of 1.28G (callgrind, whole run), for 1000 vertices at 1.55%
+// instead of 1654 at 2.53%; at 500, 3.7% instead of 1227 vertices at 13.5%.
 #include "safehull/bounding_parts.hpp"
 
 #include <algorithm>

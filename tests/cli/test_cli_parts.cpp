@@ -112,7 +112,7 @@ TEST_CASE("cli: --vertices N over parts of very different sizes", "[cli][parts]"
   check_output(input, out_path, json);
 }
 
-TEST_CASE("cli: Wuson.stl (53 parts) at --vertices 1000 and --ratio", "[cli][parts][shared]") {
+TEST_CASE("cli: Wuson.stl (52 parts) at --vertices 1000 and --ratio", "[cli][parts][shared]") {
   const std::string in = shared_path("meshes/assimp_testmodels/models/STL/Wuson.stl");
   if (in.empty()) return;
   TempDir dir("safehull_test_cli_wuson");

@@ -141,7 +141,7 @@ TEST_CASE("bounding parts: with epsilon and a budget, each part stops at the fir
   check_promise(input, tight);
 }
 
-TEST_CASE("bounding parts: Wuson.stl (53 parts) at 1000 vertices", "[bounding_parts][shared]") {
+TEST_CASE("bounding parts: Wuson.stl (52 parts) at 1000 vertices", "[bounding_parts][shared]") {
   const std::string path = shared_path("meshes/assimp_testmodels/models/STL/Wuson.stl");
   if (path.empty()) return;
   const Mesh input = load_mesh(path);

@@ -3,11 +3,12 @@
 //
 // Each part is simplified on its own (the union of the results contains the union of the parts,
 // which contains the input). A vertex budget N is spent where it buys the most: every part is
-// first simplified as far as it goes, recording its running largest cost; the budget then goes
-// to the smallest common distance d = sqrt(cost) + part_extra at which the parts' vertex counts
-// sum to at most N, and each part is simplified again to its count (the same first
-// contractions, so the same cost). A part whose surface already lies part_extra from the input
-// thus gets the contractions that leave it no farther out than the others.
+// first simplified as far as it goes (a probe), recording its running largest cost; the budget
+// then goes to the smallest common distance d = scale sqrt(cost) + part_extra at which the
+// parts' vertex counts sum to at most N, and each part is simplified again to its count (the
+// same first contractions, so the same cost) and certified. The cost is an estimate, not a
+// distance, so each part's scale is then set to its certified distance over sqrt(cost) and the
+// budget shared again, twice, keeping a new split only where it lowers the combined bound.
 #pragma once
 
 #include <cstddef>
@@ -49,8 +50,9 @@ struct BoundingPartsResult {
 /// - epsilon: each part stops at epsilon - part_extra (at 0 if that is negative), so that its
 ///   final distance stays within epsilon of the input;
 /// - target_vertices / target_ratio: one budget N for all parts together, the larger of
-///   target_vertices and target_ratio times the parts' summed vertices, shared by cost (see
-///   above). Where even the parts' smallest counts exceed N, each part is as small as it goes.
+///   target_vertices and target_ratio times the parts' summed vertices, shared by distance (see
+///   above). A probe stops before a cost of 10 diagonals (of all parts); where even the parts'
+///   counts there exceed N, each part stops there, with stop_reason and warning saying so.
 /// With both a budget and epsilon, each part stops at the first it reaches, as one part would.
 /// Deterministic; a single part is simplified directly (no probe).
 BoundingPartsResult bounding_parts(const RepairResult& repaired,
