@@ -1,6 +1,7 @@
 // The bounding mesh keeps its promise: outer results contain the input, inner results are
 // contained by it, checked with the independent winding number and distances of tests/support.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "bounding_mesh_simplifier.hpp"
 #include "checkers.hpp"
@@ -18,6 +20,7 @@
 #include "safehull/io.hpp"
 #include "shapes.hpp"
 #include "shared_data.hpp"
+#include "triangle_grid.hpp"
 
 using namespace safehull;
 using namespace safehull::test;
@@ -307,6 +310,43 @@ TEST_CASE("rounding to float32 keeps containment", "[bounding_mesh]") {
   const double moved = round_to_float(r.mesh, Side::outer);
   for (const Vec3& v : r.mesh.vertices) REQUIRE(double(float(v.x())) == v.x());
   CHECK(moved < 1e-4);
+  std::vector<Vec3> pts = m.vertices;
+  CHECK(max_distance_outside(r.mesh, pts) == 0.0);
+}
+
+TEST_CASE("the triangle grid keeps triangles over millions of cells in one list",
+          "[bounding_mesh]") {
+  // Such a box has about 8e18 cells of 1e-3: one insert of the old grid ran for ever.
+  detail::TriangleGrid grid;
+  grid.reset(1e-3, 16);
+  const Vec3 huge_lo(-1e3, -1e3, -1e3), huge_hi(1e3, 1e3, 1e3);
+  grid.insert(0, huge_lo, huge_hi);
+  grid.insert(1, Vec3(0.5, 0.5, 0.5), Vec3(0.5005, 0.5005, 0.5005));
+  auto found = [&](const Vec3& lo, const Vec3& hi) {
+    std::vector<int> ts;
+    grid.query(lo, hi, [&](int t) { ts.push_back(t); });
+    std::sort(ts.begin(), ts.end());
+    ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
+    return ts;
+  };
+  CHECK(found(Vec3(0.5, 0.5, 0.5), Vec3(0.5001, 0.5001, 0.5001)) == std::vector<int>{0, 1});
+  CHECK(found(Vec3(7, 7, 7), Vec3(7.0001, 7.0001, 7.0001)) == std::vector<int>{0});
+  CHECK(found(huge_lo, huge_hi) == std::vector<int>{0, 1});  // a huge query box, too
+  grid.remove(0, huge_lo, huge_hi);
+  CHECK(found(huge_lo, huge_hi) == std::vector<int>{1});
+  CHECK(found(Vec3(7, 7, 7), Vec3(7.0001, 7.0001, 7.0001)).empty());
+}
+
+TEST_CASE("a small fine box squeezed to a tetrahedron on float32 points keeps the promise",
+          "[bounding_mesh]") {
+  // Its last contraction points lie ~1e5 box sizes out (the triangle grid case above).
+  const Mesh m = translated(box(Vec3(0.3, 0.2, 0.1), 4), Vec3(0.0, 1.5, 0.0));
+  BoundingMeshOptions o;
+  o.target_vertices = 4;
+  o.float_vertices = true;
+  o.certify_distance = false;
+  const auto r = bounding_mesh(m, o);
+  CHECK(r.mesh.vertices.size() == 4);
   std::vector<Vec3> pts = m.vertices;
   CHECK(max_distance_outside(r.mesh, pts) == 0.0);
 }
