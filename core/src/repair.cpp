@@ -27,12 +27,17 @@
 //     (or flips the shell), which is conservative.
 //  5. Components that are closed but for holes whose caps (fans from the loop centroid) stay
 //     within the wrapper budget of the input are capped and pass through as closed ones.
-//  6. Components that are open but oriented and manifold along their edges become thin closed
-//     shells, the surface thickened by a fraction of the budget to both sides
-//     (wrap_shell.cpp): they contain the component and have about twice its vertices.
-//  7. Open components that cannot be thickened, non-orientable, zero-volume and otherwise broken
-//     triangles, in their input coordinates, go to the voxel wrapper (wrap_voxels.cpp), which
-//     contains them.
+//  6. Components that are open, or broken (non-orientable, several triangles on an edge, or
+//     closed but flat), become thin closed shells, the surface thickened by a fraction of the
+//     budget to both sides (wrap_shell.cpp): they contain the component and have about twice
+//     its vertices. Where one shell cannot be built (fans that face no common side, sheets that
+//     cross, edges used twice the same way), the component is cut into pieces that each get a
+//     shell of their own (wrap_pieces.cpp); the shells overlap at the cuts, which the union
+//     allows.
+//  7. What no shell holds (zero-area triangles that cannot be flipped away, pieces refused for
+//     other reasons) and degenerate triangles not covered by kept ones, in their input
+//     coordinates (welded ones where a cap flip moved them), go to the voxel wrapper
+//     (wrap_voxels.cpp), which contains them.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -382,27 +387,51 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   std::vector<Mesh> thickened;
   std::vector<double> thickened_extra;
   std::vector<std::vector<float>> thickened_weights;
+  std::vector<int> partial_inputs;       // input triangles the shells of a component leave
+  std::vector<Triangle> partial_welded;  // the same, moved by a cap flip (welded positions)
+  std::size_t partial_components = 0;
   const double shell_offset = kShellOffset * (budget - w.max_shift);
-  for (int c = 0; c < ncomp; ++c) {
-    if (open[c] == 1) {  // holes only: a thin shell, if it can be built
-      std::vector<Triangle> sheet;
-      for (int t : members[c]) {
-        Triangle tr = tri[t];
-        if (flip[t]) std::swap(tr[1], tr[2]);
-        sheet.push_back(tr);
-      }
-      detail::ShellWrap shell = detail::thicken_surface(positions, std::move(sheet), shell_offset,
-                                                        std::max(weld_tol, 0.0));
-      if (!shell.mesh.triangles.empty()) {
-        std::vector<float> weights(shell.mesh.triangles.size(), 1.0f);
-        std::fill(weights.begin() + long(shell.first_side), weights.end(), kSideWeight);
-        thickened_weights.push_back(std::move(weights));
-        thickened.push_back(std::move(shell.mesh));
-        thickened_extra.push_back(shell.extra_distance + w.max_shift);
-        ++report.components_thickened;
-        continue;
-      }
+  // Thin shells for component c, oriented as the BFS left it; true when they hold all of it or
+  // all but triangles already queued for the voxel wrapper.
+  auto thicken = [&](int c) {
+    std::vector<Triangle> sheet;
+    for (int t : members[c]) {
+      Triangle tr = tri[t];
+      if (flip[t]) std::swap(tr[1], tr[2]);
+      sheet.push_back(tr);
     }
+    detail::ShellPieces pieces =
+        detail::thicken_in_pieces(positions, sheet, shell_offset, std::max(weld_tol, 0.0));
+    for (detail::ShellWrap& shell : pieces.shells) {
+      std::vector<float> weights(shell.mesh.triangles.size(), 1.0f);
+      std::fill(weights.begin() + long(shell.first_side), weights.end(), kSideWeight);
+      thickened_weights.push_back(std::move(weights));
+      thickened.push_back(std::move(shell.mesh));
+      thickened_extra.push_back(shell.extra_distance + w.max_shift);
+    }
+    report.shells += pieces.shells.size();
+    if (pieces.rest.empty()) {
+      ++report.components_thickened;
+      return true;
+    }
+    if (pieces.rest.size() < sheet.size()) {
+      // What the shells leave goes to the voxel wrapper: in input coordinates where a
+      // triangle is the input's, else (moved by a cap flip) in welded ones.
+      for (int i : pieces.rest) {
+        const int t = members[c][std::size_t(i)];
+        if (pieces.surface[std::size_t(i)] == sheet[std::size_t(i)] && source[t] >= 0)
+          partial_inputs.push_back(source[t]);
+        else
+          partial_welded.push_back(pieces.surface[std::size_t(i)]);
+      }
+      ++partial_components;
+      return true;
+    }
+    return false;
+  };
+  for (int c = 0; c < ncomp; ++c) {
+    // Open or broken: thin shells, in pieces where one shell cannot be built.
+    if (open[c] && thicken(c)) continue;
     if (open[c]) {
       wrap_comps.push_back(c);
       continue;
@@ -453,7 +482,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     shell.volume = signed_volume(shell.mesh);
     const double d = box.diagonal();
     if (!(std::abs(shell.volume) > 1e-12 * d * d * d)) {  // flat: bounds no solid
-      wrap_comps.push_back(c);
+      if (!thicken(c)) wrap_comps.push_back(c);
       continue;
     }
     inward.push_back(shell.volume < 0.0);
@@ -461,7 +490,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     ++report.components_closed;
   }
   std::sort(wrap_comps.begin(), wrap_comps.end());
-  report.components_wrapped = wrap_comps.size() + thickened.size();
+  report.components_wrapped = wrap_comps.size() + report.components_thickened + partial_components;
 
   // ---- Stage 4: cavities, outward orientation, nested parts.
   double work = 0.0;
@@ -488,6 +517,9 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   for (int c : wrap_comps)
     for (int t : members[c])
       if (source[t] >= 0) add_input(source[t]);
+  for (int i : partial_inputs) add_input(i);
+  for (const Triangle& t : partial_welded)
+    loose.push_back({positions[t[0]], positions[t[1]], positions[t[2]]});
   std::vector<char> vertex_used(positions.size(), 0);
   for (const Triangle& t : tri)
     for (int v : t) vertex_used[v] = 1;

@@ -24,12 +24,16 @@
 // the bottom and the side triangles (whose corners lie within d of the edge ab).
 //
 // Offsets: d_v starts at the requested offset; a vertex whose tetrahedra fail (slivers, sharp
-// folds: the second-order term of a side tetrahedron's volume can beat the first) has its offset
-// halved, a few times at most. Offsets are rounded to float32 when the coordinates allow, so that
-// STL output needs no moves for them.
+// folds: the second-order term of a side tetrahedron's volume can beat the first), or whose
+// triangles' shells cross another part of the shell (sheets closer than the offset), has its
+// offset halved, all copies of it together, a few times at most; elsewhere the shell keeps the
+// full offset. Crossings between triangles of S itself end the halving at once (no offset mends
+// them). Offsets are rounded to float32 when the coordinates allow, so that STL output needs no
+// moves for them.
 #include "wrap_shell.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -41,6 +45,12 @@
 namespace safehull::detail {
 namespace {
 
+// Rounds of halving the offsets of vertices whose prisms fail or cross: down to 2^-13 of the
+// requested offset.
+constexpr int kRounds = 14;
+// Crossing pairs reported at most (they tell thicken_in_pieces where to cut).
+constexpr std::size_t kMaxPairs = 4096;
+
 int find_root(std::vector<int>& parent, int v) {
   while (parent[v] != v) v = parent[v] = parent[parent[v]];
   return v;
@@ -48,21 +58,6 @@ int find_root(std::vector<int>& parent, int v) {
 
 std::uint64_t edge_key(int a, int b) {
   return std::uint64_t(std::uint32_t(a)) << 32 | std::uint32_t(b);
-}
-
-// The unit direction that is most outward for every unit normal (max min n.x), or zero when
-// the normals face no common open half-space (or only barely).
-Vec3 outward_direction(const std::vector<Vec3>& normals) {
-  std::vector<HalfSpace> cone;
-  for (const Vec3& n : normals) cone.push_back({n, 1.0});
-  const MinimizerResult r = minimize_constrained(Eigen::Matrix3d::Identity(), Vec3::Zero(), cone);
-  const double len = r.x.norm();
-  // |x| = 1 / min n.x at the optimum; beyond 20 the offset leans more than 87 degrees.
-  if (!r.feasible || !(len > 0.0) || len > 20.0) return Vec3::Zero();
-  Vec3 x = r.x / len;
-  for (const Vec3& n : normals)
-    if (!(n.dot(x) > 0.04)) return Vec3::Zero();
-  return x;
 }
 
 // Signed volume test of tetrahedron (p0, p1, p2, p3) with the required sign, against a bound
@@ -102,10 +97,12 @@ bool edge_neighbours_apart(const TriangleRef& a, const TriangleRef& b) {
   return e.cross(a.p[ia] - s0).dot(e.cross(b.p[ib] - s0)) < 0.0;
 }
 
-// Does the mesh cross itself? Vertices at equal positions count as one, so shells that touch
-// at a vertex where several fans of S meet pass; anything else that meets, or comes within
+// Pairs of triangles of the mesh that cross (a triangle without a plane pairs with itself), at
+// most `limit` of them. Vertices at equal positions count as one, so shells that touch at a
+// vertex where several fans of S meet pass; anything else that meets, or comes within
 // `tolerance`, does not.
-bool crosses_itself(const Mesh& m, double tolerance) {
+std::vector<std::array<int, 2>> crossing_pairs(const Mesh& m, double tolerance, std::size_t limit) {
+  std::vector<std::array<int, 2>> pairs;
   const std::size_t nv = m.vertices.size(), nt = m.triangles.size();
   std::vector<int> order(nv), canonical(nv);
   std::iota(order.begin(), order.end(), 0);
@@ -129,7 +126,7 @@ bool crosses_itself(const Mesh& m, double tolerance) {
       ref[t].id[k] = canonical[m.triangles[t][k]];
     }
     set_plane(ref[t]);
-    if (!ref[t].valid) return true;
+    if (!ref[t].valid) pairs.push_back({int(t), int(t)});
     lo[t] = ref[t].p[0].cwiseMin(ref[t].p[1]).cwiseMin(ref[t].p[2]) - Vec3::Constant(tolerance);
     hi[t] = ref[t].p[0].cwiseMax(ref[t].p[1]).cwiseMax(ref[t].p[2]) + Vec3::Constant(tolerance);
     total += (hi[t] - lo[t]).norm();
@@ -138,18 +135,17 @@ bool crosses_itself(const Mesh& m, double tolerance) {
   grid.reset(std::max(2.0 * total / double(std::max<std::size_t>(nt, 1)), 1e-300), nt);
   for (std::size_t t = 0; t < nt; ++t) grid.insert(int(t), lo[t], hi[t]);
   std::vector<int> seen(nt, -1);
-  for (std::size_t t = 0; t < nt; ++t) {
-    bool hit = false;
+  for (std::size_t t = 0; t < nt && pairs.size() < limit; ++t) {
+    if (!ref[t].valid) continue;
     grid.query(lo[t], hi[t], [&](int u) {
-      if (hit || u <= int(t) || seen[u] == int(t)) return;
+      if (u <= int(t) || seen[u] == int(t) || !ref[u].valid) return;
       seen[u] = int(t);
       if ((lo[u].array() > hi[t].array()).any() || (hi[u].array() < lo[t].array()).any()) return;
-      hit =
-          !edge_neighbours_apart(ref[t], ref[u]) && triangles_intersect(ref[t], ref[u], tolerance);
+      if (!edge_neighbours_apart(ref[t], ref[u]) && triangles_intersect(ref[t], ref[u], tolerance))
+        pairs.push_back({int(t), u});
     });
-    if (hit) return true;
   }
-  return false;
+  return pairs;
 }
 
 // Height of triangle t over its longest edge, and that edge's corner (the edge runs from it).
@@ -167,6 +163,21 @@ bool flat(const std::vector<Vec3>& p, const Triangle& t, double& h) {
   int k = 0;
   h = height(p, t, k);
   return !(h > 1e-9 * (p[t[(k + 1) % 3]] - p[t[k]]).norm());
+}
+
+}  // namespace
+
+Vec3 outward_direction(const std::vector<Vec3>& normals) {
+  std::vector<HalfSpace> cone;
+  for (const Vec3& n : normals) cone.push_back({n, 1.0});
+  const MinimizerResult r = minimize_constrained(Eigen::Matrix3d::Identity(), Vec3::Zero(), cone);
+  const double len = r.x.norm();
+  // |x| = 1 / min n.x at the optimum; beyond 20 the offset leans more than 87 degrees.
+  if (!r.feasible || !(len > 0.0) || len > 20.0) return Vec3::Zero();
+  Vec3 x = r.x / len;
+  for (const Vec3& n : normals)
+    if (!(n.dot(x) > 0.04)) return Vec3::Zero();
+  return x;
 }
 
 // Zero-area caps (a vertex c on the opposite edge ab) have no plane for the prisms. Flipping ab
@@ -222,8 +233,6 @@ bool flip_caps(const std::vector<Vec3>& p, std::vector<Triangle>& tris, double s
   }
   return true;
 }
-
-}  // namespace
 
 ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triangle> triangles,
                           double offset, double slack) {
@@ -296,10 +305,26 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
     const int v = source[i];
     if (copies[v] > 1) direction[i] = outward_direction(around[v]);
     if (copies[v] == 1 || direction[i] == Vec3::Zero()) direction[i] = outward_direction(fan[i]);
-    if (direction[i] == Vec3::Zero()) return out;
+    if (direction[i] == Vec3::Zero()) out.stuck.push_back(v);
+  }
+  if (!out.stuck.empty()) {
+    std::sort(out.stuck.begin(), out.stuck.end());
+    out.stuck.erase(std::unique(out.stuck.begin(), out.stuck.end()), out.stuck.end());
+    return out;
   }
   fan.clear();
   around.clear();
+  // Copies of one vertex keep one offset, so that their segments stay equal where they meet.
+  std::vector<int> first_copy(nc);
+  {
+    std::vector<int> order(nc);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(),
+              [&](int x, int y) { return source[x] != source[y] ? source[x] < source[y] : x < y; });
+    for (int k = 0; k < nc; ++k)
+      first_copy[order[k]] =
+          k > 0 && source[order[k]] == source[order[k - 1]] ? first_copy[order[k - 1]] : order[k];
+  }
 
   double magnitude = 0.0;
   for (int i = 0; i < nc; ++i)
@@ -317,98 +342,144 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
     }
     extent = (hi - lo).norm();
   }
+  const double tolerance = 1e-9 * extent;
 
-  std::vector<double> d(nc);
+  // Surface triangles that cross one another cannot be mended by smaller offsets.
+  auto surface_crossing = [&](int s, int t) {
+    TriangleRef r[2];
+    for (int j = 0; j < 2; ++j) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = triangles[j == 0 ? s : t][k];
+        r[j].p[k] = positions[v];
+        r[j].id[k] = v;
+      }
+      set_plane(r[j]);
+    }
+    return triangles_intersect(r[0], r[1], tolerance);
+  };
+
+  std::vector<double> d(nc, offset);
   std::vector<Vec3> up(nc), down(nc);
   std::vector<char> bad(nc);
-  for (double start = offset; start >= offset / 64; start /= 4) {
-    std::fill(d.begin(), d.end(), start);
-    bool ok = false;
-    for (int round = 0; round < 8 && !ok; ++round) {
-      for (int i = 0; i < nc; ++i) {
-        const Vec3& p = positions[source[i]];
-        up[i] = p + d[i] * direction[i];
-        down[i] = p - d[i] * direction[i];
-        if (float_points)
-          for (int k = 0; k < 3; ++k) {
-            up[i][k] = to_float(up[i][k]);
-            down[i][k] = to_float(down[i][k]);
-          }
-      }
-      std::fill(bad.begin(), bad.end(), 0);
-      ok = true;
-      for (int t = 0; t < nt; ++t) {
-        int o[3] = {0, 1, 2};
-        const int* cc = &copy_of_corner[3 * std::size_t(t)];
-        std::sort(o, o + 3, [&](int x, int y) { return cc[x] < cc[y]; });
-        // Sorted copies are an even permutation of the triangle's order when they start a
-        // rotation of (0, 1, 2).
-        const double parity = (o[1] == (o[0] + 1) % 3) ? 1.0 : -1.0;
-        const Vec3 b0 = positions[source[cc[o[0]]]], b1 = positions[source[cc[o[1]]]],
-                   b2 = positions[source[cc[o[2]]]];
-        for (int side = 0; side < 2; ++side) {
-          const std::vector<Vec3>& off = side == 0 ? up : down;
-          const Vec3 &u0 = off[cc[o[0]]], &u1 = off[cc[o[1]]], &u2 = off[cc[o[2]]];
-          const double s = parity * (side == 0 ? 1.0 : -1.0);
-          if (positive(b0, b1, b2, u2, s, magnitude) && positive(b0, b1, u1, u2, -s, magnitude) &&
-              positive(b0, u0, u1, u2, s, magnitude))
-            continue;
-          ok = false;
-          for (int k = 0; k < 3; ++k) bad[cc[k]] = 1;
-        }
-      }
-      for (int i = 0; i < nc; ++i)
-        if (bad[i]) d[i] *= 0.5;
-    }
-    if (!ok) continue;
-
-    // The shell: copies' up points, down points, then the boundary copies themselves.
-    Mesh& m = out.mesh;
-    m = Mesh{};
-    m.vertices = up;
-    m.vertices.insert(m.vertices.end(), down.begin(), down.end());
-    std::vector<int> rim(nc, -1);
-    for (int c : boundary)
-      for (int cc : {c, next(c)}) {
-        const int i = copy_of_corner[cc];
-        if (rim[i] < 0) {
-          rim[i] = int(m.vertices.size());
-          m.vertices.push_back(positions[source[i]]);
-        }
-      }
-    for (int t = 0; t < nt; ++t) {
-      const int* cc = &copy_of_corner[3 * std::size_t(t)];
-      m.triangles.push_back({cc[0], cc[1], cc[2]});
-      m.triangles.push_back({nc + cc[0], nc + cc[2], nc + cc[1]});
-    }
-    out.first_side = m.triangles.size();
-    for (int c : boundary) {  // the triangle runs a -> b
-      const int a = copy_of_corner[c], b = copy_of_corner[next(c)];
-      const int A = rim[a], B = rim[b];
-      if (a < b) {
-        m.triangles.push_back({A, B, b});
-        m.triangles.push_back({A, b, a});
-        m.triangles.push_back({B, A, nc + b});
-        m.triangles.push_back({A, nc + a, nc + b});
-      } else {
-        m.triangles.push_back({A, B, a});
-        m.triangles.push_back({B, b, a});
-        m.triangles.push_back({B, A, nc + a});
-        m.triangles.push_back({B, nc + a, nc + b});
-      }
-    }
-    if (crosses_itself(m, 1e-9 * extent)) {
-      m = Mesh{};
-      continue;
-    }
-    double extra = 0.0;
+  std::vector<double> cap(nc);
+  std::vector<int> owner;  // surface triangle of each shell triangle
+  Mesh& m = out.mesh;
+  for (int round = 0; round < kRounds; ++round) {
     for (int i = 0; i < nc; ++i) {
       const Vec3& p = positions[source[i]];
-      extra = std::max({extra, (up[i] - p).norm(), (down[i] - p).norm()});
+      up[i] = p + d[i] * direction[i];
+      down[i] = p - d[i] * direction[i];
+      if (float_points)
+        for (int k = 0; k < 3; ++k) {
+          up[i][k] = to_float(up[i][k]);
+          down[i][k] = to_float(down[i][k]);
+        }
     }
-    out.extra_distance = (extra + moved) * (1.0 + 1e-12);
-    return out;
+    std::fill(bad.begin(), bad.end(), 0);
+    std::fill(cap.begin(), cap.end(), INFINITY);
+    bool ok = true;
+    for (int t = 0; t < nt; ++t) {
+      int o[3] = {0, 1, 2};
+      const int* cc = &copy_of_corner[3 * std::size_t(t)];
+      std::sort(o, o + 3, [&](int x, int y) { return cc[x] < cc[y]; });
+      // Sorted copies are an even permutation of the triangle's order when they start a
+      // rotation of (0, 1, 2).
+      const double parity = (o[1] == (o[0] + 1) % 3) ? 1.0 : -1.0;
+      const Vec3 b0 = positions[source[cc[o[0]]]], b1 = positions[source[cc[o[1]]]],
+                 b2 = positions[source[cc[o[2]]]];
+      for (int side = 0; side < 2; ++side) {
+        const std::vector<Vec3>& off = side == 0 ? up : down;
+        const Vec3 &u0 = off[cc[o[0]]], &u1 = off[cc[o[1]]], &u2 = off[cc[o[2]]];
+        const double s = parity * (side == 0 ? 1.0 : -1.0);
+        if (positive(b0, b1, b2, u2, s, magnitude) && positive(b0, b1, u1, u2, -s, magnitude) &&
+            positive(b0, u0, u1, u2, s, magnitude))
+          continue;
+        ok = false;
+        for (int k = 0; k < 3; ++k) bad[cc[k]] = 1;
+      }
+    }
+    if (ok) {
+      // The shell: copies' up points, down points, then the boundary copies themselves.
+      m = Mesh{};
+      owner.clear();
+      m.vertices = up;
+      m.vertices.insert(m.vertices.end(), down.begin(), down.end());
+      std::vector<int> rim(nc, -1);
+      for (int c : boundary)
+        for (int cc : {c, next(c)}) {
+          const int i = copy_of_corner[cc];
+          if (rim[i] < 0) {
+            rim[i] = int(m.vertices.size());
+            m.vertices.push_back(positions[source[i]]);
+          }
+        }
+      for (int t = 0; t < nt; ++t) {
+        const int* cc = &copy_of_corner[3 * std::size_t(t)];
+        m.triangles.push_back({cc[0], cc[1], cc[2]});
+        m.triangles.push_back({nc + cc[0], nc + cc[2], nc + cc[1]});
+        owner.insert(owner.end(), 2, t);
+      }
+      out.first_side = m.triangles.size();
+      for (int c : boundary) {  // the triangle runs a -> b
+        const int a = copy_of_corner[c], b = copy_of_corner[next(c)];
+        const int A = rim[a], B = rim[b];
+        if (a < b) {
+          m.triangles.push_back({A, B, b});
+          m.triangles.push_back({A, b, a});
+          m.triangles.push_back({B, A, nc + b});
+          m.triangles.push_back({A, nc + a, nc + b});
+        } else {
+          m.triangles.push_back({A, B, a});
+          m.triangles.push_back({B, b, a});
+          m.triangles.push_back({B, A, nc + a});
+          m.triangles.push_back({B, nc + a, nc + b});
+        }
+        owner.insert(owner.end(), 4, c / 3);
+      }
+      const std::vector<std::array<int, 2>> pairs = crossing_pairs(m, tolerance, kMaxPairs);
+      if (pairs.empty()) {
+        double extra = 0.0;
+        for (int i = 0; i < nc; ++i) {
+          const Vec3& p = positions[source[i]];
+          extra = std::max({extra, (up[i] - p).norm(), (down[i] - p).norm()});
+        }
+        out.extra_distance = (extra + moved) * (1.0 + 1e-12);
+        return out;
+      }
+      m = Mesh{};
+      bool hard = false;
+      out.crossing.clear();
+      for (const auto& pr : pairs) {
+        const int s = std::min(owner[pr[0]], owner[pr[1]]);
+        const int t = std::max(owner[pr[0]], owner[pr[1]]);
+        out.crossing.push_back({s, t});
+        // Sheets closer than the offsets: each vertex's offset must stay below about half
+        // its height over the other triangle's plane (a lower bound of its distance).
+        for (int j = 0; j < 2; ++j) {
+          const int here = j == 0 ? s : t, there = j == 0 ? t : s;
+          const Vec3& a = positions[triangles[there][0]];
+          for (int k = 0; k < 3; ++k) {
+            const int i = copy_of_corner[3 * std::size_t(here) + k];
+            bad[i] = 1;
+            const double gap = std::abs(normal[there].dot(positions[source[i]] - a));
+            cap[i] = std::min(cap[i], std::max(0.4 * gap, d[i] / 16));
+          }
+        }
+        hard = hard || (s != t && surface_crossing(s, t));
+      }
+      std::sort(out.crossing.begin(), out.crossing.end());
+      out.crossing.erase(std::unique(out.crossing.begin(), out.crossing.end()), out.crossing.end());
+      if (hard) break;
+    }
+    for (int i = 0; i < nc; ++i)
+      if (bad[i]) {
+        bad[first_copy[i]] = 1;
+        cap[first_copy[i]] = std::min(cap[first_copy[i]], cap[i]);
+      }
+    for (int i = 0; i < nc; ++i)
+      if (bad[first_copy[i]]) d[i] = std::min(0.5 * d[i], cap[first_copy[i]]);
   }
+  m = Mesh{};
   return out;
 }
 

@@ -10,8 +10,10 @@
 #include "checkers.hpp"
 #include "safehull/bounding_mesh.hpp"
 #include "safehull/error.hpp"
+#include "safehull/io.hpp"
 #include "safehull/repair.hpp"
 #include "shapes.hpp"
+#include "shared_data.hpp"
 
 using namespace safehull;
 using namespace safehull::test;
@@ -108,6 +110,19 @@ double measured_distance(const Mesh& m, const Mesh& input) {
   probes.insert(probes.end(), m.vertices.begin(), m.vertices.end());
   const std::vector<double> d = surface_distances(input, probes);
   return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+}
+
+// A bent sheet whose boundary edge (0 1) is split at its midpoint m, with the zero-area
+// triangle (0 1 m) on it: no neighbour across (0 1) to flip it with.
+Mesh sheet_with_boundary_cap() {
+  Mesh m = bent_sheet(4);
+  const int mid = int(m.vertices.size());
+  m.vertices.push_back(0.5 * (m.vertices[0] + m.vertices[1]));
+  for (Triangle& t : m.triangles)
+    if (t == Triangle{0, 1, 6}) t = {0, mid, 6};
+  m.triangles.push_back({mid, 1, 6});
+  m.triangles.push_back({1, 0, mid});
+  return m;
 }
 
 struct Case {
@@ -212,8 +227,7 @@ TEST_CASE("open shell: weighted side strips keep the open edge at a vertex targe
   CHECK_THROWS_AS(bounding_mesh(r.parts[0], o), Error);
 }
 
-TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wrapper",
-          "[repair][shell]") {
+TEST_CASE("open shell: broken surfaces (a fin, a cap) are still contained", "[repair][shell]") {
   // A fin: three triangles on one edge (non-manifold), and a zero-area triangle in a sheet.
   Mesh fin;
   fin.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.5, -1, 0.2),
@@ -231,20 +245,18 @@ TEST_CASE("open shell: surfaces that cannot be thickened still get the voxel wra
 }
 
 TEST_CASE("voxel wrapper: grid coordinates are float32 values, for STL output", "[repair]") {
-  // Three triangles on one edge: no thin shell, a voxel wrapper.
-  Mesh fin;
-  fin.vertices = {Vec3(0.1, 0.2, 0.3), Vec3(1.3, 0.1, 0.2), Vec3(0.5, 1.1, 0.05),
-                  Vec3(0.7, -0.9, 0.3), Vec3(0.6, 0.1, 1.2)};
-  fin.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
-  const RepairResult r = make_closed(fin);
-  REQUIRE(r.report.components_thickened == 0);
-  REQUIRE(!r.parts.empty());
+  // The zero-area triangle goes to the voxel wrapper, the sheet to a shell.
+  Mesh m = sheet_with_boundary_cap();
+  for (Vec3& v : m.vertices) v += Vec3(0.1, 0.2, 0.3);
+  const RepairResult r = make_closed(m);
+  REQUIRE(r.report.wrapped_triangles > 0);
+  REQUIRE(r.parts.size() > r.report.shells);
   std::size_t not_float = 0;
-  for (const Mesh& p : r.parts)
-    for (const Vec3& v : p.vertices)
+  for (std::size_t i = r.report.shells; i < r.parts.size(); ++i)  // the voxel parts come last
+    for (const Vec3& v : r.parts[i].vertices)
       for (int k = 0; k < 3; ++k) not_float += double(float(v[k])) != v[k];
   CHECK(not_float == 0);
-  CHECK(outside_all(r.parts, input_points(fin), 1e-9 * used_diagonal(fin)) == 0);
+  CHECK(outside_all(r.parts, input_points(m), 1e-9 * used_diagonal(m)) == 0);
 }
 
 TEST_CASE("open shell: a zero-area cap inside the surface is flipped away", "[repair][shell]") {
@@ -281,4 +293,177 @@ TEST_CASE("open shell: deterministic", "[repair][shell]") {
     CHECK(a.parts[i].vertices == b.parts[i].vertices);
     CHECK(a.parts[i].triangles == b.parts[i].triangles);
   }
+}
+
+namespace {
+
+// A surface swept by a polyline in the xz plane (a list of points, each segment cut into
+// `cuts` pieces) along y in [0, 1]: consistently oriented, open at its two ends.
+Mesh swept(const std::vector<Vec3>& path, int cuts, int rows) {
+  std::vector<Vec3> line;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    for (int k = 0; k < cuts; ++k) line.push_back(path[i] + (path[i + 1] - path[i]) * k / cuts);
+  line.push_back(path.back());
+  Mesh m;
+  const int w = int(line.size());
+  for (int j = 0; j <= rows; ++j)
+    for (const Vec3& p : line) m.vertices.emplace_back(p.x(), double(j) / rows, p.z());
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i + 1 < w; ++i) {
+      const int a = j * w + i;
+      m.triangles.push_back({a, a + 1, a + w + 1});
+      m.triangles.push_back({a, a + w + 1, a + w});
+    }
+  return m;
+}
+
+// A sheet folded back onto itself at a sharp crease (opening angle `theta`): the fans of the
+// crease's vertices face no common side.
+Mesh folded_sheet(double theta) {
+  return swept({Vec3(1, 0, 0), Vec3(0, 0, 0), Vec3(std::cos(theta), 0, std::sin(theta))}, 8, 8);
+}
+
+// A Moebius strip: no orientation, so no single shell.
+Mesh moebius(int n) {
+  Mesh m;
+  for (int i = 0; i < n; ++i) {
+    const double phi = 2 * M_PI * i / n;
+    const Vec3 c(std::cos(phi), std::sin(phi), 0), r(std::cos(phi), std::sin(phi), 0);
+    const Vec3 across = 0.3 * (std::cos(phi / 2) * r + std::sin(phi / 2) * Vec3(0, 0, 1));
+    m.vertices.push_back(c - across);
+    m.vertices.push_back(c + across);
+  }
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 * i, b = 2 * i + 1;
+    const bool last = i + 1 == n;  // the strip comes back upside down
+    const int c = last ? 1 : 2 * i + 2, d = last ? 0 : 2 * i + 3;
+    m.triangles.push_back({a, c, d});
+    m.triangles.push_back({a, d, b});
+  }
+  return m;
+}
+
+struct PieceCase {
+  std::string name;
+  Mesh mesh;
+  bool cut;  ///< must be cut into several shells
+};
+
+std::vector<PieceCase> piece_cases() {
+  return {
+      {"sheet folded back at a sharp crease", folded_sheet(2 * M_PI / 180), true},
+      {"sheet folded flat onto itself", folded_sheet(0.05 * M_PI / 180), true},
+      {"Moebius strip", moebius(24), true},
+      // Its first and third sides cross each other (odd cuts: no vertex on the crossing line).
+      {"strip crossing itself",
+       swept({Vec3(0, 0, 0), Vec3(1, 0, 1), Vec3(1, 0, 0), Vec3(0, 0, 1)}, 9, 6), true},
+      // Two sheets closer than the offset, joined by a narrow strip: offsets shrink there.
+      {"hairpin: two sheets closer than the offset",
+       swept({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 0, 3e-4), Vec3(0, 0, 3e-4)}, 8, 8), false},
+  };
+}
+
+// Every part closed, manifold, outward, embedded, within its extra distance of the input; the
+// union contains the input; no voxels.
+void check_shells(const Mesh& input, const RepairResult& r) {
+  const double diag = used_diagonal(input);
+  CHECK(r.report.wrapped_triangles == 0);
+  CHECK(r.report.voxel_size == 0.0);
+  CHECK(r.report.components_thickened == r.report.components_wrapped);
+  CHECK(r.report.shells == r.parts.size());
+  REQUIRE(r.part_extra.size() == r.parts.size());
+  for (std::size_t i = 0; i < r.parts.size(); ++i) {
+    INFO("part " << i);
+    CHECK(check_topology(r.parts[i]).ok());
+    CHECK(enclosed_volume(r.parts[i]) > 0.0);
+    CHECK(count_self_intersections(r.parts[i]) == 0);
+    CHECK(measured_distance(r.parts[i], input) <= r.part_extra[i] * (1 + 1e-9));
+    CHECK(r.part_extra[i] <= r.report.extra_distance);
+  }
+  CHECK(r.report.extra_distance <= 0.005 * diag);
+  CHECK(outside_all(r.parts, input_points(input), 1e-9 * diag) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("open shell: surfaces refused as one shell are cut into shells that contain them",
+          "[repair][shell]") {
+  for (const PieceCase& c : piece_cases()) {
+    INFO(c.name);
+    const RepairResult r = make_closed(c.mesh);
+    INFO("shells " << r.report.shells);
+    CHECK(r.report.components == 1);
+    check_shells(c.mesh, r);
+    if (c.cut)
+      CHECK(r.parts.size() >= 2);
+    else
+      CHECK(r.parts.size() == 1);
+  }
+}
+
+TEST_CASE("open shell: offsets shrink only where sheets are close", "[repair][shell]") {
+  const PieceCase c = piece_cases().back();
+  const double diag = used_diagonal(c.mesh);
+  const RepairResult r = make_closed(c.mesh);
+  REQUIRE(r.parts.size() == 1);
+  // The sheets are 3e-4 apart, far less than the offset (a quarter of 0.5% of the diagonal);
+  // away from them the shell keeps most of the offset.
+  const double offset = 0.25 * 0.005 * diag;
+  CHECK(3e-4 < offset);
+  CHECK(measured_distance(r.parts[0], c.mesh) >= 0.5 * offset);
+  // And the bounding mesh of the shell still contains the input.
+  BoundingMeshOptions o;
+  o.plane_weights = r.part_plane_weights[0];
+  o.epsilon = 0.01 * diag - r.part_extra[0];
+  const BoundingMeshResult b = bounding_mesh(r.parts[0], o);
+  CHECK(check_topology(b.mesh).ok());
+  CHECK(outside_all({b.mesh}, input_points(c.mesh), 1e-9 * diag) == 0);
+}
+
+TEST_CASE("open shell: a zero-area triangle on the boundary goes to voxels alone",
+          "[repair][shell]") {
+  const Mesh m = sheet_with_boundary_cap();
+  const RepairResult r = make_closed(m);
+  CHECK(r.report.wrapped_triangles == 1);
+  CHECK(r.report.shells == 1);
+  CHECK(r.report.components_thickened == 0);  // not by shells alone
+  CHECK(outside_all(r.parts, input_points(m), 1e-9 * used_diagonal(m)) == 0);
+  for (const Mesh& p : r.parts) CHECK(check_topology(p).ok());
+}
+
+TEST_CASE("open shell: the KUKA KR210 base takes shells, not voxels", "[repair][shell]") {
+  const std::string path = shared_path(
+      "meshes/edge_cases/kuka_kr210_inch_units/kuka_kr210_support/meshes/kr210l150/visual/"
+      "base_link.dae");
+  if (path.empty()) return;
+  const Mesh input = load_mesh(path);
+  const double diag = diagonal(input);
+  RepairOptions ro;
+  ro.wrapper_distance = 0.005 * diag;  // as `safehull mesh --epsilon 1%`
+  const RepairResult r = make_closed(input, ro);
+  CHECK(r.report.components_wrapped == 1);
+  CHECK(r.report.wrapped_triangles == 0);
+  CHECK(r.report.components_thickened == 1);
+  for (const Mesh& p : r.parts) CHECK(check_topology(p).ok());
+  // Bounded as `safehull mesh --epsilon 1%` does: each part's stop gets what its shell left.
+  std::vector<Mesh> bounded;
+  std::size_t vertices = 0;
+  double bound = 0.0;
+  for (std::size_t i = 0; i < r.parts.size(); ++i) {
+    BoundingMeshOptions o;
+    o.plane_weights = r.part_plane_weights[i];
+    o.epsilon = 0.01 * diag - r.part_extra[i];
+    o.certify_tolerance = 1e-6 * diag;
+    const BoundingMeshResult b = bounding_mesh(r.parts[i], o);
+    CHECK(check_topology(b.mesh).ok());
+    vertices += b.mesh.vertices.size();
+    bound = std::max(bound, b.distance_bound + r.part_extra[i]);
+    CHECK(measured_distance(b.mesh, input) <= (b.distance_bound + r.part_extra[i]) * (1 + 1e-6));
+    bounded.push_back(b.mesh);
+  }
+  INFO("parts " << r.parts.size() << ", vertices " << vertices << ", bound " << 100 * bound / diag
+                << "%");
+  CHECK(vertices <= 3000);  // 15,384 with the voxel wrapper
+  CHECK(bound <= 0.01 * diag);
+  CHECK(outside_all(bounded, input_points(input), 1e-9 * diag) == 0);
 }

@@ -4,9 +4,10 @@
 // splitting at non-manifold edges and vertices, and consistent outward orientation), and so do
 // components whose holes are small enough to cap within the wrapper's distance budget; inward
 // shells proven to lie inside a closed shell stay with it as cavities; parts proven to lie inside
-// another part are dropped. Open but oriented components become thin closed shells around
-// them; whatever else stays open or broken is replaced by a voxel wrapper that contains it. See
-// repair.cpp, wrap_shell.cpp and wrap_voxels.cpp for the containment arguments.
+// another part are dropped. Open or broken components become thin closed shells around them,
+// cut into several overlapping pieces where one shell cannot be built; whatever no shell holds
+// is replaced by a voxel wrapper that contains it. See repair.cpp, wrap_shell.cpp,
+// wrap_pieces.cpp and wrap_voxels.cpp for the containment arguments.
 #pragma once
 
 #include <cstddef>
@@ -36,7 +37,7 @@ struct RepairReport {
   std::size_t components = 0;            ///< joined across edges with exactly two triangles
   std::size_t components_closed = 0;     ///< passed through (after repair) as closed manifolds
   std::size_t components_wrapped = 0;    ///< replaced by a conservative closed wrapper
-  std::size_t components_thickened = 0;  ///< of those, wrapped by a thin shell (the rest: voxels)
+  std::size_t components_thickened = 0;  ///< of those, wrapped by thin shells only (no voxels)
   std::size_t components_capped = 0;     ///< closed by capping holes within the wrapper budget
   std::size_t holes_capped = 0;          ///< boundary loops closed by a fan from their centroid
   std::size_t orientation_flips = 0;     ///< triangles reversed
@@ -47,6 +48,7 @@ struct RepairReport {
   double voxel_size = 0.0;               ///< the wrapper's grid step (0 when nothing is wrapped)
   double extra_distance = 0.0;  ///< parts' surfaces lie within this of the input (mesh units)
   double seconds = 0.0;
+  std::size_t shells = 0;  ///< thin shells made (several for a component cut into pieces)
 };
 
 struct RepairResult {
