@@ -24,12 +24,12 @@
 // the bottom and the side triangles (whose corners lie within d of the edge ab).
 //
 // Offsets: d_v starts at the requested offset; a vertex whose tetrahedra fail (slivers, sharp
-// folds: the second-order term of a side tetrahedron's volume can beat the first), or whose
-// triangles' shells cross another part of the shell (sheets closer than the offset), has its
-// offset halved, all copies of it together, a few times at most; elsewhere the shell keeps the
-// full offset. Crossings between triangles of S itself end the halving at once (no offset mends
-// them). Offsets are rounded to float32 when the coordinates allow, so that STL output needs no
-// moves for them.
+// folds: the second-order term of a side tetrahedron's volume can beat the first) has its
+// offset halved, all copies of it together, a few times at most. A shell that crosses itself
+// (sheets closer than the offset) has all offsets lowered below the gap of the closest
+// crossing pair; crossings between triangles of S itself end the attempt at once (no offset
+// mends them; thicken_in_pieces cuts them apart). Offsets are rounded to float32 when the
+// coordinates allow, so that STL output needs no moves for them.
 #include "wrap_shell.hpp"
 
 #include <algorithm>
@@ -361,7 +361,6 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
   std::vector<double> d(nc, offset);
   std::vector<Vec3> up(nc), down(nc);
   std::vector<char> bad(nc);
-  std::vector<double> cap(nc);
   std::vector<int> owner;  // surface triangle of each shell triangle
   Mesh& m = out.mesh;
   for (int round = 0; round < kRounds; ++round) {
@@ -376,7 +375,6 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
         }
     }
     std::fill(bad.begin(), bad.end(), 0);
-    std::fill(cap.begin(), cap.end(), INFINITY);
     bool ok = true;
     for (int t = 0; t < nt; ++t) {
       int o[3] = {0, 1, 2};
@@ -448,21 +446,21 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
       }
       m = Mesh{};
       bool hard = false;
+      double lowest = INFINITY;
       out.crossing.clear();
       for (const auto& pr : pairs) {
         const int s = std::min(owner[pr[0]], owner[pr[1]]);
         const int t = std::max(owner[pr[0]], owner[pr[1]]);
         out.crossing.push_back({s, t});
-        // Sheets closer than the offsets: each vertex's offset must stay below about half
-        // its height over the other triangle's plane (a lower bound of its distance).
+        // Sheets closer than the offsets: a vertex's offset must stay below about half its
+        // height over the other triangle's plane (a lower bound of its distance).
         for (int j = 0; j < 2; ++j) {
           const int here = j == 0 ? s : t, there = j == 0 ? t : s;
           const Vec3& a = positions[triangles[there][0]];
           for (int k = 0; k < 3; ++k) {
             const int i = copy_of_corner[3 * std::size_t(here) + k];
-            bad[i] = 1;
             const double gap = std::abs(normal[there].dot(positions[source[i]] - a));
-            cap[i] = std::min(cap[i], std::max(0.4 * gap, d[i] / 16));
+            lowest = std::min(lowest, std::max(0.4 * gap, d[i] / 16));
           }
         }
         hard = hard || (s != t && surface_crossing(s, t));
@@ -470,14 +468,16 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
       std::sort(out.crossing.begin(), out.crossing.end());
       out.crossing.erase(std::unique(out.crossing.begin(), out.crossing.end()), out.crossing.end());
       if (hard) break;
+      // Every offset comes down, not only those near the crossing: the bound counts the
+      // largest offset in full, and a uniformly thinner shell simplifies as well (kuka's base
+      // at --vertices 1000: 1.26% of the diagonal with local offsets, 0.80% uniform).
+      for (double& x : d) x = std::min(x, lowest);
+      continue;
     }
     for (int i = 0; i < nc; ++i)
-      if (bad[i]) {
-        bad[first_copy[i]] = 1;
-        cap[first_copy[i]] = std::min(cap[first_copy[i]], cap[i]);
-      }
+      if (bad[i]) bad[first_copy[i]] = 1;
     for (int i = 0; i < nc; ++i)
-      if (bad[first_copy[i]]) d[i] = std::min(0.5 * d[i], cap[first_copy[i]]);
+      if (bad[first_copy[i]]) d[i] *= 0.5;
   }
   m = Mesh{};
   return out;

@@ -95,13 +95,19 @@ std::vector<Vec3> input_points(const Mesh& m) {
 
 // Points of `pts` neither inside (winding number >= 0.5) nor within `tol` of any of `parts`.
 std::size_t outside_all(const std::vector<Mesh>& parts, const std::vector<Vec3>& pts, double tol) {
-  std::vector<char> in(pts.size(), 0);
+  std::vector<Vec3> left = pts;  // not inside or near any part yet
   for (const Mesh& p : parts) {
-    const std::vector<double> w = winding_numbers(p, pts);
-    const std::vector<double> d = surface_distances(p, pts);
-    for (std::size_t i = 0; i < pts.size(); ++i) in[i] = in[i] || w[i] >= 0.5 || d[i] <= tol;
+    if (left.empty()) break;
+    const std::vector<double> w = winding_numbers(p, left);
+    std::vector<Vec3> out;
+    for (std::size_t i = 0; i < left.size(); ++i)
+      if (!(w[i] >= 0.5)) out.push_back(left[i]);
+    const std::vector<double> d = surface_distances(p, out);
+    left.clear();
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (!(d[i] <= tol)) left.push_back(out[i]);
   }
-  return std::size_t(std::count(in.begin(), in.end(), 0));
+  return left.size();
 }
 
 // Largest distance from the surface of `m` (samples and vertices) to the input.
@@ -401,16 +407,17 @@ TEST_CASE("open shell: surfaces refused as one shell are cut into shells that co
   }
 }
 
-TEST_CASE("open shell: offsets shrink only where sheets are close", "[repair][shell]") {
+TEST_CASE("open shell: sheets closer than the offset get a thinner shell", "[repair][shell]") {
   const PieceCase c = piece_cases().back();
   const double diag = used_diagonal(c.mesh);
   const RepairResult r = make_closed(c.mesh);
   REQUIRE(r.parts.size() == 1);
-  // The sheets are 3e-4 apart, far less than the offset (a quarter of 0.5% of the diagonal);
-  // away from them the shell keeps most of the offset.
+  // The sheets are 3e-4 apart, less than the offset (a quarter of 0.5% of the diagonal): the
+  // shell is thinner than half the gap, and no thinner than needed.
   const double offset = 0.25 * 0.005 * diag;
   CHECK(3e-4 < offset);
-  CHECK(measured_distance(r.parts[0], c.mesh) >= 0.5 * offset);
+  CHECK(r.part_extra[0] < 1.5e-4);
+  CHECK(measured_distance(r.parts[0], c.mesh) >= 1e-5);
   // And the bounding mesh of the shell still contains the input.
   BoundingMeshOptions o;
   o.plane_weights = r.part_plane_weights[0];
@@ -466,4 +473,31 @@ TEST_CASE("open shell: the KUKA KR210 base takes shells, not voxels", "[repair][
   CHECK(vertices <= 3000);  // 15,384 with the voxel wrapper
   CHECK(bound <= 0.01 * diag);
   CHECK(outside_all(bounded, input_points(input), 1e-9 * diag) == 0);
+}
+
+TEST_CASE("open shell: real meshes whose broken parts went to voxels take shells",
+          "[repair][shell]") {
+  // Wuson: a part with fans that face no common side, two non-orientable ones; 3DSMaxExport:
+  // six components with misoriented or non-manifold edges.
+  for (const char* name : {"Wuson.stl", "3DSMaxExport.STL"}) {
+    INFO(name);
+    const std::string path =
+        shared_path(std::string("meshes/assimp_testmodels/models/STL/") + name);
+    if (path.empty()) return;
+    const Mesh input = load_mesh(path);
+    const double diag = diagonal(input);
+    RepairOptions ro;
+    ro.wrapper_distance = 0.005 * diag;
+    const RepairResult r = make_closed(input, ro);
+    CHECK(r.report.wrapped_triangles == 0);
+    CHECK(r.report.components_thickened == r.report.components_wrapped);
+    for (std::size_t i = 0; i < r.parts.size(); ++i) {
+      INFO("part " << i);
+      CHECK(check_topology(r.parts[i]).ok());
+      CHECK(r.part_extra[i] <= 0.25 * 0.005 * diag * (1 + 1e-9) + 1e-6 * diag);
+    }
+    std::vector<Vec3> points = sample_surface(input, 3000, 17);
+    points.insert(points.end(), input.vertices.begin(), input.vertices.end());
+    CHECK(outside_all(r.parts, points, 1e-9 * diag) == 0);
+  }
 }
