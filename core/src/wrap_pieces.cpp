@@ -33,8 +33,10 @@ namespace safehull::detail {
 namespace {
 
 // Triangles thickened in all attempts together, at most this many times the surface's (plus a
-// constant for small surfaces): a surface that needs more is not worth the pieces it makes.
-constexpr std::size_t kWorkFactor = 24;
+// constant for small surfaces): a surface that needs more goes to voxels. A strip of 80k
+// triangles crossing itself ten times takes 10 shells in 2.2 s (voxels: 0.7 s, but 0.74% of
+// the diagonal at --epsilon 1% against 0.42%).
+constexpr std::size_t kWorkFactor = 8;
 constexpr std::size_t kWorkConstant = 20000;
 // Start positions tried when splitting a closed fan into runs (each try is O(k) small LPs).
 constexpr std::size_t kFanStarts = 8;

@@ -48,8 +48,9 @@ namespace {
 // Rounds of halving the offsets of vertices whose prisms fail or cross: down to 2^-13 of the
 // requested offset.
 constexpr int kRounds = 14;
-// Crossing pairs reported at most (they tell thicken_in_pieces where to cut).
-constexpr std::size_t kMaxPairs = 4096;
+// Crossing pairs reported at most (they tell thicken_in_pieces where to cut: with too few, a
+// surface crossing itself in many places is cut over and over).
+constexpr std::size_t kMaxPairs = std::size_t(1) << 20;
 
 int find_root(std::vector<int>& parent, int v) {
   while (parent[v] != v) v = parent[v] = parent[parent[v]];
