@@ -14,10 +14,12 @@
 //    stays, the others leave the piece. Taking triangles away never costs another vertex its
 //    common side, so the piece left behind has no such vertex; the triangles that left form
 //    pieces of their own, split again where they need it.
-//  - Triangles whose shells cross even with the smallest offsets (the surface crosses itself, or
-//    two sheets coincide): the piece is regrown from its first triangle across its edges, a
+//  - Triangles whose shells cross where no offset mends it (the surface crosses itself, or two
+//    sheets coincide): the piece is regrown from its first triangle across its edges, a
 //    triangle joining only when no triangle it crosses is in already; what is left starts the
-//    next piece. Triangles whose own shell crosses itself leave for `rest`.
+//    next piece. Triangles whose own shell crosses itself leave for `rest`. The same regrowing,
+//    with "uses a directed edge already in" for "crosses", first cuts a surface that is not
+//    an oriented manifold along its edges (non-orientable, or several triangles on an edge).
 // Every cut leaves pieces strictly smaller than the one cut, so the process ends; a work budget
 // (triangles thickened, a multiple of the surface's) sends what is left to `rest`.
 #include <algorithm>
@@ -34,8 +36,8 @@ namespace {
 
 // Triangles thickened in all attempts together, at most this many times the surface's (plus a
 // constant for small surfaces): a surface that needs more goes to voxels. A strip of 80k
-// triangles crossing itself ten times takes 10 shells in 2.2 s (voxels: 0.7 s, but 0.74% of
-// the diagonal at --epsilon 1% against 0.42%).
+// triangles crossing itself ten times takes 10 shells in 2.2 s (`safehull mesh --epsilon 1%`:
+// 1,702 vertices within 0.24% of the diagonal, 8.2 s; with voxels 3,046 within 0.74%, 0.7 s).
 constexpr std::size_t kWorkFactor = 8;
 constexpr std::size_t kWorkConstant = 20000;
 // Start positions tried when splitting a closed fan into runs (each try is O(k) small LPs).

@@ -501,3 +501,16 @@ TEST_CASE("open shell: real meshes whose broken parts went to voxels take shells
     CHECK(outside_all(r.parts, points, 1e-9 * diag) == 0);
   }
 }
+
+TEST_CASE("open shell: cutting into pieces is deterministic", "[repair][shell]") {
+  for (const PieceCase& c : piece_cases()) {
+    INFO(c.name);
+    const RepairResult a = make_closed(c.mesh), b = make_closed(c.mesh);
+    REQUIRE(a.parts.size() == b.parts.size());
+    for (std::size_t i = 0; i < a.parts.size(); ++i) {
+      CHECK(a.parts[i].vertices == b.parts[i].vertices);
+      CHECK(a.parts[i].triangles == b.parts[i].triangles);
+      CHECK(a.part_extra[i] == b.part_extra[i]);
+    }
+  }
+}
