@@ -149,6 +149,7 @@ int run_mesh(int argc, char** argv) {
         .value("components_closed", repaired.report.components_closed)
         .value("components_wrapped", repaired.report.components_wrapped)
         .value("components_thickened", repaired.report.components_thickened)
+        .value("shells", repaired.report.shells)
         .value("orientation_flips", repaired.report.orientation_flips)
         .value("nonmanifold_splits", repaired.report.nonmanifold_splits)
         .value("components_capped", repaired.report.components_capped)
