@@ -63,7 +63,10 @@ void write_obj(const std::string& path, const Mesh& m) {
 
 // Containment of input samples and the reported bound, checked on the file written.
 void check_output(const Mesh& input, const std::string& out_path, const std::string& json) {
-  const Mesh out = load_mesh(out_path);
+  // Unwelded: the vertices written (thin shells cut from one surface share positions).
+  LoadOptions exact;
+  exact.weld_tolerance = -1.0;
+  const Mesh out = load_mesh(out_path, exact);
   CHECK(double(out.vertices.size()) == json_number(json, "output_vertices"));
   CHECK(check_topology(out).ok());
   const double diag = json_number(json, "diagonal");
