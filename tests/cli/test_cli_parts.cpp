@@ -63,9 +63,11 @@ void write_obj(const std::string& path, const Mesh& m) {
 
 // Containment of input samples and the reported bound, checked on the file written.
 void check_output(const Mesh& input, const std::string& out_path, const std::string& json) {
-  // Unwelded: the vertices written (thin shells cut from one surface share positions).
+  // The vertices written: thin shells cut from one surface share positions, so OBJ is read
+  // unwelded; STL (a corner triple per triangle) welds exactly equal positions only.
   LoadOptions exact;
-  exact.weld_tolerance = -1.0;
+  const bool stl = out_path.size() >= 4 && out_path.compare(out_path.size() - 4, 4, ".stl") == 0;
+  exact.weld_tolerance = stl ? 0.0 : -1.0;
   const Mesh out = load_mesh(out_path, exact);
   CHECK(double(out.vertices.size()) == json_number(json, "output_vertices"));
   CHECK(check_topology(out).ok());
