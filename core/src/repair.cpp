@@ -57,8 +57,12 @@ namespace safehull {
 namespace {
 
 // The thin shell's offset, as a fraction of the wrapper budget: what it does not use is left to
-// the bounding mesh that simplifies it (see tools/cmd_mesh.cpp).
-constexpr double kShellOffset = 0.25;
+// the bounding mesh that simplifies it (see core/src/bounding_parts.cpp). Measured against a
+// quarter (`safehull mesh`, certified % of the diagonal): kuka KR210 base at --vertices 1000
+// 1.08 -> 0.73, at 500 10.9 -> 5.3; Wuson at --epsilon 1% 0.49 -> 0.41, at 1000 1.09 -> 0.86;
+// sphereWithHole 0.125 -> 0.031; but Wuson at 500 7.2 -> 10.1 and 3DSMaxExport at 500
+// 1.01 -> 1.09.
+constexpr double kShellOffset = 0.0625;
 // The quadric weight of a shell's side strips: with unit weights the few side planes let
 // contractions flare the open edge outward (an icosphere with a cap cut off, at 1000 vertices:
 // 1.21% of the diagonal, 0.53% with 10, no better with 100; the epsilon stop barely changes).

@@ -165,7 +165,7 @@ TEST_CASE("repair: an open box is wrapped within the distance budget", "[repair]
   coarse.wrapper_distance = 0.05 * diag;
   const RepairResult rc = make_closed(open, coarse);
   CHECK(rc.report.extra_distance <= 0.05 * diag * 1.1);
-  CHECK(rc.report.extra_distance > 0.01 * diag);
+  CHECK(rc.report.extra_distance > 5.0 * r.report.extra_distance);  // ten times the budget
   require_promise(open, rc);
 }
 
