@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "checkers.hpp"
+#include "cli_run.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
 #include "temp_dir.hpp"
@@ -19,35 +20,9 @@ using namespace safehull::test;
 
 namespace {
 
-std::string binary() {
-  const char* env = std::getenv("SAFEHULL_BINARY");
-  return env && *env ? env : SAFEHULL_BINARY;
-}
-
 // Runs `safehull ARGS`, returns the exit code and stdout.
 int run(const std::string& args, std::string& out) {
-  const std::string command = "'" + binary() + "' " + args;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  out.clear();
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-double json_number(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\":");
-  REQUIRE(at != std::string::npos);
-  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
-}
-
-void write_obj(const std::string& path, const Mesh& m) {
-  std::ofstream f(path);
-  f.precision(17);
-  for (const Vec3& v : m.vertices) f << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
-  for (const Triangle& t : m.triangles)
-    f << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+  return run_safehull(args, out);
 }
 
 }  // namespace

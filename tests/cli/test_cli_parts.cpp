@@ -13,6 +13,7 @@
 #include <string>
 
 #include "checkers.hpp"
+#include "cli_run.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
 #include "shared_data.hpp"
@@ -23,42 +24,13 @@ using namespace safehull::test;
 
 namespace {
 
-std::string binary() {
-  const char* env = std::getenv("SAFEHULL_BINARY");
-  return env && *env ? env : SAFEHULL_BINARY;
-}
-
 // Runs `safehull ARGS`, returns the exit code, stdout and stderr.
 int run(const std::string& args, const TempDir& dir, std::string& out, std::string& err) {
-  const std::string err_path = dir / "stderr.txt";
-  const std::string command = "'" + binary() + "' " + args + " 2>'" + err_path + "'";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  out.clear();
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  std::ifstream in(err_path);
-  err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-double json_number(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\":");
-  REQUIRE(at != std::string::npos);
-  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+  return run_safehull(args, out, dir / "stderr.txt", &err);
 }
 
 bool json_has(const std::string& json, const std::string& key, const std::string& value) {
   return json.find("\"" + key + "\": \"" + value + "\"") != std::string::npos;
-}
-
-void write_obj(const std::string& path, const Mesh& m) {
-  std::ofstream f(path);
-  f.precision(17);
-  for (const Vec3& v : m.vertices) f << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
-  for (const Triangle& t : m.triangles)
-    f << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
 }
 
 // Containment of input samples and the reported bound, checked on the file written.
