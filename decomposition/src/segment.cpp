@@ -5,7 +5,9 @@
 // merged cluster are re-evaluated and pushed again, stale entries are skipped on pop (lazy queue).
 // cost(S) = max(C(S), R(S)) / D + alpha * E(S) + beta * A(S) / A(mesh):
 //  - C(S), concavity: for every vertex of S the distance, along its area-weighted normal, from
-//    the vertex to the boundary of the convex hull of S (0 for hull vertices and flat clusters);
+//    the vertex to the boundary of the convex hull of S (0 for hull vertices and flat clusters),
+//    but no more than half the way to where the ray enters the solid again: a ray across a
+//    hole of the part sees the hole's width, not the solid behind it (segment_union.cpp);
 //  - R(S), the bulge predicted for the hull of S reduced to the vertex cap, where it is large
 //    (reduction_estimate): the reduction, not the concavity, limits smooth clusters;
 //  - E(S) = P(S)^2 / (4 pi A(S)), with A the true surface area (not twice it, a defect of the
@@ -23,6 +25,7 @@
 
 #include "segment_components.hpp"
 #include "segment_estimate.hpp"
+#include "segment_free.hpp"
 #include "segmenter.hpp"
 
 namespace safehull::detail {
@@ -83,6 +86,7 @@ void Segmenter::build_graph() {
     const double len = nv.norm();
     nv = len > 0.0 ? Vec3(nv / len) : Vec3::Zero();
   }
+  free_half_ = free_half_lengths(mesh_, normals_, face_normals_);
   std::sort(edges.begin(), edges.end());
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);

@@ -18,6 +18,16 @@ namespace {
 constexpr double kGridFaces = 8.0;
 constexpr int kGridSide = 8;
 
+// Line bounds above this many thresholds that would raise a union's bulge are replaced by the
+// exact distance. A sample on a hull face in the plane of a flat face of the part (the bottom of
+// the demo's base, over its bore or a bolt hole) has its x and y lines in that plane, where
+// they only graze the surface and find a crossing far away: 27% of the diagonal for a point
+// 1 mm from a hole's wall. Such a sample priced honest unions above the union bridging the
+// bore, which then went first. Measured: from 1 threshold the bunny at 16/16 goes from 2.87% to
+// 3.56% (the line bounds' looseness near the threshold is what its merge order was tuned with),
+// from 2 it is unchanged; the torus 10k makes no exact query more.
+constexpr double kExactAbove = 2.0;
+
 // Barycentric weights of the bulge samples of a new hull face (see Segmenter::concavity).
 constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
                                          {0.6673, 0.1709, 0.1618},
@@ -116,7 +126,13 @@ void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
     for (int v : c->vertices) {
       if (mark_[v] == stamp_) continue;
       mark_[v] = stamp_;
-      worst = std::max(worst, ray(V[v], normals_[v], worst));
+      // Past the point where it enters the solid again the ray measures the solid, not a gap
+      // the hull bridges: a ray from the wall of a bolt hole crosses the hole and the flange
+      // behind it (43 mm on the demo's base, for a hole of radius 2.5 mm), and every union
+      // holding a hole then looked as concave as one bridging the cable bore. Every point of
+      // the ray up to that point lies within half its length of the surface.
+      if (free_half_[v] <= worst) continue;
+      worst = std::max(worst, std::min(free_half_[v], ray(V[v], normals_[v], worst)));
     }
   u.rays = worst;
   u.faces = std::move(hull.faces);
@@ -188,10 +204,12 @@ double Segmenter::concavity(int ia, int ib, std::vector<int>* hull_out, Cluster*
 // The line bound of how far p lies outside, or the exact distance where no line through p
 // meets the surface cleanly (p on an edge of the mesh or beside a face it only grazes: the
 // thin sides of a flat union's hull along a shell's edge), which the line bound reports as a
-// diagonal away and would refuse every flat merge along the edges of a face.
+// diagonal away and would refuse every flat merge along the edges of a face. A line bound far
+// above the threshold that would raise the bulge is checked with the exact distance too (see
+// kExactAbove).
 double Segmenter::outside(const Vec3& p, double floor) {
   const double d = outside_(p, floor);
-  if (d < diagonal_) return d;
+  if (d < diagonal_ && (d <= floor || d <= kExactAbove * options_.concavity)) return d;
   if (!exact_) exact_.emplace(mesh_, true);
   return (*exact_)(p, floor);
 }

@@ -108,6 +108,9 @@ class Segmenter {
   double total_area_ = 1.0;
   double small_face2_ = 0.0;
   std::vector<Vec3> normals_;
+  // Per vertex, half the length its normal ray runs through empty space before it enters the
+  // solid again (free_half_lengths): the most a ray's concavity can witness.
+  std::vector<double> free_half_;
   std::vector<Vec3> face_normals_;
   std::vector<int> across_;  // triangle across edge k of t: across_[3 t + k], -1 if none
   std::vector<int> owner_;   // cluster of each triangle
