@@ -23,10 +23,13 @@ constexpr int kGridSide = 8;
 // the demo's base, over its bore or a bolt hole) has its x and y lines in that plane, where
 // they only graze the surface and find a crossing far away: 27% of the diagonal for a point
 // 1 mm from a hole's wall. Such a sample priced honest unions above the union bridging the
-// bore, which then went first. Measured: from 1 threshold the bunny at 16/16 goes from 2.87% to
-// 3.56% (the line bounds' looseness near the threshold is what its merge order was tuned with),
-// from 2 it is unchanged; the torus 10k makes no exact query more.
-constexpr double kExactAbove = 2.0;
+// bore, which then went first. Exact distances at a few samples are lower bounds of a face's
+// bulge where line bounds were upper ones, so near the threshold they would only reshuffle the
+// merge order: measured, from 1 threshold the bunny at 16/16 goes from 2.87% to 3.56%, from 2
+// or 3 it is unchanged. From 3 rather than 2: the demo's links sum to about the same bulge as
+// before besides the base (72.0% over 14 runs against 72.5%; from 2, 74.9%), the gripper's
+// palm 5.1% -> 3.9%, the tool flange 3.3% -> 4.0%. The torus 10k makes no exact query more.
+constexpr double kExactAbove = 3.0;
 
 // Barycentric weights of the bulge samples of a new hull face (see Segmenter::concavity).
 constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
