@@ -9,7 +9,7 @@
 #include <string>
 
 #include "cli.hpp"
-#include "safehull/bounding_mesh.hpp"
+#include "safehull/bounding_parts.hpp"
 #include "safehull/decompose.hpp"
 #include "safehull/error.hpp"
 #include "safehull/io.hpp"
@@ -71,22 +71,19 @@ int run_decompose(int argc, char** argv) {
   double bound = 0.0;
   try {
     repaired = make_closed(mesh, repair_options);
-    for (std::size_t i = 0; i < repaired.parts.size(); ++i) {
-      const Mesh& part = repaired.parts[i];
-      append_mesh(closed, part);
-      BoundingMeshOptions bm;
-      bm.epsilon = epsilon;
-      bm.certify_tolerance = 1e-6 * diag;  // the containment tolerance, of the whole mesh
-      // Only epsilon stops the bounding mesh (a vertex target above the part's count would stop
-      // it before the first contraction), except on a voxel wrapper: see options_for_part.
-      BoundingMeshOptions part_options =
-          options_for_part(bm, part.vertices.size(), mesh.vertices.size());
-      // A thin shell's side strips weigh more, so the open edge does not flare out.
-      part_options.plane_weights = repaired.part_plane_weights[i];
-      const BoundingMeshResult r = bounding_mesh(part, part_options);
-      append_mesh(bounding, r.mesh);
-      bound = std::max(bound, r.distance_bound);
-    }
+    for (const Mesh& part : repaired.parts) append_mesh(closed, part);
+    // Only epsilon stops the bounding mesh (each part's less its repair distance), except on a
+    // voxel wrapper's huge part, reduced to a count: see bounding_parts.hpp. Certified after
+    // (without certify_distance, so that the count stands for the hulls' input), to within
+    // 1e-6 of the diagonal (the containment tolerance): each part's bound plus its repair
+    // distance.
+    BoundingMeshOptions bm;
+    bm.epsilon = epsilon;
+    bm.certify_distance = false;
+    BoundingPartsResult parts = bounding_parts(repaired, bm);
+    certify_parts(repaired, 1e-6 * diag, parts);
+    bounding = std::move(parts.mesh);
+    bound = parts.distance_bound;
   } catch (const Error& e) {
     throw Error(input, e.problem());
   }

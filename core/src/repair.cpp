@@ -215,6 +215,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   RepairReport& report = result.report;
   const std::size_t nv = input.vertices.size(), nt = input.triangles.size();
   if (nt == 0) throw Error("", "mesh has no triangles");
+  result.input_vertices = nv;
   std::vector<char> used(nv, 0);
   for (std::size_t i = 0; i < nt; ++i)
     for (int v : input.triangles[i]) {
@@ -544,6 +545,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
       add_input(i);
   }
   report.extra_distance = std::max(report.extra_distance, w.max_shift);
+  result.part_voxels.assign(result.parts.size(), 0);
   if (!loose.empty()) {
     detail::VoxelWrap wrap = detail::wrap_with_voxels(loose, budget);
     report.wrapped_triangles = loose.size();
@@ -553,6 +555,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
       result.parts.push_back(std::move(m));
       result.part_extra.push_back(wrap.extra_distance);
       result.part_plane_weights.emplace_back();
+      result.part_voxels.push_back(1);
     }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -293,4 +293,25 @@ Mesh merged(const Mesh& a, const Mesh& b) {
   return out;
 }
 
+Mesh cut_above(Mesh mesh, double z) {
+  std::vector<Triangle> kept;
+  for (const Triangle& t : mesh.triangles)
+    if (mesh.vertices[t[0]].z() + mesh.vertices[t[1]].z() + mesh.vertices[t[2]].z() < 3 * z)
+      kept.push_back(t);
+  mesh.triangles = std::move(kept);
+  // A vertex no triangle uses is none of the input's: it would only count in input_vertices.
+  std::vector<int> index(mesh.vertices.size(), -1);
+  std::vector<Vec3> used;
+  for (Triangle& t : mesh.triangles)
+    for (int& v : t) {
+      if (index[v] < 0) {
+        index[v] = int(used.size());
+        used.push_back(mesh.vertices[v]);
+      }
+      v = index[v];
+    }
+  mesh.vertices = std::move(used);
+  return mesh;
+}
+
 }  // namespace safehull::test

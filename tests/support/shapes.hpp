@@ -71,5 +71,8 @@ Mesh scaled(Mesh mesh, double factor);
 Mesh inverted(Mesh mesh);
 /// Both meshes as one (disjoint union of their triangle lists).
 Mesh merged(const Mesh& a, const Mesh& b);
+/// An open surface: `mesh` without the triangles whose centroid lies at or above height `z`,
+/// and without the vertices only those used.
+Mesh cut_above(Mesh mesh, double z);
 
 }  // namespace safehull::test

@@ -551,6 +551,38 @@ TEST_CASE("convert: an open mesh's wrapper is reduced to a vertex count, still c
   CHECK(report.links[0].distance_bound > 0);
 }
 
+TEST_CASE("convert: mode mesh of an open cup stays within epsilon, repair distance included",
+          "[urdf][convert][shell]") {
+  // A thin shell lies part_extra off the cup: its bounding mesh gets epsilon less that, so the
+  // certified bound against the cup itself stays within epsilon.
+  const Mesh open = test::cut_above(test::box(Vec3(1, 1, 1), 4), 0.49);
+  TempDir dir("safehull_test_urdf");
+  save_mesh((dir.path / "cup.obj").string(), open);
+  write(dir.path / "r.urdf",
+        "<robot name=\"r\"><link name=\"a\"><collision><geometry><mesh filename=\"cup.obj\"/>"
+        "</geometry></collision></link></robot>");
+  for (double epsilon : {0.005, 0.02}) {
+    INFO("epsilon " << epsilon);
+    ConvertOptions o;
+    o.mode = ConvertMode::mesh;
+    o.epsilon = epsilon;
+    const fs::path out = dir.path / "out";
+    fs::remove_all(out);
+    ConversionReport report = convert_urdf((dir.path / "r.urdf").string(), out.string(), o);
+    REQUIRE(report.links.size() == 1);
+    const double diag = report.links[0].diagonal;
+    CHECK(report.links[0].distance_bound > 0.0);
+    CHECK(report.links[0].distance_bound <= epsilon * diag);
+    const Mesh welded = load_mesh((dir.path / "cup.obj").string());
+    Mesh bound;
+    for (const auto& e : fs::directory_iterator(out / "meshes"))
+      bound = load_mesh(e.path().string());
+    CHECK(test::max_distance_outside(bound, test::sample_surface(welded, 2000, 4)) <= 1e-6 * diag);
+    CHECK(test::max_distance_to(welded, test::sample_surface(bound, 2000, 5)) <=
+          report.links[0].distance_bound * (1 + 1e-9));
+  }
+}
+
 TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
   TempDir dir("safehull_test_urdf");
   write(dir.path / "l.stl", l_shape_stl());

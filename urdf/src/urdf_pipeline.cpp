@@ -4,7 +4,7 @@
 #include <chrono>
 #include <vector>
 
-#include "safehull/bounding_mesh.hpp"
+#include "safehull/bounding_parts.hpp"
 #include "safehull/decompose.hpp"
 #include "safehull/distance.hpp"
 #include "safehull/error.hpp"
@@ -30,41 +30,21 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
   RepairResult repaired = make_closed(original, repair_options);
   if (repaired.parts.empty()) throw Error(name, "repair produced no closed part");
 
+  // The parts simplified together (bounding_parts.hpp): each within epsilon less its repair
+  // distance, a voxel wrapper's huge part reduced to a count. Hulls are certified against the
+  // input themselves: the bounding mesh is certified only when it is the output (about half the
+  // time of a link, for a number nobody would read), or when the decomposition fails.
   BoundingMeshOptions bm_options;
   bm_options.side = Side::outer;
   bm_options.epsilon = epsilon;
-  // Hulls are certified against the input themselves: the bounding mesh is certified only when
-  // it is the output (about half the time of a link, for a number nobody would read).
-  bm_options.certify_distance = false;
-  Mesh bounding;
-  std::vector<Mesh> bounding_parts;
-  for (std::size_t i = 0; i < repaired.parts.size(); ++i) {
-    const Mesh& part = repaired.parts[i];
-    // A voxel wrapper of an open part is reduced to a vertex count, not stopped on epsilon (see
-    // options_for_part); the bound below is certified either way.
-    BoundingMeshOptions part_options =
-        options_for_part(bm_options, part.vertices.size(), original.vertices.size());
-    // A thin shell's side strips weigh more, so the open edge does not flare out.
-    part_options.plane_weights = repaired.part_plane_weights[i];
-    BoundingMeshResult bm = bounding_mesh(part, part_options);
-    append_mesh(bounding, bm.mesh);
-    bounding_parts.push_back(std::move(bm.mesh));
-  }
-  // Each bounding mesh part's surface within its certified bound of its part's surface, which
-  // lies within part_extra of the input triangles: the triangle inequality certifies the sum.
-  auto certify_bounding_mesh = [&] {
-    double bound = 0.0;
-    for (std::size_t i = 0; i < bounding_parts.size(); ++i)
-      bound = std::max(bound, repaired.part_extra[i] +
-                                  one_sided_distance(bounding_parts[i], repaired.parts[i], 0.05, {},
-                                                     1e-6 * diag)  // the containment tolerance
-                                      .upper);
-    return bound;
-  };
+  bm_options.certify_distance = options.mode == ConvertMode::mesh;
+  bm_options.certify_tolerance = 1e-6 * diag;  // the containment tolerance
+  BoundingPartsResult bounding = bounding_parts(repaired, bm_options);
 
   if (options.mode == ConvertMode::mesh) {
-    result.distance_bound = certify_bounding_mesh();
-    result.outputs.push_back(std::move(bounding));
+    // Each part's certified bound plus its part_extra (the triangle inequality), the largest.
+    result.distance_bound = bounding.distance_bound;
+    result.outputs.push_back(std::move(bounding.mesh));
   } else {
     DecomposeOptions d;
     d.max_hulls = options.max_hulls;
@@ -77,13 +57,14 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     }
     DecomposeResult dr;
     try {
-      dr = decompose(bounding, d, original);
+      dr = decompose(bounding.mesh, d, original);
     } catch (const Error& e) {
       // A decomposition that cannot be verified is refused; the bounding mesh, already
       // certified, still keeps the promise, so the robot converts with that link as a mesh.
       result.warning = "convex decomposition failed (" + e.problem() + "); wrote the bounding mesh";
-      result.distance_bound = certify_bounding_mesh();
-      result.outputs.push_back(std::move(bounding));
+      certify_parts(repaired, bm_options.certify_tolerance, bounding);
+      result.distance_bound = bounding.distance_bound;
+      result.outputs.push_back(std::move(bounding.mesh));
       result.seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       return result;

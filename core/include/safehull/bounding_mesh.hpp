@@ -79,8 +79,9 @@ struct BoundingMeshResult {
 BoundingMeshResult bounding_mesh(const Mesh& input, const BoundingMeshOptions& options);
 
 /// Options for one part that make_closed returned for an input of `input_vertices`: `options`
-/// unchanged, except for a part with more than max(2000, 2 x input_vertices) vertices (only a
-/// voxel wrapper of open input gets there), which is reduced to that count with no epsilon stop.
+/// unchanged, except for a part with more than max(2000, 2 x input_vertices) vertices, which is
+/// reduced to that count with no epsilon stop. For voxel wrappers only (bounding_parts applies
+/// it to RepairResult::part_voxels): a thin shell can pass the count too, without a staircase.
 /// Why: the epsilon stop compares a sum of squared distances to every plane merged with
 /// epsilon^2, which a staircase inflates; it kept 90k vertices of a 285-triangle open sphere's
 /// wrapper. The result's distance bound stays certified either way.

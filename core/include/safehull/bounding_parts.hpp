@@ -7,8 +7,10 @@
 // then goes to the smallest common distance d = scale sqrt(cost) + part_extra at which the
 // parts' vertex counts sum to at most N, and each part is simplified again to its count (the
 // same first contractions, so the same cost) and certified. The cost is an estimate, not a
-// distance, so each part's scale is then set to its certified distance over sqrt(cost) and the
-// budget shared again, twice, keeping a new split only where it lowers the combined bound.
+// distance, so each part's certified distance over sqrt(cost), measured at every count it was
+// simplified to (interpolated between), rescales its costs and the budget is shared again,
+// keeping a new split only where it lowers the combined bound; the rounds go on until a split
+// repeats one already tried, at most 6 of them.
 #pragma once
 
 #include <cstddef>
@@ -49,6 +51,12 @@ struct BoundingPartsResult {
 /// - plane_weights: each part takes its own (RepairResult::part_plane_weights);
 /// - epsilon: each part stops at epsilon - part_extra (at 0 if that is negative), so that its
 ///   final distance stays within epsilon of the input;
+/// - options_for_part (bounding_mesh.hpp): a voxel wrapper (RepairResult::part_voxels) of more
+///   than max(2000, 2 x RepairResult::input_vertices) vertices is reduced to that count, or to
+///   its share of the budget when smaller, with no epsilon stop. With certify_distance, where
+///   that leaves it farther than its epsilon, it is simplified again with the epsilon stop (so
+///   a certified result keeps epsilon); without, the count stands (an intermediate result, as
+///   for hulls: certify it with certify_parts);
 /// - target_vertices / target_ratio: one budget N for all parts together, the larger of
 ///   target_vertices and target_ratio times the parts' summed vertices, shared by distance (see
 ///   above). A probe stops before a cost of 10 diagonals (of all parts); where even the parts'
@@ -57,5 +65,9 @@ struct BoundingPartsResult {
 /// Deterministic; a single part is simplified directly (no probe).
 BoundingPartsResult bounding_parts(const RepairResult& repaired,
                                    const BoundingMeshOptions& options);
+
+/// Certifies a result of bounding_parts made without certify_distance: each part's
+/// distance_bound against its part (within `tolerance`, mesh units), and distance_bound.
+void certify_parts(const RepairResult& repaired, double tolerance, BoundingPartsResult& result);
 
 }  // namespace safehull

@@ -58,6 +58,11 @@ struct RepairResult {
   /// Per part, a weight per triangle for BoundingMeshOptions::plane_weights (empty: none). A thin
   /// shell's side strips get more, so that simplifying it keeps the outline of the open edge.
   std::vector<std::vector<float>> part_plane_weights;
+  /// Per part, 1 where it is a voxel wrapper (a staircase, which options_for_part reduces to a
+  /// vertex count instead of the epsilon stop), else 0; empty: none.
+  std::vector<char> part_voxels;
+  /// The input's vertex count, as given: options_for_part caps a voxel wrapper's part by it.
+  std::size_t input_vertices = 0;
   RepairReport report;
 };
 
