@@ -1,39 +1,32 @@
 // End to end: `safehull mesh` on bad input files and bad output paths fails with exit code 1,
 // a one-line message naming the file, and no output file; usage errors exit with 2.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <catch2/catch.hpp>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <iterator>
 #include <string>
 
+#include "cli_run.hpp"
 #include "safehull/io.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using safehull::test::safehull_binary;
+using TempDir = safehull::test::TempDir;
 
 namespace {
-
-std::string binary() {
-  const char* env = std::getenv("SAFEHULL_BINARY");
-  return env && *env ? env : SAFEHULL_BINARY;
-}
 
 struct Run {
   int code = -1;
   std::string err;
 };
 
-// Runs `safehull ARGS` (ARGS already quoted), capturing stderr.
+// Runs `safehull ARGS` (ARGS already quoted), capturing stderr in a file it then removes: the
+// tests below count what is left in the folder.
 Run run(const std::string& args, const fs::path& dir) {
   const fs::path err = dir / "stderr.txt";
-  const std::string command = "'" + binary() + "' " + args + " >/dev/null 2>'" + err.string() + "'";
-  const int status = std::system(command.c_str());
   Run r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err);
-  r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::string out;
+  r.code = safehull::test::run_safehull(args, out, err.string(), &r.err);
   fs::remove(err);
   return r;
 }
@@ -42,22 +35,8 @@ std::string quote(const fs::path& p) {
   return "'" + p.string() + "'";
 }
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "safehull-test-cli-XXXXXX").string();
-    REQUIRE(::mkdtemp(pattern.data()) != nullptr);
-    path = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
 void write(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
+  safehull::test::write_text(p, text);
 }
 
 const char* cube_obj =
@@ -68,11 +47,11 @@ const char* cube_obj =
 }  // namespace
 
 TEST_CASE("safehull mesh: bad input files fail cleanly, naming the file", "[cli][errors]") {
-  if (!fs::exists(binary())) {
-    WARN("skipped: no safehull binary at " << binary());
+  if (!fs::exists(safehull_binary())) {
+    WARN("skipped: no safehull binary at " << safehull_binary());
     return;
   }
-  TempDir dir;
+  TempDir dir("safehull_test_cli_errors");
   const fs::path out = dir.path / "out.obj";
   struct Case {
     std::string name, contents, words;
@@ -103,11 +82,11 @@ TEST_CASE("safehull mesh: bad input files fail cleanly, naming the file", "[cli]
 }
 
 TEST_CASE("safehull mesh: bad output paths fail cleanly and leave nothing", "[cli][errors]") {
-  if (!fs::exists(binary())) {
-    WARN("skipped: no safehull binary at " << binary());
+  if (!fs::exists(safehull_binary())) {
+    WARN("skipped: no safehull binary at " << safehull_binary());
     return;
   }
-  TempDir dir;
+  TempDir dir("safehull_test_cli_errors");
   const fs::path input = dir.path / "cube with space.obj";
   write(input, cube_obj);
   for (const fs::path& out : {dir.path / "out.xyz", dir.path / "no" / "dir" / "out.stl"}) {
@@ -136,16 +115,8 @@ TEST_CASE("safehull mesh: bad output paths fail cleanly and leave nothing", "[cl
 TEST_CASE("cli: every command's --help exits 0 and explains every option of its usage", "[cli]") {
   for (const char* command : {"mesh", "decompose", "urdf", "check"}) {
     INFO(command);
-    const std::string line = "'" + binary() + "' " + command + " --help";
-    FILE* pipe = popen(line.c_str(), "r");
-    REQUIRE(pipe);
     std::string out;
-    char buffer[4096];
-    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;)
-      out.append(buffer, n);
-    const int status = pclose(pipe);
-    CHECK(WIFEXITED(status));
-    CHECK(WEXITSTATUS(status) == 0);
+    CHECK(safehull::test::run_safehull(std::string(command) + " --help", out) == 0);
     const std::string usage_line = out.substr(0, out.find('\n'));
     CHECK(usage_line.find(std::string("usage: safehull ") + command) == 0);
     const std::string body = out.substr(usage_line.size());

@@ -1,15 +1,9 @@
 // End to end: `safehull mesh --vertices N` on input of several closed parts keeps the total
 // within N, contains every input sample (independent winding number) and reports a bound that
 // holds (independent distances); where the parts cannot get below N it says so.
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include "checkers.hpp"
