@@ -59,11 +59,17 @@ static bool fan_pair_apart(const detail::TriangleRef& a, const detail::TriangleR
   return apart_sharing(a, b, 1u | a1 << 1 | a2 << 2, 1u | b1 << 1 | b2 << 2, tol);
 }
 
-static bool apart(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+// A new triangle (x, p, q), x at vertex k, against a triangle off the fans of k and r: every
+// triangle holding k or r is on those fans (a closed manifold), so the other never holds k and
+// only p and q can be shared: the masks apart would find, from six comparisons instead of nine.
+static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
+  // The ids of b are distinct: each of p, q matches one of them at most.
   unsigned a_shared = 0, b_shared = 0;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (a.id[i] == b.id[j]) a_shared |= 1u << i, b_shared |= 1u << j;
+  for (int i = 1; i < 3; ++i) {
+    const int v = a.id[i];
+    const unsigned j = v == b.id[0] ? 1u : v == b.id[1] ? 2u : v == b.id[2] ? 4u : 0u;
+    if (j) a_shared |= 1u << i, b_shared |= j;
+  }
   return apart_sharing(a, b, a_shared, b_shared, tol);
 }
 
@@ -142,7 +148,7 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         detail::set_plane(box.ref);
         box.ready = true;
       }
-      if (apart(a, box.ref, tolerance_)) continue;
+      if (apart_from_fan(a, box.ref, tolerance_)) continue;
       if (detail::triangles_intersect(a, box.ref, tolerance_, true)) return false;
     }
   }
