@@ -86,9 +86,19 @@ class Simplifier {
     const int c = edge_corner_[e];
     return 0.5 * (position_[vertex(next_corner(c))] + position_[vertex(prev_corner(c))]) - origin_;
   }
+  // Unpacked through a small cache: the edges a contraction re-evaluates share their ends (k's
+  // fan, the 2-ring around each ring vertex), and an unpack is a third of an objective. The
+  // values are those unpack gives; an entry goes when its vertex's quadric or position changes
+  // (forget_vertex, at k and r of each contraction).
   Quadric vertex_quadric(int v) const {
-    return vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
+    VertexQuadricEntry& e = vertex_quadric_cache_[unsigned(v) % kVertexQuadricCache];
+    if (e.v != v) {
+      e.v = v;
+      e.q = vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
+    }
+    return e.q;
   }
+  void forget_vertex(int v) { vertex_quadric_cache_[unsigned(v) % kVertexQuadricCache].v = -1; }
   Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
   Quadric* find_fan_quadric(int e) {
     for (auto& [id, q] : fan_quadrics_)
@@ -124,6 +134,13 @@ class Simplifier {
   std::vector<int> vertex_corner_;
   // In float (see PackedQuadric): the edge quadrics alone took a third of the working set.
   std::vector<PackedQuadric> vertex_quadric_, edge_quadric_;
+  struct VertexQuadricEntry {
+    int v = -1;
+    Quadric q;
+  };
+  static constexpr unsigned kVertexQuadricCache = 256;
+  // mutable: a cache of values vertex_quadric computes anyway (see there).
+  mutable std::array<VertexQuadricEntry, kVertexQuadricCache> vertex_quadric_cache_;
   std::vector<int> edge_corner_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
