@@ -119,16 +119,19 @@ static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_
 
 namespace {
 
+constexpr int kFinal = 4;
+
 struct Collapse {
   bool feasible = false;
-  // 3: cost final; else a lower bound, 0: from an earlier collapse of the edge, 1: the bulge at
-  // v alone, 2: with the growth term too.
+  // 4 (kFinal): cost final; else a lower bound, 0: from an earlier collapse of the edge, 1: the
+  // bulge at v alone, 2: with the growth term too, 3: and the probes of the new faces.
   int stage = 0;
   Vec3 v = Vec3::Zero();
   double cost = std::numeric_limits<double>::infinity();
   double bulge = 0.0;   // outside the solid, at the probes made so far (stage 0: at most that)
   double weight = 1.0;  // of the growth in the cost
   double growth = 0.0;  // beyond the starting hull (stage >= 2)
+  double reach = 0.0;   // the bulge with the probes of the new faces (stage 3)
   int near = -1;        // a distance hint for probes about v (see OutsideBound)
 };
 
@@ -188,27 +191,41 @@ static void grow(Collapse& c, const std::vector<Plane>& planes, const std::vecto
   c.stage = 2;
 }
 
+// The probes of the new faces around v: the centroids of the faces it forms with the star's
+// rim edges (stage 3), then the midpoints of the edges it forms with the rim's vertices (final).
+// Most collapses that get this far are still not made, and for most of those the faces' probes
+// already lift the bound past the collapses that are, so the edges' probes wait for the bound.
 static void finish(Collapse& c, const Polytope& cur, const std::vector<int>& faces, int u, int w,
                    const OutsideBound& outside) {
-  double bulge = c.bulge;
   int hint = c.near;  // the probes lie about v
+  if (c.stage == 2) {
+    double bulge = c.bulge;
+    for (int f : faces) {
+      const Triangle& t = cur.faces[f];
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (a == u || a == w || b == u || b == w) continue;
+        bulge =
+            std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge, hint));
+      }
+    }
+    c.reach = bulge;
+    c.cost = bulge + c.weight * c.growth;
+    c.stage = 3;
+    return;
+  }
+  double bulge = c.reach;
   std::vector<int> rim;
   for (int f : faces) {
     const Triangle& t = cur.faces[f];
-    for (int k = 0; k < 3; ++k) {
-      const int a = t[k], b = t[(k + 1) % 3];
-      if (a == u || a == w) continue;
-      rim.push_back(a);
-      if (b != u && b != w)  // a rim edge: one new face, probed at its centroid
-        bulge =
-            std::max(bulge, outside((c.v + cur.vertices[a] + cur.vertices[b]) / 3.0, bulge, hint));
-    }
+    for (int k = 0; k < 3; ++k)
+      if (t[k] != u && t[k] != w) rim.push_back(t[k]);
   }
   std::sort(rim.begin(), rim.end());
   rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
   for (int a : rim) bulge = std::max(bulge, outside(0.5 * (c.v + cur.vertices[a]), bulge, hint));
   c.cost = bulge + c.weight * c.growth;
-  c.stage = 3;
+  c.stage = kFinal;
 }
 
 // The collapses only grow the polytope, each from where the last one left it, so it comes to
@@ -240,6 +257,21 @@ static std::uint64_t point_hash(const Vec3& p) {
   return h;
 }
 
+// A rim edge's constraint for one point: the plane through the edge's start `a` with normal
+// `n` / `len`. Most of a vertex's constraints are implied by the two extreme ones of their edge
+// and only checked once the vertex moves, so they are normalised only then (the same numbers).
+struct RimPlane {
+  Vec3 n;
+  double len;
+  const Vec3* a;
+};
+
+static LpHalfSpace rim_constraint(const RimPlane& r) {
+  Vec3 n = r.n;
+  n /= r.len;
+  return {n, n.dot(*r.a)};
+}
+
 // `stuck` holds the local inputs (its position, its star and the vertices near it) of the
 // vertices whose LP found no inward move: the far faces' planes join the LP only to keep the
 // vertex inside the polytope, which a vertex that stays put is anyway, so the same local input
@@ -253,6 +285,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     around.build(nv, cur.faces);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<LpHalfSpace> cons, all;
+    std::vector<RimPlane> rims;
     std::vector<const Vec3*> near;
     std::vector<std::uint64_t> parts;
     bool moved = false;
@@ -287,7 +320,7 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (stuck.count(local)) continue;
       stuck.insert(local);  // taken out again below if it moves
       cons.clear();
-      all.clear();
+      rims.clear();
       for (const Plane& pl : planes) cons.push_back({-pl.n, -pl.d});
       Vec3 c = Vec3::Zero();
       for (int f : around[v]) {
@@ -304,29 +337,29 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
         const Vec3 across = r - axis * axis.dot(r);
         const double reach = across.norm();
         const Vec3 s = across / reach, w = axis.cross(s);
-        const std::size_t first = all.size();
+        const double on_line = 1e-9 * e.norm();
+        const std::size_t first = rims.size();
         std::size_t lo = first, hi = first;
         double lo_key = std::numeric_limits<double>::infinity(), hi_key = -lo_key;
         for (const Vec3* p : near) {
           const Vec3 u = *p - A;
-          Vec3 n = e.cross(u);
+          const Vec3 n = e.cross(u);
           const double len = n.norm();
-          if (!(len > 1e-9 * e.norm() * u.norm())) continue;  // on the rim edge's line
-          n /= len;
-          all.push_back({n, n.dot(A)});
+          if (!(len > on_line * u.norm())) continue;  // on the rim edge's line
+          rims.push_back({n, len, &A});
           const double key = pseudo_angle(w.dot(u), -s.dot(u));
-          if (key < lo_key) lo_key = key, lo = all.size() - 1;
-          if (key > hi_key) hi_key = key, hi = all.size() - 1;
+          if (key < lo_key) lo_key = key, lo = rims.size() - 1;
+          if (key > hi_key) hi_key = key, hi = rims.size() - 1;
         }
-        if (all.size() == first) continue;
-        const Vec3 nlo = all[lo].n, nhi = all[hi].n;
+        if (rims.size() == first) continue;
+        const LpHalfSpace hlo = rim_constraint(rims[lo]), hhi = rim_constraint(rims[hi]);
         // Normals are the points' directions turned a quarter-turn about the axis: the span
         // from the lowest to the highest is under a half-turn when they turn the same way.
-        if (reach > 1e-9 * r.norm() && axis.dot(nlo.cross(nhi)) > 1e-9) {
-          cons.push_back(all[lo]);
-          if (hi != lo) cons.push_back(all[hi]);
+        if (reach > 1e-9 * r.norm() && axis.dot(hlo.n.cross(hhi.n)) > 1e-9) {
+          cons.push_back(hlo);
+          if (hi != lo) cons.push_back(hhi);
         } else {
-          cons.insert(cons.end(), all.begin() + static_cast<long>(first), all.end());
+          for (std::size_t i = first; i < rims.size(); ++i) cons.push_back(rim_constraint(rims[i]));
         }
       }
       Vec3 x;
@@ -335,6 +368,8 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
       bool ok = true;
       for (const LpHalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      all.clear();
+      for (const RimPlane& rp : rims) all.push_back(rim_constraint(rp));
       for (const LpHalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
       stuck.erase(local);
@@ -472,7 +507,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                     earlier ? hit->c.v : Vec3(0.5 * (cur.vertices[u] + cur.vertices[w])));
           if (c.feasible && !outside) {
             c.cost = std::max(0.0, original.excess(c.v));
-            c.stage = 3;
+            c.stage = kFinal;
           } else if (c.feasible) {
             // What the user sees is how far the hull leaves the solid, not how far it grows:
             // growth inside the solid is nearly free. Probed at the new vertex here, and at
@@ -509,7 +544,7 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
       Option o = options.back();
       options.pop_back();
       if (!added.empty() && o.cost > limit) break;  // exact costs are no lower than bounds
-      if (o.c->stage < 3) {
+      if (o.c->stage < kFinal) {
         if (o.c->stage == 0) {
           if (o.c->near < 0) o.c->near = last_near;
           o.c->bulge = (*outside)(o.c->v, 0.0, o.c->near);
