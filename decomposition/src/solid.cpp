@@ -162,10 +162,12 @@ double OutsideBound::operator()(const Vec3& p, double floor, int& hint) const {
     }
     return rays_[0].winding(p) >= 1 ? 0.0 : exact_->distance_above(p, floor, hint);
   }
-  // One pass along z gives the winding number and that line's crossing nearest to p.
+  // One pass along z gives the winding number and that line's crossing nearest to p; a crossing
+  // within the floor answers for either (inside, the answer 0 is below the floor too).
   double best;
-  if (rays_[0].winding(p, best) >= 1) return 0.0;
+  const int w = rays_[0].winding(p, best, floor);
   if (best <= floor) return best;
+  if (w >= 1) return 0.0;
   best = std::min(best, rays_[1].vertical_gap(Vec3(p.y(), p.z(), p.x()), floor));
   if (best <= floor) return best;
   best = std::min(best, rays_[2].vertical_gap(Vec3(p.z(), p.x(), p.y()), floor));
@@ -186,7 +188,7 @@ int VerticalRays::winding(const Vec3& p) const {
   return w;
 }
 
-int VerticalRays::winding(const Vec3& p, double& gap) const {
+int VerticalRays::winding(const Vec3& p, double& gap, double floor) const {
   int w = 0;
   gap = std::numeric_limits<double>::infinity();
   for (const Entry& e : cell(p.x(), p.y())) {
@@ -197,6 +199,7 @@ int VerticalRays::winding(const Vec3& p, double& gap) const {
     if (x0.sign == 0) continue;
     if (x0.z > p.z()) w += x0.sign;
     gap = std::min(gap, std::abs(x0.z - p.z()));
+    if (gap <= floor) break;
   }
   return w;
 }

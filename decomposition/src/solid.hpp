@@ -17,8 +17,9 @@ class VerticalRays {
  public:
   explicit VerticalRays(const Mesh& mesh);
   int winding(const Vec3& p) const;
-  /// The winding number, and in `gap` vertical_gap(p) (no floor) from the same pass.
-  int winding(const Vec3& p, double& gap) const;
+  /// The winding number, and in `gap` vertical_gap(p, floor) from the same pass: once a
+  /// crossing within `floor` is found the pass stops, and the winding number is then partial.
+  int winding(const Vec3& p, double& gap, double floor) const;
   /// A triangle of a bin with its bounding box: most triangles of a bin miss a given line,
   /// and the box rejects them without reaching the mesh.
   struct Entry {
