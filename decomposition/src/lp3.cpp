@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace safehull::detail {
 
@@ -69,14 +70,92 @@ static bool lp_plane(const LpHalfSpace& p, const Vec3& c, const LpHalfSpace* h, 
 
 // Where Seidel's loop ends when the optimum is the common point of three planes, found without
 // the loop (most LPs of the reduction are an edge's earlier one, a little changed): the three
-// least satisfied at `guess` (shifted like h) are the candidates. Their point x is the optimum,
-// and the only one, when c is a positive combination of their normals and every other
+// least satisfied at `guess` (shifted like h) are the first candidates. Their point x is the
+// optimum, and the only one, when c is a positive combination of their normals and every other
 // constraint holds at x with a margin above the rounding. The loop then recomputes last at the
 // latest of the three (P), where lp_plane meets the middle one (J) last, and lp_line on that
 // line is bounded by the first (K). That lp_line is run here on the same numbers, so the point
 // comes out bit for bit as the loop's. The loop can also fail on the way, where two planes are
 // nearly parallel (lp_plane's test, which coplanar faces meet): there it runs instead, as it
 // does whenever a margin is missing. Checked against the loop on every LP of the tests' meshes.
+// Candidates that miss are improved by simplex pivots (see pivot); only the certificate of the
+// last one counts, so how it was found does not change the point.
+constexpr int kPivots = 6;
+
+// The corner of three constraints (positions ascending): its point, the multipliers of c on
+// the normals, and the cross products they come from. False when the normals nearly lie in a
+// plane.
+struct Corner {
+  int pos[3];
+  Vec3 cross[3];  // n_J x n_P, n_P x n_K, n_K x n_J: n_r . cross[r] = det, 0 on the others
+  double det;
+  double y[3];
+  Vec3 x;
+};
+
+static bool corner(const std::vector<LpHalfSpace>& h, const Vec3& c, int pos[3], Corner& k) {
+  std::sort(pos, pos + 3);
+  std::copy(pos, pos + 3, k.pos);
+  const LpHalfSpace &K = h[pos[0]], &J = h[pos[1]], &P = h[pos[2]];
+  k.cross[0] = J.n.cross(P.n), k.cross[1] = P.n.cross(K.n), k.cross[2] = K.n.cross(J.n);
+  k.det = K.n.dot(k.cross[0]);
+  if (!(std::abs(k.det) > 1e-6)) return false;
+  for (int r = 0; r < 3; ++r) k.y[r] = c.dot(k.cross[r]) / k.det;
+  k.x = (K.d * k.cross[0] + J.d * k.cross[1] + P.d * k.cross[2]) / k.det;
+  return true;
+}
+
+// One simplex step from a corner that is not yet certified, to a neighbouring corner that is
+// closer to the optimum: where c is not a positive combination (a multiplier is <= `least`),
+// the primal step along the edge that leaves that plane, to the first plane it meets; where c
+// is but a constraint fails at the point (below `margin`), the dual step that takes in the
+// most violated one and keeps the multipliers positive. False when neither applies.
+static bool pivot(const std::vector<LpHalfSpace>& h, const Corner& k, double least,
+                  double margin, int pos[3]) {
+  const int n = static_cast<int>(h.size());
+  auto in_corner = [&](int i) { return i == k.pos[0] || i == k.pos[1] || i == k.pos[2]; };
+  int drop = 0;
+  for (int r = 1; r < 3; ++r)
+    if (k.y[r] < k.y[drop]) drop = r;
+  std::copy(k.pos, k.pos + 3, pos);
+  if (!(k.y[drop] > least)) {
+    // Along d the other two stay tight, and n_drop . d = |det| > 0: into the dropped half-space,
+    // while c . d = y_drop |det| <= 0.
+    const Vec3 d = k.det > 0.0 ? k.cross[drop] : Vec3(-k.cross[drop]);
+    int enter = -1;
+    double step = std::numeric_limits<double>::infinity();
+    for (int i = 6; i < n; ++i) {
+      if (in_corner(i)) continue;
+      const double a = h[i].n.dot(d);
+      if (!(a < 0.0)) continue;
+      const double t = (h[i].n.dot(k.x) - h[i].d) / -a;
+      if (t < step) step = t, enter = i;
+    }
+    if (enter < 0) return false;
+    pos[drop] = enter;
+    return true;
+  }
+  int enter = -1;
+  double worst = margin;
+  for (int i = 6; i < n; ++i) {
+    if (in_corner(i)) continue;
+    const double slack = h[i].n.dot(k.x) - h[i].d;
+    if (slack < worst) worst = slack, enter = i;
+  }
+  if (enter < 0) return false;
+  // n_enter = sum_r a_r n_r; leaving r keeps every multiplier >= 0 when it has the least
+  // y_r / a_r among a_r > 0.
+  int leave = -1;
+  double ratio = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < 3; ++r) {
+    const double a = h[enter].n.dot(k.cross[r]) / k.det;
+    if (a > 1e-12 && k.y[r] / a < ratio) ratio = k.y[r] / a, leave = r;
+  }
+  if (leave < 0) return false;
+  pos[leave] = enter;
+  return true;
+}
+
 static bool certified_corner(const std::vector<LpHalfSpace>& h, const Vec3& c, const Vec3& guess,
                              double scale, double tol, double bound, double box, Vec3& v) {
   const int n = static_cast<int>(h.size());
@@ -92,33 +171,42 @@ static bool certified_corner(const std::vector<LpHalfSpace>& h, const Vec3& c, c
       }
   }
   if (pos[2] < 0) return false;
-  std::sort(pos, pos + 3);
-  const LpHalfSpace &K = h[pos[0]], &J = h[pos[1]], &P = h[pos[2]];
-  const Vec3 jp = J.n.cross(P.n), pk = P.n.cross(K.n), kj = K.n.cross(J.n);
-  const double det = K.n.dot(jp);
-  if (!(std::abs(det) > 1e-6)) return false;
-  // c = y_K n_K + y_J n_J + y_P n_P with every y clearly positive: a unique optimum.
   const double least = 1e-9 * c.norm();
-  if (!(c.dot(jp) / det > least && c.dot(pk) / det > least && c.dot(kj) / det > least))
-    return false;
-  const Vec3 x = (K.d * jp + J.d * pk + P.d * kj) / det;
-  if (!(x.cwiseAbs().maxCoeff() <= 0.25 * box)) return false;
   const double margin = 2.0 * tol + 1e-8 * scale;
-  for (int i = 6; i < n; ++i)
-    if (i != pos[0] && i != pos[1] && i != pos[2] && !(h[i].n.dot(x) - h[i].d > margin))
-      return false;
+  // A nearly parallel pair fails the certificate whatever the corner: looked for once, before
+  // the first pivot (the first corner mostly fails sooner, and cheaper).
+  int parallel = -1;
+  auto has_parallel = [&]() {
+    if (parallel < 0) {
+      parallel = 0;
+      for (int i = 6; i < n && !parallel; ++i)
+        for (int j = i + 1; j < n && !parallel; ++j)
+          parallel = std::abs(h[i].n.dot(h[j].n)) > 1.0 - 1e-9;
+    }
+    return parallel == 1;
+  };
+  Corner k;
+  for (int step = 0;; ++step) {
+    if (!corner(h, c, pos, k)) return false;
+    bool certified = k.y[0] > least && k.y[1] > least && k.y[2] > least;
+    for (int i = 6; i < n && certified; ++i)
+      if (i != k.pos[0] && i != k.pos[1] && i != k.pos[2] && !(h[i].n.dot(k.x) - h[i].d > margin))
+        certified = false;
+    if (certified) break;
+    if (step == kPivots || has_parallel() || !pivot(h, k, least, margin, pos)) return false;
+  }
+  const Vec3& x = k.x;
+  if (!(x.cwiseAbs().maxCoeff() <= 0.25 * box)) return false;
+  const LpHalfSpace &J = h[k.pos[1]], &P = h[k.pos[2]];
   // lp_plane(P) meeting J: the line and its point, as computed there; then that lp_line.
   Vec3 dir = P.n.cross(J.n);
   const double len2 = dir.squaredNorm();
   if (len2 < 1e-24) return false;
   const Vec3 q = (P.d * J.n.cross(dir) + J.d * dir.cross(P.n)) / len2;
   dir /= std::sqrt(len2);
-  if (!lp_line(q, dir, c, h.data(), pos[1], tol, bound, v)) return false;
+  if (!lp_line(q, dir, c, h.data(), k.pos[1], tol, bound, v)) return false;
   if (!((v - x).cwiseAbs().maxCoeff() <= 1e-9 * scale)) return false;
-  for (int i = 6; i < n; ++i)
-    for (int j = i + 1; j < n; ++j)
-      if (std::abs(h[i].n.dot(h[j].n)) > 1.0 - 1e-9) return false;
-  return true;
+  return !has_parallel();
 }
 
 // minimise c.v subject to n.v >= d for `cons`, near `centre` (the constraints are shifted to it
