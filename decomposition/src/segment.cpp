@@ -155,6 +155,7 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
     spare_.pop_back();
   }
   hull_union(a, b, keep.pending, &keep.hull, &keep.reduced);
+  keep.rays = keep.pending.rays;
   if (keep.pending.done || coplanar(A, B)) return score(a, b, shared);
   const double c = std::max(keep.pending.rays, std::max(A.bulge, B.bulge));
   const double cost = kPhase + std::max(c, keep.reduced) / diagonal_ +
@@ -194,7 +195,12 @@ Candidate Segmenter::score(int a, int b, double shared) {
 Candidate Segmenter::bound(int a, int b, double shared) const {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
-  const double c = std::max(A.concavity, B.concavity);
+  double c = std::max(A.concavity, B.concavity);
+  // An earlier union of the pair was of parts of A and B: every vertex of it lies at least as
+  // deep in the hull of A u B, whose hull contains it. Less a margin for the hulls' tolerance
+  // (a point within it of a hull counts as inside).
+  const auto it = scored_.find(pair_key(a, b));
+  if (it != scored_.end()) c = std::max(c, it->second.rays - 1e-6 * diagonal_);
   const double phase = coplanar(A, B) ? 0.0 : kPhase;
   const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;

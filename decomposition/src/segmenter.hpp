@@ -126,6 +126,9 @@ class Segmenter {
     double concavity = 0.0;
     bool verified = false;  // a flat union whose hull bulges_past() cleared
     double reduced = 0.0;   // reduction estimate (stage 1)
+    // The largest ray distance of the union's hull (stage 1): the clusters only grow, and so
+    // does their union's hull, so it bounds every later union of the same pair from below.
+    double rays = 0.0;
     Union pending;          // the hull between the stages
     std::vector<int> hull;
     Cluster faces;  // only faces and bulge are used
