@@ -155,7 +155,8 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
     spare_.pop_back();
   }
   hull_union(a, b, keep.pending, &keep.hull, &keep.reduced);
-  keep.rays = keep.pending.rays;
+  double& floor = ray_floor_[pair_key(a, b)];
+  floor = std::max(floor, keep.pending.rays);
   if (keep.pending.done || coplanar(A, B)) return score(a, b, shared);
   const double c = std::max(keep.pending.rays, std::max(A.bulge, B.bulge));
   const double cost = kPhase + std::max(c, keep.reduced) / diagonal_ +
@@ -196,11 +197,11 @@ Candidate Segmenter::bound(int a, int b, double shared) const {
   const Cluster& A = clusters_[a];
   const Cluster& B = clusters_[b];
   double c = std::max(A.concavity, B.concavity);
-  // An earlier union of the pair was of parts of A and B: every vertex of it lies at least as
-  // deep in the hull of A u B, whose hull contains it. Less a margin for the hulls' tolerance
-  // (a point within it of a hull counts as inside).
-  const auto it = scored_.find(pair_key(a, b));
-  if (it != scored_.end()) c = std::max(c, it->second.rays - 1e-6 * diagonal_);
+  // An earlier union of parts of A and B (of the pair, or of one that merged into A or B): each
+  // of its vertices lies at least as deep in the hull of A u B, which contains its hull. Less a
+  // margin for the hulls' tolerance (a point within it of a hull counts as inside).
+  const auto it = ray_floor_.find(pair_key(a, b));
+  if (it != ray_floor_.end()) c = std::max(c, it->second - 1e-6 * diagonal_);
   const double phase = coplanar(A, B) ? 0.0 : kPhase;
   const double cost = phase + c / diagonal_ + options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
@@ -249,6 +250,12 @@ void Segmenter::merge(int a, int b) {
                      A.neighbours.end());
   for (const auto& [o, s] : B.neighbours) {
     if (o == a) continue;
+    const auto floor = ray_floor_.find(pair_key(b, o));
+    if (floor != ray_floor_.end()) {
+      const double rays = floor->second;  // before the insertion below may rehash
+      double& to = ray_floor_[pair_key(a, o)];
+      to = std::max(to, rays);
+    }
     auto& list = clusters_[o].neighbours;
     list.erase(
         std::remove_if(list.begin(), list.end(), [&](const auto& e) { return e.first == b; }),

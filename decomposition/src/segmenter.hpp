@@ -126,14 +126,14 @@ class Segmenter {
     double concavity = 0.0;
     bool verified = false;  // a flat union whose hull bulges_past() cleared
     double reduced = 0.0;   // reduction estimate (stage 1)
-    // The largest ray distance of the union's hull (stage 1): the clusters only grow, and so
-    // does their union's hull, so it bounds every later union of the same pair from below.
-    double rays = 0.0;
     Union pending;          // the hull between the stages
     std::vector<int> hull;
     Cluster faces;  // only faces and bulge are used
   };
   std::unordered_map<std::uint64_t, Scored> scored_;
+  // For each pair, the largest ray distance of a union of parts of both clusters built so far
+  // (see bound): clusters only grow, and so does the hull of their union.
+  std::unordered_map<std::uint64_t, double> ray_floor_;
   // The samples' maximum of each new hull face met so far, by its corners in order (see
   // concavity): exact, or a bound it is known to stay under.
   struct FaceBulge {
