@@ -110,8 +110,8 @@ static bool corner(const std::vector<LpHalfSpace>& h, const Vec3& c, int pos[3],
 // the primal step along the edge that leaves that plane, to the first plane it meets; where c
 // is but a constraint fails at the point (below `margin`), the dual step that takes in the
 // most violated one and keeps the multipliers positive. False when neither applies.
-static bool pivot(const std::vector<LpHalfSpace>& h, const Corner& k, double least,
-                  double margin, int pos[3]) {
+static bool pivot(const std::vector<LpHalfSpace>& h, const Corner& k, double least, double margin,
+                  int pos[3]) {
   const int n = static_cast<int>(h.size());
   auto in_corner = [&](int i) { return i == k.pos[0] || i == k.pos[1] || i == k.pos[2]; };
   int drop = 0;
