@@ -154,8 +154,8 @@ Candidate Segmenter::evaluate(int a, int b, double shared) {
     keep.pending = std::move(spare_.back());
     spare_.pop_back();
   }
-  hull_union(a, b, keep.pending, &keep.hull, &keep.reduced);
   double& floor = ray_floor_[pair_key(a, b)];
+  hull_union(a, b, keep.pending, &keep.hull, &keep.reduced, floor - 1e-6 * diagonal_);
   floor = std::max(floor, keep.pending.rays);
   if (keep.pending.done || coplanar(A, B)) return score(a, b, shared);
   const double c = std::max(keep.pending.rays, std::max(A.bulge, B.bulge));

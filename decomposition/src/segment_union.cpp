@@ -60,8 +60,8 @@ void Segmenter::sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, doub
           outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
 }
 
-void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
-                           double* reduction) {
+void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out, double* reduction,
+                           double known) {
   const Cluster& a = clusters_[ia];
   const Cluster& b = clusters_[ib];
   const auto& V = mesh_.vertices;
@@ -109,15 +109,22 @@ void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
     }
     return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
   };
-  ++stamp_;
-  for (int i : hull.vertices) mark_[u.ids[i]] = stamp_;
-  double worst = 0.0;
-  for (const Cluster* c : {&a, &b})
-    for (int v : c->vertices) {
-      if (mark_[v] == stamp_) continue;
-      mark_[v] = stamp_;
-      worst = std::max(worst, ray(V[v], normals_[v], worst));
-    }
+  // The largest ray, started at `known` (rays below it stop at once): exact when it comes out
+  // above, else done again from 0.
+  auto largest = [&](double start) {
+    ++stamp_;
+    for (int i : hull.vertices) mark_[u.ids[i]] = stamp_;
+    double worst = start;
+    for (const Cluster* c : {&a, &b})
+      for (int v : c->vertices) {
+        if (mark_[v] == stamp_) continue;
+        mark_[v] = stamp_;
+        worst = std::max(worst, ray(V[v], normals_[v], worst));
+      }
+    return worst;
+  };
+  double worst = known > 0.0 ? largest(known) : 0.0;
+  if (!(known > 0.0 && worst > known)) worst = largest(0.0);
   u.rays = worst;
   u.faces = std::move(hull.faces);
   u.done = false;

@@ -84,7 +84,9 @@ class Segmenter {
   double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr,
                    double* reduction = nullptr);
   // The two stages of concavity(): the hull and its rays, then the samples of its new faces.
-  void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction);
+  // `known`: a value the largest ray is expected to reach (it is exact either way).
+  void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction,
+                  double known = 0.0);
   double union_bulge(int a, int b, const Union& u, Cluster* store);
   Candidate score(int a, int b, double shared);
   void release(Union& u) {
