@@ -257,19 +257,18 @@ static std::uint64_t point_hash(const Vec3& p) {
   return h;
 }
 
-// A rim edge's constraint for one point: the plane through the edge's start `a` with normal
-// `n` / `len`. Most of a vertex's constraints are implied by the two extreme ones of their edge
-// and only checked once the vertex moves, so they are normalised only then (the same numbers).
-struct RimPlane {
-  Vec3 n;
-  double len;
-  const Vec3* a;
-};
-
-static LpHalfSpace rim_constraint(const RimPlane& r) {
-  Vec3 n = r.n;
-  n /= r.len;
-  return {n, n.dot(*r.a)};
+// The constraint of point p at the rim edge (a, b): p on the inner side of the plane through
+// the edge and the vertex. False when p lies on the edge's line. Most of a vertex's constraints
+// are implied by the two extreme ones of their edge and only checked once the vertex moves, so
+// they are made only then (the same numbers each time).
+static bool rim_constraint(const Vec3& a, const Vec3& b, const Vec3& p, LpHalfSpace& out) {
+  const Vec3 e = b - a, u = p - a;
+  Vec3 n = e.cross(u);
+  const double len = n.norm();
+  if (!(len > 1e-9 * e.norm() * u.norm())) return false;
+  n /= len;
+  out = {n, n.dot(a)};
+  return true;
 }
 
 // `stuck` holds the local inputs (its position, its star and the vertices near it) of the
@@ -284,8 +283,8 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
     const int nv = static_cast<int>(cur.vertices.size());
     around.build(nv, cur.faces);
     std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
-    std::vector<LpHalfSpace> cons, all;
-    std::vector<RimPlane> rims;
+    std::vector<LpHalfSpace> cons;
+    std::vector<std::pair<const Vec3*, const Vec3*>> rims;  // the rim edges with constraints
     std::vector<const Vec3*> near;
     std::vector<std::uint64_t> parts;
     bool moved = false;
@@ -337,29 +336,30 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
         const Vec3 across = r - axis * axis.dot(r);
         const double reach = across.norm();
         const Vec3 s = across / reach, w = axis.cross(s);
-        const double on_line = 1e-9 * e.norm();
-        const std::size_t first = rims.size();
-        std::size_t lo = first, hi = first;
+        const Vec3* lo = nullptr;
+        const Vec3* hi = nullptr;
         double lo_key = std::numeric_limits<double>::infinity(), hi_key = -lo_key;
+        LpHalfSpace hlo, hhi, h;
         for (const Vec3* p : near) {
+          // Only a point that would be a new extreme needs its plane (a point on the edge's
+          // line has none, and its key, 0 / 0, is never one).
           const Vec3 u = *p - A;
-          const Vec3 n = e.cross(u);
-          const double len = n.norm();
-          if (!(len > on_line * u.norm())) continue;  // on the rim edge's line
-          rims.push_back({n, len, &A});
           const double key = pseudo_angle(w.dot(u), -s.dot(u));
-          if (key < lo_key) lo_key = key, lo = rims.size() - 1;
-          if (key > hi_key) hi_key = key, hi = rims.size() - 1;
+          if (!(key < lo_key) && !(key > hi_key)) continue;
+          if (!rim_constraint(A, B, *p, h)) continue;
+          if (key < lo_key) lo_key = key, lo = p, hlo = h;
+          if (key > hi_key) hi_key = key, hi = p, hhi = h;
         }
-        if (rims.size() == first) continue;
-        const LpHalfSpace hlo = rim_constraint(rims[lo]), hhi = rim_constraint(rims[hi]);
+        if (!lo) continue;
+        rims.emplace_back(&A, &B);
         // Normals are the points' directions turned a quarter-turn about the axis: the span
         // from the lowest to the highest is under a half-turn when they turn the same way.
         if (reach > 1e-9 * r.norm() && axis.dot(hlo.n.cross(hhi.n)) > 1e-9) {
           cons.push_back(hlo);
           if (hi != lo) cons.push_back(hhi);
         } else {
-          for (std::size_t i = first; i < rims.size(); ++i) cons.push_back(rim_constraint(rims[i]));
+          for (const Vec3* p : near)
+            if (rim_constraint(A, B, *p, h)) cons.push_back(h);
         }
       }
       Vec3 x;
@@ -368,9 +368,10 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
       if (!(c.dot(x - V[v]) < -tol * c.norm())) continue;
       bool ok = true;
       for (const LpHalfSpace& h : cons) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
-      all.clear();
-      for (const RimPlane& rp : rims) all.push_back(rim_constraint(rp));
-      for (const LpHalfSpace& h : all) ok = ok && h.n.dot(x) >= h.d - 2 * tol;
+      LpHalfSpace h;
+      for (const auto& [a, b] : rims)
+        for (const Vec3* p : near)
+          if (ok && rim_constraint(*a, *b, *p, h)) ok = h.n.dot(x) >= h.d - 2 * tol;
       if (!ok) continue;
       stuck.erase(local);
       V[v] = x;
