@@ -22,9 +22,15 @@ bool owns_edge(double ex, double ey) {  // edge direction, counter-clockwise tri
   return ey < 0.0 || (ey == 0.0 && ex > 0.0);
 }
 
-Crossing cross(double x, double y, const Vec3& a, const Vec3& b, const Vec3& c) {
+// Twice the signed area of the triangle's xy footprint, as cross() needs it; kept with each
+// entry of a bin (a line test per entry, many per triangle).
+double footprint(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+}
+
+// `d`: footprint(a, b, c).
+Crossing cross(double x, double y, const Vec3& a, const Vec3& b, const Vec3& c, double d) {
   Crossing out;
-  const double d = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
   if (d == 0.0) return out;
   const int sign = d > 0.0 ? 1 : -1;
   // Edge functions of the edges opposite a, b and c, positive inside for either orientation.
@@ -83,7 +89,15 @@ VerticalRays::VerticalRays(const Mesh& mesh) : mesh_(mesh) {
           if (pass == 0)
             ++start_[bin + 1];
           else
-            entries_[fill[bin]++] = {a.x(), b.x(), a.y(), b.y(), a.z(), b.z(), t};
+            entries_[fill[bin]++] = {
+                a.x(),
+                b.x(),
+                a.y(),
+                b.y(),
+                a.z(),
+                b.z(),
+                footprint(mesh.vertices[tri[0]], mesh.vertices[tri[1]], mesh.vertices[tri[2]]),
+                t};
         }
     }
   }
@@ -115,7 +129,7 @@ double VerticalRays::vertical_gap(const Vec3& p, double floor) const {
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    const Crossing x0 = cross(p.x(), p.y(), a, b, c);
+    const Crossing x0 = cross(p.x(), p.y(), a, b, c, e.d);
     if (x0.sign != 0) best = std::min(best, std::abs(x0.z - p.z()));
     if (best <= floor) break;
   }
@@ -182,7 +196,7 @@ int VerticalRays::winding(const Vec3& p) const {
     const Vec3& a = mesh_.vertices[tri[0]];
     const Vec3& b = mesh_.vertices[tri[1]];
     const Vec3& c = mesh_.vertices[tri[2]];
-    const Crossing x0 = cross(p.x(), p.y(), a, b, c);
+    const Crossing x0 = cross(p.x(), p.y(), a, b, c, e.d);
     if (x0.sign != 0 && x0.z > p.z()) w += x0.sign;
   }
   return w;
@@ -194,8 +208,8 @@ int VerticalRays::winding(const Vec3& p, double& gap, double floor) const {
   for (const Entry& e : cell(p.x(), p.y())) {
     if ((e.z1 <= p.z() && p.z() - e.z1 >= gap) || misses(e, p.x(), p.y())) continue;
     const Triangle& tri = mesh_.triangles[e.triangle];
-    const Crossing x0 =
-        cross(p.x(), p.y(), mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]);
+    const Crossing x0 = cross(p.x(), p.y(), mesh_.vertices[tri[0]], mesh_.vertices[tri[1]],
+                              mesh_.vertices[tri[2]], e.d);
     if (x0.sign == 0) continue;
     if (x0.z > p.z()) w += x0.sign;
     gap = std::min(gap, std::abs(x0.z - p.z()));

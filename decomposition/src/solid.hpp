@@ -24,6 +24,7 @@ class VerticalRays {
   /// and the box rejects them without reaching the mesh.
   struct Entry {
     double x0, x1, y0, y1, z0, z1;
+    double d;  // twice the signed area of the triangle's footprint
     int triangle;
   };
   struct Span {
