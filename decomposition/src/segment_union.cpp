@@ -73,8 +73,8 @@ void Segmenter::sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, doub
           outside(p0 + (i + kSampleWeights[0][1]) * du + (j + kSampleWeights[0][2]) * dv, bulge));
 }
 
-void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
-                           double* reduction) {
+void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out, double* reduction,
+                           double known) {
   const Cluster& a = clusters_[ia];
   const Cluster& b = clusters_[ib];
   const auto& V = mesh_.vertices;
@@ -122,21 +122,28 @@ void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
     }
     return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
   };
-  ++stamp_;
-  for (int i : hull.vertices) mark_[u.ids[i]] = stamp_;
-  double worst = 0.0;
-  for (const Cluster* c : {&a, &b})
-    for (int v : c->vertices) {
-      if (mark_[v] == stamp_) continue;
-      mark_[v] = stamp_;
-      // Past the point where it enters the solid again the ray measures the solid, not a gap
-      // the hull bridges: a ray from the wall of a bolt hole crosses the hole and the flange
-      // behind it (43 mm on the demo's base, for a hole of radius 2.5 mm), and every union
-      // holding a hole then looked as concave as one bridging the cable bore. Every point of
-      // the ray up to that point lies within half its length of the surface.
-      if (free_half_[v] <= worst) continue;
-      worst = std::max(worst, std::min(free_half_[v], ray(V[v], normals_[v], worst)));
-    }
+  // The largest ray, started at `known` (rays below it stop at once): exact when it comes out
+  // above, else done again from 0.
+  auto largest = [&](double start) {
+    ++stamp_;
+    for (int i : hull.vertices) mark_[u.ids[i]] = stamp_;
+    double worst = start;
+    for (const Cluster* c : {&a, &b})
+      for (int v : c->vertices) {
+        if (mark_[v] == stamp_) continue;
+        mark_[v] = stamp_;
+        // Past the point where it enters the solid again the ray measures the solid, not a gap
+        // the hull bridges: a ray from the wall of a bolt hole crosses the hole and the flange
+        // behind it (43 mm on the demo's base, for a hole of radius 2.5 mm), and every union
+        // holding a hole then looked as concave as one bridging the cable bore. Every point of
+        // the ray up to that point lies within half its length of the surface.
+        if (free_half_[v] <= worst) continue;
+        worst = std::max(worst, std::min(free_half_[v], ray(V[v], normals_[v], worst)));
+      }
+    return worst;
+  };
+  double worst = known > 0.0 ? largest(known) : 0.0;
+  if (!(known > 0.0 && worst > known)) worst = largest(0.0);
   u.rays = worst;
   u.faces = std::move(hull.faces);
   u.done = false;

@@ -84,7 +84,9 @@ class Segmenter {
   double concavity(int a, int b, std::vector<int>* hull_out, Cluster* store = nullptr,
                    double* reduction = nullptr);
   // The two stages of concavity(): the hull and its rays, then the samples of its new faces.
-  void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction);
+  // `known`: a value the largest ray is expected to reach (it is exact either way).
+  void hull_union(int a, int b, Union& u, std::vector<int>* hull_out, double* reduction,
+                  double known = 0.0);
   double union_bulge(int a, int b, const Union& u, Cluster* store);
   Candidate score(int a, int b, double shared);
   void release(Union& u) {
@@ -134,6 +136,9 @@ class Segmenter {
     Cluster faces;  // only faces and bulge are used
   };
   std::unordered_map<std::uint64_t, Scored> scored_;
+  // For each pair, the largest ray distance of a union of parts of both clusters built so far
+  // (see bound): clusters only grow, and so does the hull of their union.
+  std::unordered_map<std::uint64_t, double> ray_floor_;
   // The samples' maximum of each new hull face met so far, by its corners in order (see
   // concavity): exact, or a bound it is known to stay under.
   struct FaceBulge {
