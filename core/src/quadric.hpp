@@ -4,6 +4,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace safehull::detail {
 
@@ -83,6 +86,35 @@ struct PackedQuadric {
   }
   Quadric unpack(const Eigen::Vector3d& p, double scale) const {
     // Expanding (x-p)^T A (x-p) - 2 b'^T (x-p) + c': b = A p + b', c = c' + 2 b'.p + p^T A p.
+#if defined(__SSE2__)
+    // The same products and sums in the same order, two lanes at a time (SSE2 rounds each lane
+    // as the scalar code does, so the result is bit for bit the scalar one): this runs three
+    // times an objective, and the compiler's own vectorisation spent half its time shuffling.
+    Quadric q;
+    const __m128d a00_01 = load_pair(&a00), a02_11 = load_pair(&a02), a12_22 = load_pair(&a12);
+    const __m128d b0_1 = load_pair(&b0), b2_c = load_pair(&b2);
+    _mm_storeu_pd(&q.a00, a00_01);
+    _mm_storeu_pd(&q.a02, a02_11);
+    _mm_storeu_pd(&q.a12, a12_22);
+    const __m128d px = _mm_set1_pd(p.x()), py = _mm_set1_pd(p.y()), pz = _mm_set1_pd(p.z());
+    // (ap0, ap1) = (a00, a01) px + (a01, a11) py + (a02, a12) pz.
+    const __m128d ap0_1 = _mm_add_pd(
+        _mm_add_pd(_mm_mul_pd(a00_01, px), _mm_mul_pd(_mm_unpackhi_pd(a00_01, a02_11), py)),
+        _mm_mul_pd(_mm_unpacklo_pd(a02_11, a12_22), pz));
+    const double ap2 = q.a02 * p.x() + q.a12 * p.y() + q.a22 * p.z();
+    const __m128d br0_1 = _mm_mul_pd(b0_1, _mm_set1_pd(scale));
+    const double br2 = _mm_cvtsd_f64(b2_c) * scale;
+    _mm_storeu_pd(&q.b0, _mm_add_pd(ap0_1, br0_1));
+    q.b2 = ap2 + br2;
+    // x0 px + x1 py + x2 pz for (x0, x1) in lanes.
+    const __m128d pxy = _mm_set_pd(p.y(), p.x());
+    auto dot = [&](__m128d x01, double x2) {
+      const __m128d t = _mm_mul_pd(x01, pxy);
+      return _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t))) + x2 * p.z();
+    };
+    q.c = _mm_cvtsd_f64(_mm_unpackhi_pd(b2_c, b2_c)) * (scale * scale) + 2.0 * dot(br0_1, br2) +
+          dot(ap0_1, ap2);
+#else
     Quadric q;
     q.a00 = a00, q.a01 = a01, q.a02 = a02, q.a11 = a11, q.a12 = a12, q.a22 = a22;
     const double ap0 = q.a00 * p.x() + q.a01 * p.y() + q.a02 * p.z();
@@ -92,9 +124,22 @@ struct PackedQuadric {
     q.b0 = ap0 + br0, q.b1 = ap1 + br1, q.b2 = ap2 + br2;
     q.c = double(c) * (scale * scale) + 2.0 * (br0 * p.x() + br1 * p.y() + br2 * p.z()) +
           (ap0 * p.x() + ap1 * p.y() + ap2 * p.z());
+#endif
     return q;
   }
+
+ private:
+#if defined(__SSE2__)
+  // Two neighbouring floats, as doubles (the fields pair up in declaration order).
+  static __m128d load_pair(const float* f) {
+    return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(f))));
+  }
+#endif
 };
+
+// unpack reads and writes the fields in pairs.
+static_assert(sizeof(PackedQuadric) == 10 * sizeof(float) && sizeof(Quadric) == 10 * sizeof(double),
+              "quadric fields are packed in declaration order");
 
 // The bevel term of Eq. 4 for an edge between unit normals n0 and n1: weight * (b.x - d)^2 with
 // b the unit bisector plane through the edge. The paper's alpha = <n0,n1> makes x^T Q(e) x bound
