@@ -101,6 +101,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   position_[k] = x;
   forget_vertex(k);  // a new quadric and position (r is gone)
   forget_vertex(r);
+  forget_planes_around(k);
   for_corners_around(k, [&](int cc) {
     const int e = corner_edge_[prev_corner(cc)];
     edge_quadric_[e] = PackedQuadric::pack(*find_fan_quadric(e), edge_anchor(e), diagonal_);

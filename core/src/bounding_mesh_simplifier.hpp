@@ -77,6 +77,15 @@ class Simplifier {
   void rebuild_grid();
   void tri_box(int t, Vec3& lo, Vec3& hi) const;
   HalfSpace plane(int t) const;
+  HalfSpace compute_plane(int t) const;
+  // A triangle's plane changes only when a contraction moves its corner to k: then it is on k's
+  // fan. (t0 and t1 are gone and never asked for again.)
+  void forget_planes_around(int k) {
+    for_corners_around(k, [&](int c) {
+      PlaneEntry& entry = plane_cache_[unsigned(c / 3) % kPlaneCache];
+      if (entry.t == c / 3) entry.t = -1;
+    });
+  }
   Mesh extract() const;
   int vertex(int c) const { return corner_vertex_[c]; }
   // Packed quadrics are anchored at their vertex, or their edge's midpoint (see PackedQuadric),
@@ -141,6 +150,12 @@ class Simplifier {
   static constexpr unsigned kVertexQuadricCache = 256;
   // mutable: a cache of values vertex_quadric computes anyway (see there).
   mutable std::array<VertexQuadricEntry, kVertexQuadricCache> vertex_quadric_cache_;
+  struct PlaneEntry {
+    int t = -1;
+    HalfSpace h;
+  };
+  static constexpr unsigned kPlaneCache = 512;
+  mutable std::array<PlaneEntry, kPlaneCache> plane_cache_;  // see plane()
   std::vector<int> edge_corner_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
@@ -206,6 +221,18 @@ class Simplifier {
 // flat). Computed when needed rather than kept per triangle: the three corners are loaded by
 // the fan walk anyway, and 32 bytes a triangle were a tenth of the working set.
 inline HalfSpace Simplifier::plane(int t) const {
+  // Through a small cache: the planes around a contraction are asked for again and again (the
+  // 2-ring's subset bounds, the solves that follow). The values are those computed below; an
+  // entry goes when its triangle changes (forget_planes_around, at each contraction).
+  PlaneEntry& entry = plane_cache_[unsigned(t) % kPlaneCache];
+  if (entry.t != t) {
+    entry.t = t;
+    entry.h = compute_plane(t);
+  }
+  return entry.h;
+}
+
+inline HalfSpace Simplifier::compute_plane(int t) const {
   const Vec3& a = position_[corner_vertex_[3 * t]];
   Vec3 n =
       (position_[corner_vertex_[3 * t + 1]] - a).cross(position_[corner_vertex_[3 * t + 2]] - a);
