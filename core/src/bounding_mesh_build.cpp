@@ -234,7 +234,23 @@ void Simplifier::build() {
   edge_flags_.assign(ne, 0);
   mark_.assign(nv, 0);
   triangle_mark_.assign(nt, 0);
+  size_caches(nv, nt);
   rebuild_grid();
+}
+
+// A thirty-second of the vertices (of the triangles), as a power of two between 64 and 1024
+// (2048) entries: about 2 bytes a triangle, and on the bumpy spheres the hit rates stop growing
+// there.
+void Simplifier::size_caches(std::size_t vertices, std::size_t triangles) {
+  auto entries = [](std::size_t n, std::size_t most) {
+    std::size_t size = 64;
+    while (size < n / 32 && size < most) size *= 2;
+    return size;
+  };
+  vertex_quadric_cache_.assign(entries(vertices, 1024), VertexQuadricEntry());
+  vertex_quadric_mask_ = unsigned(vertex_quadric_cache_.size() - 1);
+  plane_cache_.assign(entries(triangles, 2048), PlaneEntry());
+  plane_mask_ = unsigned(plane_cache_.size() - 1);
 }
 
 void Simplifier::rebuild_grid() {

@@ -82,7 +82,7 @@ class Simplifier {
   // fan. (t0 and t1 are gone and never asked for again.)
   void forget_planes_around(int k) {
     for_corners_around(k, [&](int c) {
-      PlaneEntry& entry = plane_cache_[unsigned(c / 3) % kPlaneCache];
+      PlaneEntry& entry = plane_cache_[unsigned(c / 3) & plane_mask_];
       if (entry.t == c / 3) entry.t = -1;
     });
   }
@@ -100,14 +100,14 @@ class Simplifier {
   // values are those unpack gives; an entry goes when its vertex's quadric or position changes
   // (forget_vertex, at k and r of each contraction).
   Quadric vertex_quadric(int v) const {
-    VertexQuadricEntry& e = vertex_quadric_cache_[unsigned(v) % kVertexQuadricCache];
+    VertexQuadricEntry& e = vertex_quadric_cache_[unsigned(v) & vertex_quadric_mask_];
     if (e.v != v) {
       e.v = v;
       e.q = vertex_quadric_[v].unpack(vertex_anchor(v), diagonal_);
     }
     return e.q;
   }
-  void forget_vertex(int v) { vertex_quadric_cache_[unsigned(v) % kVertexQuadricCache].v = -1; }
+  void forget_vertex(int v) { vertex_quadric_cache_[unsigned(v) & vertex_quadric_mask_].v = -1; }
   Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
   Quadric* find_fan_quadric(int e) {
     for (auto& [id, q] : fan_quadrics_)
@@ -147,15 +147,18 @@ class Simplifier {
     int v = -1;
     Quadric q;
   };
-  static constexpr unsigned kVertexQuadricCache = 256;
-  // mutable: a cache of values vertex_quadric computes anyway (see there).
-  mutable std::array<VertexQuadricEntry, kVertexQuadricCache> vertex_quadric_cache_;
+  // mutable: a cache of values vertex_quadric computes anyway (see there). Sized by build
+  // (size_caches): a power of two, mask = size - 1.
+  mutable std::vector<VertexQuadricEntry> vertex_quadric_cache_ =
+      std::vector<VertexQuadricEntry>(1);
+  unsigned vertex_quadric_mask_ = 0;
   struct PlaneEntry {
     int t = -1;
     HalfSpace h;
   };
-  static constexpr unsigned kPlaneCache = 512;
-  mutable std::array<PlaneEntry, kPlaneCache> plane_cache_;  // see plane()
+  mutable std::vector<PlaneEntry> plane_cache_ = std::vector<PlaneEntry>(1);  // see plane()
+  unsigned plane_mask_ = 0;
+  void size_caches(std::size_t vertices, std::size_t triangles);
   std::vector<int> edge_corner_;
   // The last evaluation of each edge: its contraction point and the triangles active there, so
   // that an edge whose constraints changed only in inactive planes keeps its (still optimal) point.
@@ -224,7 +227,7 @@ inline HalfSpace Simplifier::plane(int t) const {
   // Through a small cache: the planes around a contraction are asked for again and again (the
   // 2-ring's subset bounds, the solves that follow). The values are those computed below; an
   // entry goes when its triangle changes (forget_planes_around, at each contraction).
-  PlaneEntry& entry = plane_cache_[unsigned(t) % kPlaneCache];
+  PlaneEntry& entry = plane_cache_[unsigned(t) & plane_mask_];
   if (entry.t != t) {
     entry.t = t;
     entry.h = compute_plane(t);
