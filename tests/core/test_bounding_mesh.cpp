@@ -149,6 +149,34 @@ TEST_CASE("corner steps equal the remainder arithmetic", "[bounding_mesh]") {
   CHECK(ok);
 }
 
+TEST_CASE("a packed quadric unpacks bit for bit as the scalar expansion", "[bounding_mesh]") {
+  // unpack runs two lanes at a time; the simplifier's output depends on every bit of its costs,
+  // so it must round exactly as the plain expression (x-p)^T A (x-p) - 2 b'^T (x-p) + c' expanded.
+  std::srand(7);
+  auto uniform = [] { return 2.0 * std::rand() / RAND_MAX - 1.0; };
+  bool same = true;
+  for (int trial = 0; trial < 20000; ++trial) {
+    detail::Quadric sum;
+    for (int k = 0; k < 3; ++k)
+      sum += detail::Quadric::plane(Vec3(uniform(), uniform(), uniform()).normalized(),
+                                    10 * uniform(), 1 + uniform());
+    const Vec3 p(100 * uniform(), 100 * uniform(), 100 * uniform());
+    const double scale = 1 + 50 * (1 + uniform());
+    const detail::PackedQuadric f = detail::PackedQuadric::pack(sum, p, scale);
+    const detail::Quadric q = f.unpack(p, scale);
+    const double a00 = f.a00, a01 = f.a01, a02 = f.a02, a11 = f.a11, a12 = f.a12, a22 = f.a22;
+    const double ap0 = a00 * p.x() + a01 * p.y() + a02 * p.z();
+    const double ap1 = a01 * p.x() + a11 * p.y() + a12 * p.z();
+    const double ap2 = a02 * p.x() + a12 * p.y() + a22 * p.z();
+    const double br0 = f.b0 * scale, br1 = f.b1 * scale, br2 = f.b2 * scale;
+    const double c = double(f.c) * (scale * scale) +
+                     2.0 * (br0 * p.x() + br1 * p.y() + br2 * p.z()) +
+                     (ap0 * p.x() + ap1 * p.y() + ap2 * p.z());
+    same &= q.a00 == a00 && q.a01 == a01 && q.a02 == a02 && q.a11 == a11 && q.a12 == a12 &&
+            q.a22 == a22 && q.b0 == ap0 + br0 && q.b1 == ap1 + br1 && q.b2 == ap2 + br2 && q.c == c;
+  }
+  CHECK(same);
+}
 TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
           "[bounding_mesh][qp]") {
   Random rng(5), guesses(6);
