@@ -138,7 +138,15 @@ void Segmenter::hull_union(int ia, int ib, Union& u, std::vector<int>* hull_out,
         // holding a hole then looked as concave as one bridging the cable bore. Every point of
         // the ray up to that point lies within half its length of the surface.
         if (free_half_[v] <= worst) continue;
-        worst = std::max(worst, std::min(free_half_[v], ray(V[v], normals_[v], worst)));
+        const double t = ray(V[v], normals_[v], worst);
+        double c = std::min(free_half_[v], t);
+        // A ray may run along free space the surface stays close to: from the bottom of a
+        // blind hole up its axis (12 mm on the demo's base, for a hole of radius 2.5 mm: its lid
+        // in the hull lies 2.5 mm from the wall, not 12). What the ray witnesses is how far its
+        // points lie outside the solid: they are all in the hull. Only for a ray that would
+        // raise the largest (the torus 10k: +0.4% instructions, the same hulls).
+        if (c > worst) c = std::min(c, ray_reach(v, std::min(t, 2.0 * free_half_[v])));
+        worst = std::max(worst, c);
       }
     return worst;
   };
@@ -222,6 +230,36 @@ double Segmenter::outside(const Vec3& p, double floor) {
   if (d < diagonal_ && (d <= floor || d <= kExactAbove * options_.concavity)) return d;
   if (!exact_) exact_.emplace(mesh_, true);
   return (*exact_)(p, floor);
+}
+
+// An upper bound of the largest distance outside the solid over the first `length` of v's
+// normal ray. The ray's points up to where it leaves a hull holding v all lie in that hull, so
+// their largest distance outside is at most the hull's bulge, and a ray capped by this bound
+// stays an honest concavity (at most h above that distance). From exact distances d_k at s_k =
+// k h (d_0 = 0, v is on the surface): the distance outside is 1-Lipschitz, so between two samples
+// it stays under (d_k + d_k+1 + h) / 2, and over [s_K, length] under d_K + (length - s_K) as well,
+// which keeps the bound continuous and growing with `length` (the ray floors of bound() need that).
+// Samples are taken once per vertex, as far as some ray needed.
+double Segmenter::ray_reach(int v, double length) {
+  const double h = ray_step_;
+  std::vector<double>& d = ray_gaps_[v];
+  const int last = static_cast<int>(kRaySamples);
+  const int whole = static_cast<int>(std::min(std::floor(length / h), kRaySamples));
+  const int need = std::min(whole + 1, last);
+  if (d.empty()) d.push_back(0.0);
+  if (static_cast<int>(d.size()) <= need) {
+    if (!exact_) exact_.emplace(mesh_, true);
+    int hint = -1;
+    while (static_cast<int>(d.size()) <= need) {
+      const double s = static_cast<double>(d.size()) * h;
+      d.push_back((*exact_)(mesh_.vertices[v] + s * normals_[v], 0.0, hint));
+    }
+  }
+  double reach = 0.0;
+  for (int k = 0; k < whole; ++k) reach = std::max(reach, 0.5 * (d[k] + d[k + 1] + h));
+  const double beyond = d[whole] + (length - whole * h);
+  reach = std::max(reach, whole < need ? std::min(beyond, 0.5 * (d[whole] + d[need] + h)) : beyond);
+  return reach;
 }
 
 // Whether the hull of the vertices `hull_ids` reaches farther than `limit` outside the solid,

@@ -35,6 +35,9 @@ struct Cluster {
   bool alive = true;
 };
 
+// The most samples ray_reach takes along one vertex's normal ray.
+constexpr double kRaySamples = 128.0;
+
 // Cost offset of every merge that is not a flat union within the threshold (see coplanar).
 constexpr double kPhase = 1e3;
 
@@ -71,6 +74,8 @@ class Segmenter {
     diagonal_ = std::max(diagonal(mesh), 1e-300);
     mark_.assign(mesh.vertices.size(), 0u);
     small_face2_ = 0.25 * options.concavity * options.concavity;
+    ray_gaps_.resize(mesh.vertices.size());
+    ray_step_ = std::max(0.5 * options.concavity, diagonal_ / kRaySamples);
   }
 
   std::vector<std::vector<int>> run();
@@ -99,6 +104,7 @@ class Segmenter {
   bool coplanar(const Cluster& a, const Cluster& b) const;
   bool bulges_past(const std::vector<int>& hull_ids, const Vec3& normal, double limit);
   double outside(const Vec3& p, double floor);
+  double ray_reach(int v, double length);
   void sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, double edge2, double& bulge);
   void merge(int a, int b);
 
@@ -113,6 +119,10 @@ class Segmenter {
   // Per vertex, half the length its normal ray runs through empty space before it enters the
   // solid again (free_half_lengths): the most a ray's concavity can witness.
   std::vector<double> free_half_;
+  // Per vertex, the exact distances outside the solid of the points of its normal ray at
+  // multiples of ray_step_ (see ray_reach), computed as far as a ray has needed them.
+  std::vector<std::vector<double>> ray_gaps_;
+  double ray_step_ = 1.0;
   std::vector<Vec3> face_normals_;
   std::vector<int> across_;  // triangle across edge k of t: across_[3 t + k], -1 if none
   std::vector<int> owner_;   // cluster of each triangle

@@ -2,7 +2,8 @@
 // radius 22 mm (9.2% of its diagonal), a foot with eight bolt holes, a flange with eight blind
 // holes. A hull that bridges the bore leaves the solid by the bore's radius; the segmentation
 // used to do that at 16 hulls (9.4%). Checked on the written hulls, independently: containment
-// by a half-space test written here, the bulge by winding numbers and surface distances.
+// by a half-space test written here, the bulge by winding numbers and surface distances. Two more
+// demo links below, checked the same way.
 #include <catch2/catch.hpp>
 #include <cstdint>
 #include <cstring>
@@ -83,16 +84,16 @@ bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
   return true;
 }
 
-}  // namespace
-
-TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
-          "[decomposition][cli]") {
+// Decomposes the demo link `link` at 16 hulls of 16 vertices with the command and checks the
+// written hulls: containment of the file's points, and a bulge of at most `limit` of the
+// diagonal.
+void check_demo_link(const std::string& link, double limit) {
   const std::string stl =
-      std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/meshes/base_link.stl";
+      std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/meshes/" + link + ".stl";
   REQUIRE(fs::exists(stl));
   const Mesh input = read_binary_stl(stl);
   const double D = diagonal(input);
-  const TempDir temp("safehull_test_demo_base");
+  const TempDir temp("safehull_test_demo_" + link);
   const std::string out = (temp.path / "hulls.obj").string();
   std::string json;
   REQUIRE(run_safehull(
@@ -121,11 +122,9 @@ TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge i
 
   // The bulge: the command's certified bound, and an independent sample of the hull surfaces
   // (points outside the solid by winding number, their distance to its surface), which no
-  // certified bound may undercut. Issue 4 asks for 3%; the segmentation reaches 4.6% (it was
-  // 9.4%, the bore's radius): the column's wall still joins the flange, whose 10 mm overhang
-  // the joint hull bridges.
+  // certified bound may undercut.
   const double certified = json_number(json, "max_bulge");
-  CHECK(certified <= 0.05 * D);
+  CHECK(certified <= limit * D);
   std::vector<Vec3> samples;
   for (const Mesh& h : hulls)
     for (const Vec3& p : sample_surface(h, 2000, 7)) samples.push_back(p);
@@ -136,5 +135,25 @@ TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge i
   double sampled = 0.0;
   for (double d : surface_distances(input, out_points)) sampled = std::max(sampled, d);
   CHECK(sampled <= certified + 1e-6 * D);
-  CHECK(sampled <= 0.05 * D);
+  CHECK(sampled <= limit * D);
+}
+
+}  // namespace
+
+TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
+          "[decomposition][cli]") {
+  // Issue 4 asks for 3%; the segmentation reaches 4.6% (it was 9.4%, the bore's radius): the
+  // column's wall still joins the flange, whose 10 mm overhang the joint hull bridges, and
+  // most of the 16 clusters' plain hulls bulge 4.4% to 4.6%.
+  check_demo_link("base_link", 0.047);
+}
+
+// Both end in a fork. A normal ray that runs up free space between walls (a slot between
+// cheeks, a blind hole) measures its length, not how far the hull over it lies from the solid;
+// capping rays by their points' distance outside (Segmenter::ray_reach) took these from 6.0%
+// and 7.3% to 4.7% and 4.2%.
+TEST_CASE("decompose: the demo forearm and wrist roll at 16 hulls of 16 vertices",
+          "[decomposition][cli]") {
+  check_demo_link("forearm", 0.05);
+  check_demo_link("wrist_roll", 0.045);
 }
