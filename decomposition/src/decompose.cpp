@@ -224,29 +224,17 @@ double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed)
   return one_sided_distance(surfaces, closed, 0.05, inside).upper;
 }
 
-DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
-                          const Mesh& original) {
-  const auto start = std::chrono::steady_clock::now();
-  validate(input, "input mesh");
-  if (!original.triangles.empty()) validate(original, "original mesh");
-  const Topology topology = analyse_topology(input);
-  if (topology.boundary_edges || topology.nonmanifold_edges || topology.misoriented_edges)
-    throw Error("", "decompose: the input mesh is not closed and consistently oriented (" +
-                        std::to_string(topology.boundary_edges) + " boundary, " +
-                        std::to_string(topology.nonmanifold_edges) + " non-manifold, " +
-                        std::to_string(topology.misoriented_edges) + " misoriented edges)");
-  const Mesh& target = original.triangles.empty() ? input : original;
-  const double D = std::max(diagonal(input), diagonal(target));
+// The concavity threshold, relative to the requested one, of the segmentation that spends the
+// remaining hulls (see decompose): small enough that only merges of nearly flat unions go on
+// below the cap. Measured on the ATHLETE knee (16/16) and the Robotiq base (64/64).
+constexpr double kSpendConcavity = 0.05;
+
+// Hulls of the clusters of `input`, reduced to the vertex cap, repaired until they contain
+// every triangle of `input` and `target` and cover the solid, then verified (see the top).
+static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
+                                         const DecomposeOptions& options,
+                                         const std::vector<std::vector<int>>& clusters, double D) {
   const double tol = 1e-12 * D;
-
-  detail::SegmentOptions so;
-  so.max_clusters = std::max<std::size_t>(1, options.max_hulls);
-  so.concavity = options.concavity > 0.0 ? options.concavity : 0.02 * D;
-  so.aspect_weight = options.aspect_weight;
-  so.max_hull_vertices = options.max_hull_vertices;
-  so.virtual_distance = so.concavity;
-  const std::vector<std::vector<int>> clusters = detail::segment(input, so);
-
   const detail::OutsideBound outside(input);
   HullSet set;
   const std::size_t n = clusters.size();
@@ -365,6 +353,50 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   const double input_volume = std::abs(signed_volume(input));
   result.volume_ratio = input_volume > 0.0 ? volume / input_volume : 0.0;
   result.max_bulge = hull_bulge(result.hulls, input);
+  return result;
+}
+
+DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
+                          const Mesh& original) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(input, "input mesh");
+  if (!original.triangles.empty()) validate(original, "original mesh");
+  const Topology topology = analyse_topology(input);
+  if (topology.boundary_edges || topology.nonmanifold_edges || topology.misoriented_edges)
+    throw Error("", "decompose: the input mesh is not closed and consistently oriented (" +
+                        std::to_string(topology.boundary_edges) + " boundary, " +
+                        std::to_string(topology.nonmanifold_edges) + " non-manifold, " +
+                        std::to_string(topology.misoriented_edges) + " misoriented edges)");
+  const Mesh& target = original.triangles.empty() ? input : original;
+  const double D = std::max(diagonal(input), diagonal(target));
+
+  detail::SegmentOptions so;
+  so.max_clusters = std::max<std::size_t>(1, options.max_hulls);
+  so.concavity = options.concavity > 0.0 ? options.concavity : 0.02 * D;
+  so.aspect_weight = options.aspect_weight;
+  so.max_hull_vertices = options.max_hull_vertices;
+  so.virtual_distance = so.concavity;
+  const std::vector<std::vector<int>> clusters = detail::segment(input, so);
+  DecomposeResult result = hulls_of_clusters(input, target, options, clusters, D);
+  // Below the hull cap the segmentation merges while a union's concavity (along the normals of
+  // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
+  // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
+  // hulls were left unused and the result misses the threshold (its sampled bulge, a lower
+  // bound of the certified one, is above it: cheap, and no false alarms), the segmentation is
+  // run again with a threshold that lets it merge only to the cap, and the result with the
+  // smaller certified bulge kept: never a worse bulge, and both are verified to contain.
+  if (clusters.size() < so.max_clusters && result.max_bulge > so.concavity) {
+    detail::SegmentOptions spend = so;
+    spend.concavity = kSpendConcavity * so.concavity;
+    // A trial that cannot be verified is dropped: the first result is verified already.
+    try {
+      DecomposeResult spent =
+          hulls_of_clusters(input, target, options, detail::segment(input, spend), D);
+      if (certified_bulge(spent.hulls, input) < certified_bulge(result.hulls, input))
+        result = std::move(spent);
+    } catch (const Error&) {
+    }
+  }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

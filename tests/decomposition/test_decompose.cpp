@@ -7,8 +7,11 @@
 #include <memory>
 
 #include "checkers.hpp"
+#include "safehull/bounding_mesh.hpp"
 #include "safehull/decompose.hpp"
 #include "safehull/error.hpp"
+#include "safehull/io.hpp"
+#include "safehull/repair.hpp"
 #include "shapes.hpp"
 #include "shared_data.hpp"
 
@@ -225,6 +228,39 @@ TEST_CASE("decompose: spare hulls are not spent on merges that dive into a cavit
     CHECK(certified_bulge(few.hulls, m) <= 0.03 * diagonal(m));
     CHECK(certified_bulge(many.hulls, m) <= 0.02 * diagonal(m));
   }
+}
+
+TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses the target",
+          "[decomposition][shared]") {
+  // The ATHLETE knee at 16/16: the segmentation stopped merging at 12 clusters (the next merge's
+  // concavity was above 2%), and the 12 hulls, reduced to 16 vertices, left the solid by 3.55%
+  // of the diagonal (certified). Spending all 16 hulls brings it within issue 4's 3%.
+  const std::string path = shared_path("robots/jpl_athlete_t12/urdf/T12/meshes/Knee1.STL");
+  if (path.empty()) return;
+  const Mesh original = load_mesh(path);
+  const double D = diagonal(original);
+  // As `safehull decompose` and bench_decompose prepare it: closed parts, each bounded.
+  RepairOptions ro;
+  ro.wrapper_distance = 0.0025 * D;
+  Mesh closed, bounding;
+  for (const Mesh& part : make_closed(original, ro).parts) {
+    BoundingMeshOptions bm;
+    bm.epsilon = 0.005 * D;
+    bm.target_vertices = 3000;
+    const Mesh outer = bounding_mesh(part, bm).mesh;
+    append_mesh(closed, part);
+    append_mesh(bounding, outer);
+  }
+  const DecomposeOptions o = caps(16, 16);
+  const DecomposeResult r = decompose(bounding, o, original);
+  check(bounding, o, r, original);
+  CHECK(r.hulls.size() == 16);
+  CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
+  // Independently, on samples of the hull surfaces (a lower bound of the certified one).
+  std::vector<Vec3> samples;
+  for (const ConvexHull& h : r.hulls)
+    for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
+  CHECK(max_distance_outside(closed, samples) <= 0.03 * D);
 }
 
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {
