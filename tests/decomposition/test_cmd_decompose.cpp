@@ -3,11 +3,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "checkers.hpp"
+#include "hull_file.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
 #include "temp_dir.hpp"
@@ -25,45 +24,6 @@ std::string binary() {
 
 int run(const std::string& args) {
   return std::system((binary() + " decompose " + args + " >/dev/null 2>&1").c_str());
-}
-
-// Hulls of an OBJ written by the command: one `o` object per hull, global vertex numbering.
-std::vector<Mesh> read_hulls(const std::string& path) {
-  std::vector<Mesh> hulls;
-  std::ifstream in(path);
-  std::string line;
-  std::size_t base = 1, count = 0;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "o") {
-      base += count;
-      count = 0;
-      hulls.emplace_back();
-    } else if (tag == "v") {
-      double x, y, z;
-      s >> x >> y >> z;
-      hulls.back().vertices.emplace_back(x, y, z);
-      ++count;
-    } else if (tag == "f") {
-      long a, b, c;
-      s >> a >> b >> c;
-      hulls.back().triangles.push_back(
-          {int(a - long(base)), int(b - long(base)), int(c - long(base))});
-    }
-  }
-  return hulls;
-}
-
-bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
-  for (const Triangle& t : hull.triangles) {
-    const Vec3& a = hull.vertices[t[0]];
-    const Vec3 n = (hull.vertices[t[1]] - a).cross(hull.vertices[t[2]] - a);
-    if (n.norm() == 0.0) continue;
-    if (n.normalized().dot(p - a) > tol) return false;
-  }
-  return true;
 }
 
 }  // namespace

@@ -9,11 +9,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "checkers.hpp"
 #include "cli_run.hpp"
+#include "hull_file.hpp"
 #include "temp_dir.hpp"
 
 using namespace safehull;
@@ -43,45 +43,6 @@ Mesh read_binary_stl(const std::string& path) {
     m.triangles.push_back({base, base + 1, base + 2});
   }
   return m;
-}
-
-// Hulls of an OBJ written by the command: one `o` object per hull, global vertex numbering.
-std::vector<Mesh> read_hulls(const std::string& path) {
-  std::vector<Mesh> hulls;
-  std::ifstream in(path);
-  std::string line;
-  std::size_t base = 1, count = 0;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "o") {
-      base += count;
-      count = 0;
-      hulls.emplace_back();
-    } else if (tag == "v") {
-      double x, y, z;
-      s >> x >> y >> z;
-      hulls.back().vertices.emplace_back(x, y, z);
-      ++count;
-    } else if (tag == "f") {
-      long a, b, c;
-      s >> a >> b >> c;
-      hulls.back().triangles.push_back(
-          {int(a - long(base)), int(b - long(base)), int(c - long(base))});
-    }
-  }
-  return hulls;
-}
-
-bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
-  for (const Triangle& t : hull.triangles) {
-    const Vec3& a = hull.vertices[t[0]];
-    const Vec3 n = (hull.vertices[t[1]] - a).cross(hull.vertices[t[2]] - a);
-    if (n.norm() == 0.0) continue;
-    if (n.normalized().dot(p - a) > tol) return false;
-  }
-  return true;
 }
 
 // Decomposes the demo link `link` at 16 hulls of 16 vertices with the command and checks the
