@@ -46,13 +46,7 @@ TEST_CASE("safehull decompose: the written hulls contain the input file", "[deco
   std::vector<Vec3> points = input.vertices;
   for (const Vec3& p : sample_surface(input, 2000, 3)) points.push_back(p);
   for (const Vec3& p : sample_interior(input, 1000, 5)) points.push_back(p);
-  std::size_t outside = 0;
-  for (const Vec3& p : points) {
-    bool ok = false;
-    for (const Mesh& h : hulls) ok = ok || in_hull(h, p, tol);
-    outside += ok ? 0 : 1;
-  }
-  CHECK(outside == 0);
+  CHECK(count_outside_hulls(hulls, points, tol) == 0);
 
   // --split: one file per hull, the same hulls.
   const std::string folder = (dir / "split").string();

@@ -73,13 +73,7 @@ void check_demo_link(const std::string& link, double limit) {
   std::vector<Vec3> points = input.vertices;
   for (const Vec3& p : sample_surface(input, 3000, 3)) points.push_back(p);
   for (const Vec3& p : sample_interior(input, 1500, 5)) points.push_back(p);
-  std::size_t outside = 0;
-  for (const Vec3& p : points) {
-    bool ok = false;
-    for (const Mesh& h : hulls) ok = ok || in_hull(h, p, tol);
-    outside += ok ? 0 : 1;
-  }
-  CHECK(outside == 0);
+  CHECK(count_outside_hulls(hulls, points, tol) == 0);
 
   // The bulge: the command's certified bound, and an independent sample of the hull surfaces
   // (points outside the solid by winding number, their distance to its surface), which no

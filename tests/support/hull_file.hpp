@@ -52,4 +52,16 @@ inline bool in_hull(const Mesh& hull, const Vec3& p, double tol) {
   return true;
 }
 
+/// How many of `points` lie in no hull (within tol).
+inline std::size_t count_outside_hulls(const std::vector<Mesh>& hulls,
+                                       const std::vector<Vec3>& points, double tol) {
+  std::size_t outside = 0;
+  for (const Vec3& p : points) {
+    bool in = false;
+    for (const Mesh& h : hulls) in = in || in_hull(h, p, tol);
+    outside += in ? 0 : 1;
+  }
+  return outside;
+}
+
 }  // namespace safehull::test
