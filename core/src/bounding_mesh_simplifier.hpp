@@ -203,10 +203,10 @@ class Simplifier {
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
   struct CandidateBox {
     Vec3 lo, hi;
-    bool ready;  // the plane of ref computed (on its first box overlap)
-    detail::TriangleRef ref;
+    detail::TriangleRef ref;  // with its plane
   };
   std::vector<CandidateBox> scratch_boxes_;
+  std::vector<int> scratch_near_;  // the candidates near one new triangle
   struct OldBox {
     int t;
     Vec3 lo, hi;

@@ -31,20 +31,19 @@ bool Simplifier::link_condition(int k, int r, int a, int b) {
 static bool apart_sharing(const detail::TriangleRef& a, const detail::TriangleRef& b,
                           unsigned a_shared, unsigned b_shared, double tol) {
   if (!a.valid || !b.valid) return false;
-  // Every unshared vertex strictly on the same side; the first that is not ends the test.
+  // Every unshared vertex strictly on the same side. All three sides are computed and masked
+  // rather than tested one by one: which vertex decides is unpredictable, and the branches of
+  // the one-by-one test mispredicted more than the three dot products cost.
   auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
                         unsigned shared) {
     const unsigned rest = 7u & ~shared;
-    if (rest == 0) return false;
-    int side = 0;
+    unsigned above = 0, below = 0;
     for (int i = 0; i < 3; ++i) {
-      if (!(rest >> i & 1u)) continue;
       const double d = pl.n.dot(t.p[i]) - pl.d;
-      const int s = int(d > tol) - int(d < -tol);
-      if (s == 0 || s == -side) return false;
-      side = s;
+      above |= unsigned(d > tol) << i;
+      below |= unsigned(d < -tol) << i;
     }
-    return true;
+    return (rest != 0) & (((above & rest) == rest) | ((below & rest) == rest));
   };
   return one_side(a, b, b_shared) || one_side(b, a, a_shared);
 }
@@ -66,11 +65,22 @@ static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleR
   // The ids of b are distinct: each of p, q matches one of them at most.
   unsigned a_shared = 0, b_shared = 0;
   for (int i = 1; i < 3; ++i) {
+    // Without branches: which vertex matches, if any, is unpredictable.
     const int v = a.id[i];
-    const unsigned j = v == b.id[0] ? 1u : v == b.id[1] ? 2u : v == b.id[2] ? 4u : 0u;
-    if (j) a_shared |= 1u << i, b_shared |= j;
+    const unsigned j =
+        unsigned(v == b.id[0]) | unsigned(v == b.id[1]) << 1 | unsigned(v == b.id[2]) << 2;
+    a_shared |= unsigned(j != 0) << i;
+    b_shared |= j;
   }
   return apart_sharing(a, b, a_shared, b_shared, tol);
+}
+
+// Whether boxes [alo, ahi] and [blo, bhi] overlap (closed), with one branch for all six
+// comparisons: Eigen's any() branches on each, and overlaps come at no predictable place.
+static bool boxes_overlap(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
+  const bool apart = (alo.x() > bhi.x()) | (alo.y() > bhi.y()) | (alo.z() > bhi.z()) |
+                     (ahi.x() < blo.x()) | (ahi.y() < blo.y()) | (ahi.z() < blo.z());
+  return !apart;
 }
 
 bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
@@ -119,13 +129,15 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     const int* tv = &corner_vertex_[3 * t];
     const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
     const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
-    if ((tlo.array() > fan_hi.array()).any() || (thi.array() < fan_lo.array()).any()) return;
+    if (!boxes_overlap(tlo, thi, fan_lo, fan_hi)) return;
     CandidateBox& box = scratch_boxes_.emplace_back();
     box.lo = tlo;
     box.hi = thi;
-    box.ready = false;
     box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
     for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
+    // Now rather than on its first overlap with a new triangle: nearly every candidate has one,
+    // and the test whether the plane was made mispredicted often.
+    detail::set_plane(box.ref);
   });
   scratch_refs_.clear();  // the new triangles
   for (int c : scratch_triangles_) {
@@ -139,17 +151,22 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     detail::set_plane(ref);
     scratch_refs_.push_back(ref);
   }
+  std::vector<int>& near = scratch_near_;
+  near.resize(scratch_boxes_.size());
   for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
-    for (CandidateBox& box : scratch_boxes_) {
-      if ((box.lo.array() > ahi.array()).any() || (box.hi.array() < alo.array()).any()) continue;
-      if (!box.ready) {
-        detail::set_plane(box.ref);
-        box.ready = true;
-      }
-      if (apart_from_fan(a, box.ref, tolerance_)) continue;
-      if (detail::triangles_intersect(a, box.ref, tolerance_, true)) return false;
+    // The candidates whose box meets a's, listed without a branch a candidate (about one in
+    // nine meets it, at no predictable place), then tested.
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < scratch_boxes_.size(); ++i) {
+      near[count] = int(i);
+      count += boxes_overlap(scratch_boxes_[i].lo, scratch_boxes_[i].hi, alo, ahi);
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const detail::TriangleRef& b = scratch_boxes_[std::size_t(near[i])].ref;
+      if (apart_from_fan(a, b, tolerance_)) continue;
+      if (detail::triangles_intersect(a, b, tolerance_, true)) return false;
     }
   }
   // New triangles against each other: they share x, so only folds between neighbours matter.

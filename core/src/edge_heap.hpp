@@ -116,16 +116,27 @@ class EdgeHeap {
     }
     place(i, x);
   }
+  // The smallest of the children from `first` (entries are distinct: the edge is in them). For
+  // a full node by a tournament of selects rather than a branch a child: which child is smaller
+  // is a coin toss, and the mispredicted branches here were a fifteenth of the simplifier's.
+  int min_child(int first, int n) const {
+    const Entry* h = &heap_[first];
+    if (first + 4 <= n) {
+      const int a = h[1] < h[0] ? 1 : 0;
+      const int b = h[3] < h[2] ? 3 : 2;
+      return first + (h[b] < h[a] ? b : a);
+    }
+    int child = 0;
+    for (int j = 1; j < n - first; ++j) child = h[j] < h[child] ? j : child;
+    return first + child;
+  }
   void down(int i) {
     const Entry x = heap_[i];
     const int n = int(heap_.size());
     for (;;) {
       const int first = 4 * i + 1;
       if (first >= n) break;
-      int child = first;
-      const int last = first + 4 < n ? first + 4 : n;
-      for (int j = first + 1; j < last; ++j)
-        if (heap_[j] < heap_[child]) child = j;
+      const int child = min_child(first, n);
       if (!(heap_[child] < x)) break;
       place(i, heap_[child]);
       i = child;
