@@ -113,6 +113,35 @@ static bool positive_multipliers(const Matrix3d& Gi, const Vector3d& x0, const V
   return x.allFinite();
 }
 
+// The first of the most violated constraints (the lowest c.x - e among those violated beyond
+// their tolerance), or -1. First the lowest slack of all, by selects: which constraint is lowest
+// is unpredictable, and a branch a constraint mispredicted often. That one decides unless it is
+// within its tolerance while below zero (rare); then the full scan. (When the lowest is
+// violated it is the answer: no earlier constraint reaches its slack, violated or not.)
+static int most_violated(const std::vector<HalfSpace>& constraints, const Vector3d& x) {
+  const int n = int(constraints.size());
+  int lowest = -1;
+  double low = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double s = constraints[i].c.dot(x) - constraints[i].e;
+    const bool lower = s < low;
+    lowest = lower ? i : lowest;
+    low = lower ? s : low;
+  }
+  if (lowest < 0 || low < -violation_tolerance(constraints[lowest], x)) return lowest;
+  int p = -1;
+  double worst = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double s = constraints[i].c.dot(x) - constraints[i].e;
+    // worst <= 0: the tolerance (two square roots) is only needed for a violated constraint.
+    if (s < worst && s < -violation_tolerance(constraints[i], x)) {
+      worst = s;
+      p = i;
+    }
+  }
+  return p;
+}
+
 static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
                                        const std::vector<HalfSpace>& constraints,
                                        const int* start) {
@@ -160,16 +189,7 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
   // Each outer iteration makes one more constraint active with a strictly larger dual objective,
   // so the loop is finite; the cap only guards against cycling through rounding.
   for (int iter = 0; iter < 8 * n + 16; ++iter) {
-    int p = -1;
-    double worst = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double s = constraints[i].c.dot(x) - constraints[i].e;
-      // worst <= 0: the tolerance (two square roots) is only needed for a violated constraint.
-      if (s < worst && s < -violation_tolerance(constraints[i], x)) {
-        worst = s;
-        p = i;
-      }
-    }
+    const int p = most_violated(constraints, x);
     if (p < 0) {
       // The steps accumulate rounding along flat directions (cond(G) is large): land exactly on
       // the active planes by solving the active set's KKT system once, if that stays feasible up
