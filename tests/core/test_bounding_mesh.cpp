@@ -249,6 +249,26 @@ TEST_CASE("constrained minimiser equals the paper's exhaustive m = 0..3 search",
   CHECK(enumeration_worse * 50 < feasible);
 }
 
+TEST_CASE("the minimiser finds a violated constraint behind a lower slack within its tolerance",
+          "[bounding_mesh][qp]") {
+  // Far from the origin a constraint's tolerance grows with |x|: at x0 = (1e6, 0, 0) the plane
+  // x >= 1e6 + 5e-7 has the lowest slack (-5e-7) but is within its tolerance (2e-6), while the
+  // short normal of 1e-3 y >= 1e-8 gives that one a tolerance of 1e-9 and a slack of -1e-8: it
+  // is violated, and the minimiser must find it past the lower slack.
+  const Eigen::Matrix3d G = Eigen::Matrix3d::Identity();
+  const Vec3 g(1e6, 0, 0);
+  const std::vector<detail::HalfSpace> cons = {{Vec3(1, 0, 0), 1e6 + 5e-7},
+                                               {Vec3(0, 1e-3, 0), 1e-8}};
+  const auto m = detail::minimize_constrained(G, g, cons);
+  REQUIRE(m.feasible);
+  // The optimum puts y on the second plane (y = 1e-5) and leaves x where it was.
+  CHECK(std::abs(m.x.y() - 1e-5) <= 1e-12);
+  CHECK(std::abs(m.x.x() - 1e6) <= 1e-6);
+  CHECK(m.active[0] == 1);
+  CHECK(m.active[1] == -1);
+  CHECK(detail::satisfies_all(cons, m.x));
+}
+
 TEST_CASE("outer and inner bounding meshes of generated shapes keep the promise",
           "[bounding_mesh]") {
   struct Shape {
