@@ -31,6 +31,18 @@
 namespace safehull::detail {
 namespace segmentation {
 
+// Merges from this many times the cluster cap down to the cap are priced by the exact bulge of
+// the union's hull (see score). Measured on the demo links at 16/16 (certified %, before ->
+// after): shoulder 6.29 -> 3.26, forearm 4.74 -> 3.04, tool flange 4.33 -> 3.22, upper arm
+// 4.17 -> 3.49; from 2 or 3 times less of that, from 6 the shoulder gets 3.86.
+constexpr double kNearCap = 4.0;
+
+// ... but only once some merged cluster is concave or bulges by this many thresholds: while
+// every cluster is nearly convex the usual costs rank unions the same (the torus 10k, whose
+// clusters stay under 0.26 thresholds until 21 remain: there the exact bulge costs 8% of the
+// decomposition's time and gives the same hulls; the demo links pass it from 64 clusters on).
+constexpr double kNearGate = 0.25;
+
 void Segmenter::connect(int a, int b, double shared) {
   for (int side = 0; side < 2; ++side) {
     auto& list = clusters_[side == 0 ? a : b].neighbours;
@@ -175,7 +187,6 @@ Candidate Segmenter::score(int a, int b, double shared) {
   const Cluster& B = clusters_[b];
   Scored& keep = scored_[pair_key(a, b)];
   const double c = union_bulge(a, b, keep.pending, &keep.faces);
-  release(keep.pending);
   const double reduced = keep.reduced;
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
@@ -188,10 +199,24 @@ Candidate Segmenter::score(int a, int b, double shared) {
   // 16 vertices bulges five times as far as its exact hull does. Below the trigger the
   // prediction, good only to a factor of two, is left out: it would reshuffle the balanced caps
   // of spheres and tori (predicted at 1.5-2.7%), whose outcome is then decided by that noise.
-  const double cost = phase + std::max(c, reduced) / diagonal_ +
+  // Near the cap (see run) the union is priced by how far its hull leaves the solid, exactly
+  // (exact_bulge), not by the rays and the line bounds at a few samples: the last merges decide
+  // the result's bulge, and there rays that cross a slot or a flange's overhang price a union
+  // by a depth its hull does not reach, while the line bounds over-price faces along flat walls.
+  if (near_)
+    keep.exact = keep.pending.done ? c : exact_bulge(keep.pending, std::max(A.exact, B.exact));
+  release(keep.pending);
+  const double measure = near_ ? keep.exact : c;
+  const double cost = phase + std::max(measure, reduced) / diagonal_ +
                       options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), 2};
+}
+
+// A pair scored at once, exactly (near the cap, where bound() is no lower bound of the cost).
+Candidate Segmenter::full(int a, int b, double shared) {
+  Candidate c = evaluate(a, b, shared);
+  return c.stage == 1 ? score(a, b, shared) : c;
 }
 
 // The hull of A u B contains both hulls, so a ray from a point of A leaves it no earlier than
@@ -224,14 +249,17 @@ void Segmenter::merge(int a, int b) {
   if (it != scored_.end() && it->second.va == clusters_[std::min(a, b)].version &&
       it->second.vb == clusters_[std::max(a, b)].version) {
     A.concavity = it->second.concavity;
+    A.exact = near_ ? it->second.exact : 0.0;
     hull = std::move(it->second.hull);
     merged = std::move(it->second.faces);
   } else {
     A.concavity = concavity(a, b, &hull, &merged);
+    A.exact = 0.0;
   }
   if (it != scored_.end()) scored_.erase(it);
   A.faces = std::move(merged.faces);
   A.bulge = merged.bulge;
+  worst_ = std::max(worst_, std::max(A.concavity, A.bulge));
   for (int t : B.triangles) owner_[t] = a;
   std::vector<std::pair<int, int>> boundary;
   for (const Cluster* c : {&A, &B})
@@ -283,7 +311,28 @@ std::vector<std::vector<int>> Segmenter::run() {
     for (const auto& [b, s] : clusters_[a].neighbours)
       if (a < b) push(bound(a, b, s));
   std::size_t count = clusters_.size();
-  while (!queue_.empty() && count > 1) {
+  // From kNearCap times the cluster cap down to the cap, once some cluster is concave
+  // (kNearGate), every pair is scored exactly at once (bound() is no lower bound of the exact
+  // bulge): the queue is rebuilt then, and again at the cap, where the stopping rules below
+  // take over with the usual costs.
+  bool concave = false;
+  auto requeue = [&]() {
+    queue_ = {};
+    for (int a = 0; a < n; ++a)
+      if (clusters_[a].alive)
+        for (const auto& [b, s] : clusters_[a].neighbours)
+          if (a < b) push(near_ ? full(a, b, s) : bound(a, b, s));
+  };
+  while (count > 1) {
+    bool near = count > options_.max_clusters &&
+                static_cast<double>(count) <= kNearCap * static_cast<double>(options_.max_clusters);
+    if (near && !concave) concave = worst_ >= kNearGate * options_.concavity;
+    near = near && concave;
+    if (near != near_) {
+      near_ = near;
+      requeue();
+    }
+    if (queue_.empty()) break;
     const Candidate top = queue_.top();
     queue_.pop();
     const Cluster& A = clusters_[top.a];
@@ -324,7 +373,8 @@ std::vector<std::vector<int>> Segmenter::run() {
     if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
     merge(keep, gone);
     --count;
-    for (const auto& [o, s] : clusters_[keep].neighbours) push(bound(keep, o, s));
+    for (const auto& [o, s] : clusters_[keep].neighbours)
+      push(near_ ? full(keep, o, s) : bound(keep, o, s));
   }
   std::vector<std::vector<int>> out;
   for (Cluster& c : clusters_) {

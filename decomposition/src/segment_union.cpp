@@ -31,6 +31,16 @@ constexpr int kGridSide = 8;
 // palm 5.1% -> 3.9%, the tool flange 3.3% -> 4.0%. The torus 10k makes no exact query more.
 constexpr double kExactAbove = 3.0;
 
+// The grid spacing of exact_bulge, in thresholds: a face's bulge is within it of its samples'.
+// Measured on the demo links: 0.25 takes the base from 4.37% to 3.92% but the Robotiq base
+// from 3.39% to 3.53%, at twice the samples.
+constexpr double kNearStep = 0.5;
+
+// Bulges below this many thresholds are not told apart by exact_bulge (faces that cannot
+// reach it are skipped): the unions near the cap that matter bulge more, and the aspect and
+// size terms rank the rest.
+constexpr double kNearLow = 0.25;
+
 // Barycentric weights of the bulge samples of a new hull face (see Segmenter::concavity).
 constexpr double kSampleWeights[4][3] = {{0.3361, 0.3307, 0.3332},
                                          {0.6673, 0.1709, 0.1618},
@@ -260,6 +270,49 @@ double Segmenter::ray_reach(int v, double length) {
   const double beyond = d[whole] + (length - whole * h);
   reach = std::max(reach, whole < need ? std::min(beyond, 0.5 * (d[whole] + d[need] + h)) : beyond);
   return reach;
+}
+
+// The largest exact distance outside the solid over a barycentric grid on each face of the
+// union's hull (spaced kNearStep thresholds), or the floor (at least kNearLow thresholds) when
+// none is above it. The distance outside is 1-Lipschitz: a face whose points all lie within the
+// floor of its corners, which are on the surface, cannot raise it and is skipped; each face's
+// maximum is kept by its corners in order, exact when it raised the result, else as the bound
+// it stayed under (the same face comes back in the unions of many pairs).
+double Segmenter::exact_bulge(const Union& u, double floor) {
+  if (!exact_) exact_.emplace(mesh_, true);
+  const double h = std::max(kNearStep * options_.concavity, 1e-9 * diagonal_);
+  const int m = static_cast<int>(u.ids.size());
+  double worst = std::max(floor, kNearLow * options_.concavity);
+  int hint = -1;
+  for (const Triangle& f : u.faces) {
+    const Vec3& p0 = u.points[f[0]];
+    const Vec3& p1 = u.points[f[1]];
+    const Vec3& p2 = u.points[f[2]];
+    const double longest = std::sqrt(
+        std::max({(p1 - p0).squaredNorm(), (p2 - p1).squaredNorm(), (p0 - p2).squaredNorm()}));
+    if (longest <= std::sqrt(3.0) * worst) continue;  // each point within longest / sqrt 3 of one
+    FaceBulge* known = nullptr;
+    if (!u.flat) {
+      known = &exact_face_[{u.ids[f[0] % m], u.ids[f[1] % m], u.ids[f[2] % m]}];
+      if (known->exact) {
+        worst = std::max(worst, known->value);
+        continue;
+      }
+      if (known->value <= worst) continue;
+    }
+    const double before = worst;
+    const int n = std::min(16, static_cast<int>(std::ceil(longest / h)));
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) {
+        const Vec3 q = p0 + (p1 - p0) * (static_cast<double>(i) / n) +
+                       (p2 - p0) * (static_cast<double>(j) / n);
+        // The line bound, an upper bound, clears most points without the distance tree.
+        if (outside_(q, worst) <= worst) continue;
+        worst = std::max(worst, (*exact_)(q, worst, hint));
+      }
+    if (known) *known = worst > before ? FaceBulge{worst, true} : FaceBulge{before, false};
+  }
+  return worst;
 }
 
 // Whether the hull of the vertices `hull_ids` reaches farther than `limit` outside the solid,

@@ -26,6 +26,7 @@ struct Cluster {
   double perimeter = 0.0;
   double concavity = 0.0;
   double bulge = 0.0;
+  double exact = 0.0;  // exact_bulge of its hull, when it was merged near the cap
   // Whether every triangle lies in one plane n.x = d (CAD faces, flat lattice faces).
   bool planar = false;
   Vec3 plane_n = Vec3::Zero();
@@ -107,6 +108,11 @@ class Segmenter {
   double ray_reach(int v, double length);
   void sample_face(const Vec3& p0, const Vec3& p1, const Vec3& p2, double edge2, double& bulge);
   void merge(int a, int b);
+  // Near the cluster cap (see run): the largest exact distance outside the solid over a grid on
+  // the faces of the union's hull, or a value at most `floor` (or kNearLow thresholds).
+  double exact_bulge(const Union& u, double floor);
+  // A pair scored at once, both stages (near the cap).
+  Candidate full(int a, int b, double shared);
 
   const Mesh& mesh_;
   SegmentOptions options_;
@@ -141,6 +147,7 @@ class Segmenter {
     double concavity = 0.0;
     bool verified = false;  // a flat union whose hull bulges_past() cleared
     double reduced = 0.0;   // reduction estimate (stage 1)
+    double exact = 0.0;     // exact_bulge, near the cap
     Union pending;          // the hull between the stages
     std::vector<int> hull;
     Cluster faces;  // only faces and bulge are used
@@ -156,6 +163,10 @@ class Segmenter {
     bool exact = false;
   };
   FaceTable<FaceBulge> face_bulge_;
+  // Exact grid maxima of hull faces, for the merges near the cap (exact_bulge).
+  FaceTable<FaceBulge> exact_face_;
+  double worst_ = 0.0;  // the largest concavity or bulge of a merged cluster so far
+  bool near_ = false;   // between near_cap * max_clusters and max_clusters clusters
   static std::uint64_t pair_key(int a, int b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
            static_cast<std::uint64_t>(std::max(a, b));
