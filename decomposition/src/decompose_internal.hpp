@@ -18,8 +18,11 @@ struct SegmentOptions {
 };
 
 /// Mamou–Ghorbel dual-graph clustering. Returns the clusters as ascending triangle lists, in
-/// ascending order of their first triangle.
-std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options);
+/// ascending order of their first triangle. `near`, when given, receives the clusters of the
+/// variant that prices the merges near the cap by the exact bulge of their hulls, or nothing
+/// when that variant does not apply (no cluster concave near the cap).
+std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options,
+                                      std::vector<std::vector<int>>* near = nullptr);
 
 /// A convex polytope during reduction and repair: its vertices and outward triangles.
 struct Polytope {

@@ -39,8 +39,8 @@ constexpr double kNearCap = 4.0;
 
 // ... but only once some merged cluster is concave or bulges by this many thresholds: while
 // every cluster is nearly convex the usual costs rank unions the same (the torus 10k, whose
-// clusters stay under 0.26 thresholds until 21 remain: there the exact bulge costs 8% of the
-// decomposition's time and gives the same hulls; the demo links pass it from 64 clusters on).
+// clusters stay under 0.26 thresholds until 21 remain, gets the same clusters either way; the
+// demo links pass it from 64 clusters on).
 constexpr double kNearGate = 0.25;
 
 void Segmenter::connect(int a, int b, double shared) {
@@ -299,99 +299,139 @@ void Segmenter::merge(int a, int b) {
   ++A.version;
 }
 
-std::vector<std::vector<int>> Segmenter::run() {
-  build_graph();
+void Segmenter::push(Candidate c) {
+  c.va = clusters_[c.a].version;
+  c.vb = clusters_[c.b].version;
+  queue_.push(c);
+}
+
+// Every pair queued again: scored exactly at once near the cap (bound() is no lower bound of
+// the exact bulge), else by its bound.
+void Segmenter::requeue() {
+  queue_ = {};
   const int n = static_cast<int>(clusters_.size());
-  auto push = [&](Candidate c) {
-    c.va = clusters_[c.a].version;
-    c.vb = clusters_[c.b].version;
-    queue_.push(c);
-  };
   for (int a = 0; a < n; ++a)
-    for (const auto& [b, s] : clusters_[a].neighbours)
-      if (a < b) push(bound(a, b, s));
-  std::size_t count = clusters_.size();
-  // From kNearCap times the cluster cap down to the cap, once some cluster is concave
-  // (kNearGate), every pair is scored exactly at once (bound() is no lower bound of the exact
-  // bulge): the queue is rebuilt then, and again at the cap, where the stopping rules below
-  // take over with the usual costs.
-  bool concave = false;
-  auto requeue = [&]() {
-    queue_ = {};
-    for (int a = 0; a < n; ++a)
-      if (clusters_[a].alive)
-        for (const auto& [b, s] : clusters_[a].neighbours)
-          if (a < b) push(near_ ? full(a, b, s) : bound(a, b, s));
-  };
-  while (count > 1) {
-    bool near = count > options_.max_clusters &&
-                static_cast<double>(count) <= kNearCap * static_cast<double>(options_.max_clusters);
-    if (near && !concave) concave = worst_ >= kNearGate * options_.concavity;
-    near = near && concave;
-    if (near != near_) {
-      near_ = near;
-      requeue();
-    }
-    if (queue_.empty()) break;
-    const Candidate top = queue_.top();
-    queue_.pop();
-    const Cluster& A = clusters_[top.a];
-    const Cluster& B = clusters_[top.b];
-    if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) {
-      // A union that went stale before its samples: its hull's buffers serve the next one.
-      if (top.stage == 1) {
-        auto it = scored_.find(pair_key(top.a, top.b));
-        if (it != scored_.end() && it->second.va == top.va && it->second.vb == top.vb &&
-            !it->second.pending.done)
-          release(it->second.pending);
-      }
-      continue;
-    }
-    if (top.stage < 2) {
-      double shared = 0.0;
-      for (const auto& [o, s] : A.neighbours)
-        if (o == top.b) shared = s;
-      push(top.stage == 0 ? evaluate(top.a, top.b, shared) : score(top.a, top.b, shared));
-      continue;
-    }
-    // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
-    // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
-    if (count <= options_.max_clusters && top.concavity > options_.concavity) break;
-    // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
-    // still merge (patches of a box whose jagged seams make one union's hull too big).
-    if (count <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices) continue;
-    // Below the cap a merge is optional: one whose hull verifiably leaves the solid by more
-    // than the threshold is skipped (its estimate came from a few points of its new faces).
-    if (count <= options_.max_clusters) {
+    if (clusters_[a].alive)
+      for (const auto& [b, s] : clusters_[a].neighbours)
+        if (a < b) push(near_ ? full(a, b, s) : bound(a, b, s));
+}
+
+// One entry off the queue: skipped, evaluated further, or merged. False when merging is over.
+bool Segmenter::step() {
+  if (queue_.empty() || count_ <= 1) return false;
+  const Candidate top = queue_.top();
+  queue_.pop();
+  const Cluster& A = clusters_[top.a];
+  const Cluster& B = clusters_[top.b];
+  if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) {
+    // A union that went stale before its samples: its hull's buffers serve the next one.
+    if (top.stage == 1) {
       auto it = scored_.find(pair_key(top.a, top.b));
-      if (it != scored_.end() && !it->second.verified &&
-          bulges_past(it->second.hull, face_normals_[A.triangles[0]], options_.concavity))
-        continue;
+      if (it != scored_.end() && it->second.va == top.va && it->second.vb == top.vb &&
+          !it->second.pending.done)
+        release(it->second.pending);
     }
-    // Survivor: the larger cluster (fewer moves), ties to the lower index.
-    int keep = top.a, gone = top.b;
-    if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
-    merge(keep, gone);
-    --count;
-    for (const auto& [o, s] : clusters_[keep].neighbours)
-      push(near_ ? full(keep, o, s) : bound(keep, o, s));
+    return true;
   }
+  if (top.stage < 2) {
+    double shared = 0.0;
+    for (const auto& [o, s] : A.neighbours)
+      if (o == top.b) shared = s;
+    push(top.stage == 0 ? evaluate(top.a, top.b, shared) : score(top.a, top.b, shared));
+    return true;
+  }
+  // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
+  // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
+  if (count_ <= options_.max_clusters && top.concavity > options_.concavity) return false;
+  // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
+  // still merge (patches of a box whose jagged seams make one union's hull too big).
+  if (count_ <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices)
+    return true;
+  // Below the cap a merge is optional: one whose hull verifiably leaves the solid by more
+  // than the threshold is skipped (its estimate came from a few points of its new faces).
+  if (count_ <= options_.max_clusters) {
+    auto it = scored_.find(pair_key(top.a, top.b));
+    if (it != scored_.end() && !it->second.verified &&
+        bulges_past(it->second.hull, face_normals_[A.triangles[0]], options_.concavity))
+      return true;
+  }
+  // Survivor: the larger cluster (fewer moves), ties to the lower index.
+  int keep = top.a, gone = top.b;
+  if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
+  merge(keep, gone);
+  --count_;
+  for (const auto& [o, s] : clusters_[keep].neighbours)
+    push(near_ ? full(keep, o, s) : bound(keep, o, s));
+  return true;
+}
+
+std::vector<std::vector<int>> Segmenter::clusters() const {
   std::vector<std::vector<int>> out;
-  for (Cluster& c : clusters_) {
+  for (const Cluster& c : clusters_) {
     if (!c.alive) continue;
-    std::sort(c.triangles.begin(), c.triangles.end());
-    out.push_back(std::move(c.triangles));
+    out.push_back(c.triangles);
+    std::sort(out.back().begin(), out.back().end());
   }
   std::sort(out.begin(), out.end());
   return out;
 }
 
+std::vector<std::vector<int>> Segmenter::run(std::vector<std::vector<int>>* near) {
+  build_graph();
+  const int n = static_cast<int>(clusters_.size());
+  for (int a = 0; a < n; ++a)
+    for (const auto& [b, s] : clusters_[a].neighbours)
+      if (a < b) push(bound(a, b, s));
+  count_ = clusters_.size();
+  // From kNearCap times the cluster cap down to the cap, once some cluster is concave
+  // (kNearGate), the merges may also be priced by the exact bulge (see score): that run is
+  // made from a copy of the state, into `near`, and the usual one goes on from the state
+  // itself. Neither is better everywhere (the caller keeps the better result).
+  const double cap = static_cast<double>(options_.max_clusters);
+  auto near_now = [&] {
+    return count_ > options_.max_clusters && static_cast<double>(count_) <= kNearCap * cap &&
+           worst_ >= kNearGate * options_.concavity;
+  };
+  while (!(near && near_now()) && step()) {
+  }
+  if (near && near_now()) {
+    const std::vector<Cluster> saved = clusters_;
+    const std::vector<int> owner = owner_;
+    const auto queue = queue_;
+    const auto scored = scored_;
+    const auto floors = ray_floor_;
+    const double worst = worst_;
+    const std::size_t count = count_;
+    near_ = true;
+    requeue();
+    while (step())
+      if (near_ && count_ <= options_.max_clusters) {
+        near_ = false;  // at the cap the stopping rules take over with the usual costs
+        requeue();
+      }
+    *near = clusters();
+    near_ = false;
+    clusters_ = saved;
+    owner_ = owner;
+    queue_ = queue;
+    scored_ = scored;
+    ray_floor_ = floors;
+    worst_ = worst;
+    count_ = count;
+    while (step()) {
+    }
+  }
+  return clusters();
+}
+
 }  // namespace segmentation
 
-std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options) {
+std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options,
+                                      std::vector<std::vector<int>>* near) {
+  if (near) near->clear();
   if (mesh.triangles.empty()) return {};
   segmentation::Segmenter s(mesh, options);
-  return s.run();
+  return s.run(near);
 }
 
 }  // namespace safehull::detail

@@ -79,7 +79,9 @@ class Segmenter {
     ray_step_ = std::max(0.5 * options.concavity, diagonal_ / kRaySamples);
   }
 
-  std::vector<std::vector<int>> run();
+  // The clusters; with `near`, also those of the run that prices the merges near the cap by
+  // the exact bulge (see segment.cpp), left empty when that run would not differ.
+  std::vector<std::vector<int>> run(std::vector<std::vector<int>>* near = nullptr);
 
  private:
   void build_graph();
@@ -113,6 +115,10 @@ class Segmenter {
   double exact_bulge(const Union& u, double floor);
   // A pair scored at once, both stages (near the cap).
   Candidate full(int a, int b, double shared);
+  void push(Candidate c);
+  void requeue();
+  bool step();
+  std::vector<std::vector<int>> clusters() const;
 
   const Mesh& mesh_;
   SegmentOptions options_;
@@ -166,7 +172,9 @@ class Segmenter {
   // Exact grid maxima of hull faces, for the merges near the cap (exact_bulge).
   FaceTable<FaceBulge> exact_face_;
   double worst_ = 0.0;  // the largest concavity or bulge of a merged cluster so far
-  bool near_ = false;   // between near_cap * max_clusters and max_clusters clusters
+  bool near_ = false;
+  std::size_t count_ =
+      0;  // live clusters   // between near_cap * max_clusters and max_clusters clusters
   static std::uint64_t pair_key(int a, int b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
            static_cast<std::uint64_t>(std::max(a, b));

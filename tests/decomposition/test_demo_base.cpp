@@ -109,6 +109,16 @@ TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge i
 // and 7.3% to 4.7% and 4.2%.
 TEST_CASE("decompose: the demo forearm and wrist roll at 16 hulls of 16 vertices",
           "[decomposition][cli]") {
-  check_demo_link("forearm", 0.05);
+  // The forearm went on to 3.0% with the merges near the cap priced by exact bulges (below).
+  check_demo_link("forearm", 0.033);
   check_demo_link("wrist_roll", 0.045);
+}
+
+// The last merges priced by how far their hulls leave the solid, exactly, rather than by rays
+// that run up a slot or over an overhang (Segmenter::exact_bulge): the shoulder went from 6.3%
+// to 3.3%, the tool flange from 4.3% to 3.2%.
+TEST_CASE("decompose: the demo shoulder and tool flange at 16 hulls of 16 vertices",
+          "[decomposition][cli]") {
+  check_demo_link("shoulder_link", 0.035);
+  check_demo_link("tool_flange", 0.035);
 }
