@@ -37,10 +37,9 @@ namespace segmentation {
 // 4.17 -> 3.49; from 2 or 3 times less of that, from 6 the shoulder gets 3.86.
 constexpr double kNearCap = 4.0;
 
-// ... but only once some merged cluster is concave or bulges by this many thresholds: while
-// every cluster is nearly convex the usual costs rank unions the same (the torus 10k, whose
-// clusters stay under 0.26 thresholds until 21 remain, gets the same clusters either way; the
-// demo links pass it from 64 clusters on).
+// ... when some merged cluster is by then concave or bulges by this many thresholds. Smooth
+// parts are not (the torus 10k: 0.05 thresholds at 64 clusters; run near the cap anyway it
+// gets the same clusters at 10% more instructions), CAD parts are (the demo links: 0.34-0.59).
 constexpr double kNearGate = 0.25;
 
 void Segmenter::connect(int a, int b, double shared) {
@@ -199,10 +198,10 @@ Candidate Segmenter::score(int a, int b, double shared) {
   // 16 vertices bulges five times as far as its exact hull does. Below the trigger the
   // prediction, good only to a factor of two, is left out: it would reshuffle the balanced caps
   // of spheres and tori (predicted at 1.5-2.7%), whose outcome is then decided by that noise.
-  // Near the cap (see run) the union is priced by how far its hull leaves the solid, exactly
-  // (exact_bulge), not by the rays and the line bounds at a few samples: the last merges decide
-  // the result's bulge, and there rays that cross a slot or a flange's overhang price a union
-  // by a depth its hull does not reach, while the line bounds over-price faces along flat walls.
+  // Near the cap (see run) the union may be priced by how far its hull leaves the solid, exactly
+  // (exact_bulge), instead of by its rays and a few line-bounded samples: the last merges decide
+  // the result's bulge, and a ray that runs up a slot or under an overhang prices a union by a
+  // depth its hull need not reach.
   if (near_)
     keep.exact = keep.pending.done ? c : exact_bulge(keep.pending, std::max(A.exact, B.exact));
   release(keep.pending);
@@ -383,18 +382,15 @@ std::vector<std::vector<int>> Segmenter::run(std::vector<std::vector<int>>* near
     for (const auto& [b, s] : clusters_[a].neighbours)
       if (a < b) push(bound(a, b, s));
   count_ = clusters_.size();
-  // From kNearCap times the cluster cap down to the cap, once some cluster is concave
-  // (kNearGate), the merges may also be priced by the exact bulge (see score): that run is
-  // made from a copy of the state, into `near`, and the usual one goes on from the state
-  // itself. Neither is better everywhere (the caller keeps the better result).
+  // At kNearCap times the cluster cap, when some cluster is already concave (kNearGate), the
+  // merges down to the cap may also be priced by the exact bulge (see score): that run is made
+  // from a copy of the state, into `near`, and the usual one goes on from the state itself.
+  // Neither is better everywhere (the caller keeps the better result).
   const double cap = static_cast<double>(options_.max_clusters);
-  auto near_now = [&] {
-    return count_ > options_.max_clusters && static_cast<double>(count_) <= kNearCap * cap &&
-           worst_ >= kNearGate * options_.concavity;
-  };
-  while (!(near && near_now()) && step()) {
+  while (static_cast<double>(count_) > kNearCap * cap && step()) {
   }
-  if (near && near_now()) {
+  if (near && count_ > options_.max_clusters && static_cast<double>(count_) <= kNearCap * cap &&
+      worst_ >= kNearGate * options_.concavity) {
     const std::vector<Cluster> saved = clusters_;
     const std::vector<int> owner = owner_;
     const auto queue = queue_;
@@ -418,8 +414,8 @@ std::vector<std::vector<int>> Segmenter::run(std::vector<std::vector<int>>* near
     ray_floor_ = floors;
     worst_ = worst;
     count_ = count;
-    while (step()) {
-    }
+  }
+  while (step()) {
   }
   return clusters();
 }
