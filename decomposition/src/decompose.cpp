@@ -379,6 +379,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   std::vector<std::vector<int>> near;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
   DecomposeResult result = hulls_of_clusters(input, target, options, clusters, D);
+  const double first_bulge = result.max_bulge;  // spending (below) is decided on the usual run
   // The segmentation whose last merges were priced by their hulls' exact bulge, when it differs:
   // the result with the smaller certified bulge is kept (both verified). Either wins on some
   // parts: the demo's shoulder 3.3% against 6.3%, the bunny 2.9% against 3.6% at 16/16.
@@ -397,7 +398,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // bound of the certified one, is above it: cheap, and no false alarms), the segmentation is
   // run again with a threshold that lets it merge only to the cap, and the result with the
   // smaller certified bulge kept: never a worse bulge, and both are verified to contain.
-  if (result.clusters < so.max_clusters && result.max_bulge > so.concavity) {
+  if (clusters.size() < so.max_clusters && first_bulge > so.concavity) {
     detail::SegmentOptions spend = so;
     spend.concavity = kSpendConcavity * so.concavity;
     // A trial that cannot be verified is dropped: the first result is verified already.

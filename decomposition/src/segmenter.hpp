@@ -171,10 +171,9 @@ class Segmenter {
   FaceTable<FaceBulge> face_bulge_;
   // Exact grid maxima of hull faces, for the merges near the cap (exact_bulge).
   FaceTable<FaceBulge> exact_face_;
-  double worst_ = 0.0;  // the largest concavity or bulge of a merged cluster so far
-  bool near_ = false;
-  std::size_t count_ =
-      0;  // live clusters   // between near_cap * max_clusters and max_clusters clusters
+  double worst_ = 0.0;     // the largest concavity or bulge of a merged cluster so far
+  bool near_ = false;      // merges priced by exact_bulge (see run)
+  std::size_t count_ = 0;  // live clusters
   static std::uint64_t pair_key(int a, int b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
            static_cast<std::uint64_t>(std::max(a, b));
