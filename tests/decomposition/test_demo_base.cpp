@@ -97,10 +97,10 @@ void check_demo_link(const std::string& link, double limit) {
 
 TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
           "[decomposition][cli]") {
-  // Issue 4 asks for 3%; the segmentation reaches 4.6% (it was 9.4%, the bore's radius): the
-  // column's wall still joins the flange, whose 10 mm overhang the joint hull bridges, and
-  // most of the 16 clusters' plain hulls bulge 4.4% to 4.6%.
-  check_demo_link("base_link", 0.047);
+  // Issue 4 asks for 3%; the segmentation reaches 4.4% (it was 9.4%, the bore's radius; 4.6%
+  // before the merges near the cap were priced by exact bulges): the column's wall still joins
+  // the flange, whose 10 mm overhang the joint hull bridges.
+  check_demo_link("base_link", 0.045);
 }
 
 // Both end in a fork. A normal ray that runs up free space between walls (a slot between
