@@ -31,6 +31,17 @@
 namespace safehull::detail {
 namespace segmentation {
 
+// Merges from this many times the cluster cap down to the cap are priced by the exact bulge of
+// the union's hull (see score). Measured on the demo links at 16/16 (certified %, before ->
+// after): shoulder 6.29 -> 3.26, forearm 4.74 -> 3.04, tool flange 4.33 -> 3.22, upper arm
+// 4.17 -> 3.49; from 2 or 3 times less of that, from 6 the shoulder gets 3.86.
+constexpr double kNearCap = 4.0;
+
+// ... when some merged cluster is by then concave or bulges by this many thresholds. Smooth
+// parts are not (the torus 10k: 0.05 thresholds at 64 clusters; run near the cap anyway it
+// gets the same clusters at 10% more instructions), CAD parts are (the demo links: 0.34-0.59).
+constexpr double kNearGate = 0.25;
+
 void Segmenter::connect(int a, int b, double shared) {
   for (int side = 0; side < 2; ++side) {
     auto& list = clusters_[side == 0 ? a : b].neighbours;
@@ -175,7 +186,6 @@ Candidate Segmenter::score(int a, int b, double shared) {
   const Cluster& B = clusters_[b];
   Scored& keep = scored_[pair_key(a, b)];
   const double c = union_bulge(a, b, keep.pending, &keep.faces);
-  release(keep.pending);
   const double reduced = keep.reduced;
   keep.concavity = c;
   // A flat union goes first only when verified: its few samples may all miss a hole it spans.
@@ -188,10 +198,24 @@ Candidate Segmenter::score(int a, int b, double shared) {
   // 16 vertices bulges five times as far as its exact hull does. Below the trigger the
   // prediction, good only to a factor of two, is left out: it would reshuffle the balanced caps
   // of spheres and tori (predicted at 1.5-2.7%), whose outcome is then decided by that noise.
-  const double cost = phase + std::max(c, reduced) / diagonal_ +
+  // Near the cap (see run) the union may be priced by how far its hull leaves the solid, exactly
+  // (exact_bulge), instead of by its rays and a few line-bounded samples: the last merges decide
+  // the result's bulge, and a ray that runs up a slot or under an overhang prices a union by a
+  // depth its hull need not reach.
+  if (near_)
+    keep.exact = keep.pending.done ? c : exact_bulge(keep.pending, std::max(A.exact, B.exact));
+  release(keep.pending);
+  const double measure = near_ ? keep.exact : c;
+  const double cost = phase + std::max(measure, reduced) / diagonal_ +
                       options_.aspect_weight * aspect(A, B, shared) +
                       options_.size_weight * (A.area + B.area) / total_area_;
   return {cost, c, std::min(a, b), std::max(a, b), 0u, 0u, keep.hull.size(), 2};
+}
+
+// A pair scored at once, exactly (near the cap, where bound() is no lower bound of the cost).
+Candidate Segmenter::full(int a, int b, double shared) {
+  Candidate c = evaluate(a, b, shared);
+  return c.stage == 1 ? score(a, b, shared) : c;
 }
 
 // The hull of A u B contains both hulls, so a ray from a point of A leaves it no earlier than
@@ -224,14 +248,17 @@ void Segmenter::merge(int a, int b) {
   if (it != scored_.end() && it->second.va == clusters_[std::min(a, b)].version &&
       it->second.vb == clusters_[std::max(a, b)].version) {
     A.concavity = it->second.concavity;
+    A.exact = near_ ? it->second.exact : 0.0;
     hull = std::move(it->second.hull);
     merged = std::move(it->second.faces);
   } else {
     A.concavity = concavity(a, b, &hull, &merged);
+    A.exact = 0.0;
   }
   if (it != scored_.end()) scored_.erase(it);
   A.faces = std::move(merged.faces);
   A.bulge = merged.bulge;
+  worst_ = std::max(worst_, std::max(A.concavity, A.bulge));
   for (int t : B.triangles) owner_[t] = a;
   std::vector<std::pair<int, int>> boundary;
   for (const Cluster* c : {&A, &B})
@@ -271,77 +298,136 @@ void Segmenter::merge(int a, int b) {
   ++A.version;
 }
 
-std::vector<std::vector<int>> Segmenter::run() {
-  build_graph();
+void Segmenter::push(Candidate c) {
+  c.va = clusters_[c.a].version;
+  c.vb = clusters_[c.b].version;
+  queue_.push(c);
+}
+
+// Every pair queued again: scored exactly at once near the cap (bound() is no lower bound of
+// the exact bulge), else by its bound.
+void Segmenter::requeue() {
+  queue_ = {};
   const int n = static_cast<int>(clusters_.size());
-  auto push = [&](Candidate c) {
-    c.va = clusters_[c.a].version;
-    c.vb = clusters_[c.b].version;
-    queue_.push(c);
-  };
   for (int a = 0; a < n; ++a)
-    for (const auto& [b, s] : clusters_[a].neighbours)
-      if (a < b) push(bound(a, b, s));
-  std::size_t count = clusters_.size();
-  while (!queue_.empty() && count > 1) {
-    const Candidate top = queue_.top();
-    queue_.pop();
-    const Cluster& A = clusters_[top.a];
-    const Cluster& B = clusters_[top.b];
-    if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) {
-      // A union that went stale before its samples: its hull's buffers serve the next one.
-      if (top.stage == 1) {
-        auto it = scored_.find(pair_key(top.a, top.b));
-        if (it != scored_.end() && it->second.va == top.va && it->second.vb == top.vb &&
-            !it->second.pending.done)
-          release(it->second.pending);
-      }
-      continue;
-    }
-    if (top.stage < 2) {
-      double shared = 0.0;
-      for (const auto& [o, s] : A.neighbours)
-        if (o == top.b) shared = s;
-      push(top.stage == 0 ? evaluate(top.a, top.b, shared) : score(top.a, top.b, shared));
-      continue;
-    }
-    // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
-    // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
-    if (count <= options_.max_clusters && top.concavity > options_.concavity) break;
-    // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
-    // still merge (patches of a box whose jagged seams make one union's hull too big).
-    if (count <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices) continue;
-    // Below the cap a merge is optional: one whose hull verifiably leaves the solid by more
-    // than the threshold is skipped (its estimate came from a few points of its new faces).
-    if (count <= options_.max_clusters) {
+    if (clusters_[a].alive)
+      for (const auto& [b, s] : clusters_[a].neighbours)
+        if (a < b) push(near_ ? full(a, b, s) : bound(a, b, s));
+}
+
+// One entry off the queue: skipped, evaluated further, or merged. False when merging is over.
+bool Segmenter::step() {
+  if (queue_.empty() || count_ <= 1) return false;
+  const Candidate top = queue_.top();
+  queue_.pop();
+  const Cluster& A = clusters_[top.a];
+  const Cluster& B = clusters_[top.b];
+  if (!A.alive || !B.alive || A.version != top.va || B.version != top.vb) {
+    // A union that went stale before its samples: its hull's buffers serve the next one.
+    if (top.stage == 1) {
       auto it = scored_.find(pair_key(top.a, top.b));
-      if (it != scored_.end() && !it->second.verified &&
-          bulges_past(it->second.hull, face_normals_[A.triangles[0]], options_.concavity))
-        continue;
+      if (it != scored_.end() && it->second.va == top.va && it->second.vb == top.vb &&
+          !it->second.pending.done)
+        release(it->second.pending);
     }
-    // Survivor: the larger cluster (fewer moves), ties to the lower index.
-    int keep = top.a, gone = top.b;
-    if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
-    merge(keep, gone);
-    --count;
-    for (const auto& [o, s] : clusters_[keep].neighbours) push(bound(keep, o, s));
+    return true;
   }
+  if (top.stage < 2) {
+    double shared = 0.0;
+    for (const auto& [o, s] : A.neighbours)
+      if (o == top.b) shared = s;
+    push(top.stage == 0 ? evaluate(top.a, top.b, shared) : score(top.a, top.b, shared));
+    return true;
+  }
+  // The cluster cap is hard. Below it, merging goes on only for nearly convex unions whose
+  // hull needs no reduction (a box becomes one hull, a sphere keeps its caps).
+  if (count_ <= options_.max_clusters && top.concavity > options_.concavity) return false;
+  // A union whose hull would need reducing is skipped, not a reason to stop: other pairs may
+  // still merge (patches of a box whose jagged seams make one union's hull too big).
+  if (count_ <= options_.max_clusters && top.hull_vertices > options_.max_hull_vertices)
+    return true;
+  // Below the cap a merge is optional: one whose hull verifiably leaves the solid by more
+  // than the threshold is skipped (its estimate came from a few points of its new faces).
+  if (count_ <= options_.max_clusters) {
+    auto it = scored_.find(pair_key(top.a, top.b));
+    if (it != scored_.end() && !it->second.verified &&
+        bulges_past(it->second.hull, face_normals_[A.triangles[0]], options_.concavity))
+      return true;
+  }
+  // Survivor: the larger cluster (fewer moves), ties to the lower index.
+  int keep = top.a, gone = top.b;
+  if (B.triangles.size() > A.triangles.size()) std::swap(keep, gone);
+  merge(keep, gone);
+  --count_;
+  for (const auto& [o, s] : clusters_[keep].neighbours)
+    push(near_ ? full(keep, o, s) : bound(keep, o, s));
+  return true;
+}
+
+std::vector<std::vector<int>> Segmenter::clusters() const {
   std::vector<std::vector<int>> out;
-  for (Cluster& c : clusters_) {
+  for (const Cluster& c : clusters_) {
     if (!c.alive) continue;
-    std::sort(c.triangles.begin(), c.triangles.end());
-    out.push_back(std::move(c.triangles));
+    out.push_back(c.triangles);
+    std::sort(out.back().begin(), out.back().end());
   }
   std::sort(out.begin(), out.end());
   return out;
 }
 
+std::vector<std::vector<int>> Segmenter::run(std::vector<std::vector<int>>* near) {
+  build_graph();
+  const int n = static_cast<int>(clusters_.size());
+  for (int a = 0; a < n; ++a)
+    for (const auto& [b, s] : clusters_[a].neighbours)
+      if (a < b) push(bound(a, b, s));
+  count_ = clusters_.size();
+  // At kNearCap times the cluster cap, when some cluster is already concave (kNearGate), the
+  // merges down to the cap may also be priced by the exact bulge (see score): that run is made
+  // from a copy of the state, into `near`, and the usual one goes on from the state itself.
+  // Neither is better everywhere (the caller keeps the better result).
+  const double cap = static_cast<double>(options_.max_clusters);
+  while (static_cast<double>(count_) > kNearCap * cap && step()) {
+  }
+  if (near && count_ > options_.max_clusters && static_cast<double>(count_) <= kNearCap * cap &&
+      worst_ >= kNearGate * options_.concavity) {
+    const std::vector<Cluster> saved = clusters_;
+    const std::vector<int> owner = owner_;
+    const auto queue = queue_;
+    const auto scored = scored_;
+    const auto floors = ray_floor_;
+    const double worst = worst_;
+    const std::size_t count = count_;
+    near_ = true;
+    requeue();
+    while (step())
+      if (near_ && count_ <= options_.max_clusters) {
+        near_ = false;  // at the cap the stopping rules take over with the usual costs
+        requeue();
+      }
+    *near = clusters();
+    near_ = false;
+    clusters_ = saved;
+    owner_ = owner;
+    queue_ = queue;
+    scored_ = scored;
+    ray_floor_ = floors;
+    worst_ = worst;
+    count_ = count;
+  }
+  while (step()) {
+  }
+  return clusters();
+}
+
 }  // namespace segmentation
 
-std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options) {
+std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options,
+                                      std::vector<std::vector<int>>* near) {
+  if (near) near->clear();
   if (mesh.triangles.empty()) return {};
   segmentation::Segmenter s(mesh, options);
-  return s.run();
+  return s.run(near);
 }
 
 }  // namespace safehull::detail

@@ -97,10 +97,10 @@ void check_demo_link(const std::string& link, double limit) {
 
 TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
           "[decomposition][cli]") {
-  // Issue 4 asks for 3%; the segmentation reaches 4.6% (it was 9.4%, the bore's radius): the
-  // column's wall still joins the flange, whose 10 mm overhang the joint hull bridges, and
-  // most of the 16 clusters' plain hulls bulge 4.4% to 4.6%.
-  check_demo_link("base_link", 0.047);
+  // Issue 4 asks for 3%; the segmentation reaches 4.4% (it was 9.4%, the bore's radius; 4.6%
+  // before the merges near the cap were priced by exact bulges): the column's wall still joins
+  // the flange, whose 10 mm overhang the joint hull bridges.
+  check_demo_link("base_link", 0.045);
 }
 
 // Both end in a fork. A normal ray that runs up free space between walls (a slot between
@@ -109,6 +109,16 @@ TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge i
 // and 7.3% to 4.7% and 4.2%.
 TEST_CASE("decompose: the demo forearm and wrist roll at 16 hulls of 16 vertices",
           "[decomposition][cli]") {
-  check_demo_link("forearm", 0.05);
+  // The forearm went on to 3.0% with the merges near the cap priced by exact bulges (below).
+  check_demo_link("forearm", 0.033);
   check_demo_link("wrist_roll", 0.045);
+}
+
+// The last merges priced by how far their hulls leave the solid, exactly, rather than by rays
+// that run up a slot or over an overhang (Segmenter::exact_bulge): the shoulder went from 6.3%
+// to 3.3%, the tool flange from 4.3% to 3.2%.
+TEST_CASE("decompose: the demo shoulder and tool flange at 16 hulls of 16 vertices",
+          "[decomposition][cli]") {
+  check_demo_link("shoulder_link", 0.035);
+  check_demo_link("tool_flange", 0.035);
 }
