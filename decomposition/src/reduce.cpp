@@ -387,10 +387,343 @@ static bool tighten(Polytope& cur, const std::vector<Vec3>& keep, double tol, in
   return any;
 }
 
-Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
-                         const OutsideBound* outside) {
-  max_vertices = std::max<std::size_t>(max_vertices, 4);
-  if (start.vertices.size() <= max_vertices) return start;
+// Thin hulls. A cluster on a flat face of the solid has a flat hull, which solid_hull thickens
+// into a slab; the collapses can only widen such a slab sideways (every new vertex lies outside
+// the planes of its narrow side faces), so a disc of 30 rim points ends as an 8-sided prism
+// whose corners stand off its rim (ATHLETE Ankle1 and Foot1 at 16 x 16: 4.2% to 4.6% of the
+// diagonal, from hulls that bulge nothing). Most of the vertices belong on the rim instead:
+// a polygon of k - 1 corners around the face and one apex behind it (a pyramid, reaching into
+// the solid), or k - 2 corners and an apex each side, or k / 2 corners top and bottom (a
+// prism). The polygon's sides are chosen from supporting lines of the face's outline, the
+// cycle whose worst corner leaves the solid least, and the shape that leaves it least in the
+// end (probed) replaces the collapses' result.
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+
+// The plane of a thin point set: n the thin direction, (u, w) coordinates in the plane.
+struct ThinFrame {
+  Vec3 n, u, w;
+  double zlo = 0.0, zhi = 0.0;  // extent along n
+  Vec3 lift(const Vec2& x, double z) const { return x.x() * u + x.y() * w + z * n; }
+};
+
+// A supporting line n.x <= c of the outline; `angle` the direction of n. It touches the
+// outline from vertex `first` to vertex `last` (counter-clockwise; one vertex or an edge).
+struct SideLine {
+  Vec2 n;
+  double c = 0.0, angle = 0.0;
+  int first = 0, last = 0;
+};
+
+// Max and sum of a cycle's corner costs, compared max first.
+struct CycleCost {
+  double worst = std::numeric_limits<double>::infinity(), total = 0.0;
+  bool operator<(const CycleCost& o) const {
+    return worst != o.worst ? worst < o.worst : total < o.total;
+  }
+};
+
+}  // namespace
+
+// Ratio of thickness to width under which a hull counts as thin.
+constexpr double kThin = 0.05;
+constexpr double kPi = 3.14159265358979323846;
+
+static double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+// Counter-clockwise hull of `pts` (Andrew's monotone chain), without vertices within `eps` of
+// the previous one (the two faces of a thickened slab project onto each other).
+static std::vector<Vec2> outline(std::vector<Vec2> pts, double eps) {
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+  });
+  std::vector<Vec2> h(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross2(h[k - 2], h[k - 1], pts[i]) <= eps * eps) --k;
+    h[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross2(h[k - 2], h[k - 1], pts[i]) <= eps * eps) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k > 0 ? k - 1 : 0);
+  std::vector<Vec2> out;
+  for (const Vec2& p : h)
+    if (out.empty() || (p - out.back()).norm() > eps) out.push_back(p);
+  while (out.size() > 1 && (out.front() - out.back()).norm() <= eps) out.pop_back();
+  return out;
+}
+
+// The frame of `start` when it is thin (its thinnest principal extent under kThin of the
+// next), else false.
+static bool thin_frame(const Polytope& start, ThinFrame& f) {
+  const Eigen::Matrix3d axes = principal_axes(start.vertices);  // ascending spread
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
+    for (const Vec3& p : start.vertices) {
+      const double s = axes.col(a).dot(p);
+      lo[a] = std::min(lo[a], s), hi[a] = std::max(hi[a], s);
+    }
+  }
+  if (!(hi[0] - lo[0] <= kThin * (hi[1] - lo[1]))) return false;
+  f.n = axes.col(0), f.u = axes.col(1), f.w = axes.col(2);
+  f.zlo = lo[0], f.zhi = hi[0];
+  return true;
+}
+
+// Candidate sides: each edge's line, and at each vertex the line halfway between its edges'
+// (a polygon of fewer sides than the outline turns at more than edge directions).
+static std::vector<SideLine> side_lines(const std::vector<Vec2>& ring,
+                                        const std::vector<Vec2>& pts) {
+  const std::size_t m = ring.size();
+  std::vector<Vec2> normals;
+  for (std::size_t i = 0; i < m; ++i) {
+    const Vec2 e = ring[(i + 1) % m] - ring[i];
+    normals.push_back(Vec2(e.y(), -e.x()).normalized());
+  }
+  std::vector<SideLine> lines;
+  for (std::size_t i = 0; i < m; ++i)
+    for (int at_vertex = 0; at_vertex < 2; ++at_vertex) {
+      SideLine l;
+      l.n = at_vertex ? Vec2((normals[i] + normals[(i + 1) % m]).normalized()) : normals[i];
+      l.c = -std::numeric_limits<double>::infinity();
+      for (const Vec2& p : pts) l.c = std::max(l.c, l.n.dot(p));
+      l.angle = std::atan2(l.n.y(), l.n.x());
+      l.first = static_cast<int>(at_vertex ? (i + 1) % m : i);
+      l.last = static_cast<int>((i + 1) % m);
+      lines.push_back(l);
+    }
+  std::sort(lines.begin(), lines.end(),
+            [](const SideLine& a, const SideLine& b) { return a.angle < b.angle; });
+  // Lines of one direction are one line (the same support), and their corner is undefined.
+  std::vector<SideLine> out;
+  for (const SideLine& l : lines)
+    if (out.empty() || l.angle - out.back().angle > 1e-9) out.push_back(l);
+  while (out.size() > 1 && out.front().angle + 2.0 * kPi - out.back().angle <= 1e-9) out.pop_back();
+  return out;
+}
+
+static Vec2 corner(const SideLine& a, const SideLine& b) {
+  const double det = a.n.x() * b.n.y() - a.n.y() * b.n.x();
+  return Vec2(a.c * b.n.y() - b.c * a.n.y(), a.n.x() * b.c - b.n.x() * a.c) / det;
+}
+
+static double ring_distance(const std::vector<Vec2>& ring, const Vec2& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Vec2 a = ring[i], e = ring[(i + 1) % ring.size()] - a;
+    const double t = std::clamp(e.dot(p - a) / e.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * e - p).norm());
+  }
+  return best;
+}
+
+// The largest probed distance outside the solid along the polygon's side from corner x back to
+// where its line touches the outline, at `touch` (in the plane at height z): a corner over the
+// solid can still have sides that pass outside it.
+static double side_bulge(const Vec2& x, const Vec2& touch, const ThinFrame& f, double z,
+                         double width, const OutsideBound& outside, int& hint) {
+  const int steps =
+      std::clamp(static_cast<int>(std::ceil((x - touch).norm() / (0.01 * width))), 1, 8);
+  double worst = 0.0;
+  for (int q = 0; q < steps; ++q)
+    worst = std::max(worst, outside(f.lift(x + (touch - x) * (double(q) / steps), z), worst, hint));
+  return worst;
+}
+
+// For each side count m in [3, most], the cycle of at most m lines (ascending indices, once
+// round) whose worst corner leaves the solid least (probed in the mid plane), or empty.
+static std::vector<std::vector<int>> best_cycles(const std::vector<SideLine>& lines,
+                                                 const std::vector<Vec2>& ring, const ThinFrame& f,
+                                                 int most, const OutsideBound& outside) {
+  const int L = static_cast<int>(lines.size());
+  Vec2 lo = ring[0], hi = ring[0];
+  for (const Vec2& p : ring) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const double width = (hi - lo).maxCoeff();
+  const double turn = 2.0 * kPi;
+  const auto gap = [&](int i, int j) {  // angle from line i to line j (j after i)
+    const double d = lines[j].angle - lines[i].angle;
+    return d > 0.0 ? d : d + turn;
+  };
+  // reach[i]: how many lines after i still meet it on the polygon's side (under a half-turn).
+  std::vector<int> reach(L, 0);
+  for (int i = 0; i < L; ++i)
+    while (reach[i] + 1 < L && gap(i, (i + reach[i] + 1) % L) < kPi - 1e-6) ++reach[i];
+  // Corner costs, made once: cost[i * L + t] for line i and the t-th line after it.
+  const double zc = 0.5 * (f.zlo + f.zhi);
+  std::vector<CycleCost> cost(static_cast<std::size_t>(L) * L);
+  int hint = -1;
+  for (int i = 0; i < L; ++i)
+    for (int t = 1; t <= reach[i]; ++t) {
+      const SideLine &a = lines[i], &b = lines[(i + t) % L];
+      const Vec2 x = corner(a, b);
+      CycleCost& c = cost[static_cast<std::size_t>(i) * L + t];
+      c.worst = side_bulge(x, ring[a.last], f, zc, width, outside, hint);
+      c.worst = std::max(c.worst, side_bulge(x, ring[b.first], f, zc, width, outside, hint));
+      c.total = ring_distance(ring, x);
+    }
+  const auto combine = [](const CycleCost& a, const CycleCost& b) {
+    return CycleCost{std::max(a.worst, b.worst), a.total + b.total};
+  };
+  std::vector<CycleCost> best(most + 1);
+  std::vector<std::vector<int>> cycles(most + 1);
+  // Every cycle has a line in any half-turn of directions, so starting in the first suffices.
+  std::vector<CycleCost> at(static_cast<std::size_t>(most) * L);
+  std::vector<int> from(static_cast<std::size_t>(most) * L, -1);
+  for (int s = 0; s < L && lines[s].angle - lines[0].angle < kPi; ++s) {
+    // at[c * L + t]: the best chain of c corners from line s to line s + t.
+    std::fill(at.begin(), at.end(), CycleCost{});
+    at[0] = CycleCost{0.0, 0.0};
+    for (int c = 0; c + 1 < most; ++c)
+      for (int t = 0; t < L; ++t) {
+        const CycleCost& here = at[static_cast<std::size_t>(c) * L + t];
+        if (!std::isfinite(here.worst)) continue;
+        const int i = (s + t) % L;
+        for (int d = 1; d <= reach[i] && t + d < L; ++d) {
+          const CycleCost next = combine(here, cost[static_cast<std::size_t>(i) * L + d]);
+          const std::size_t to = static_cast<std::size_t>(c + 1) * L + t + d;
+          if (next < at[to]) at[to] = next, from[to] = t;
+        }
+      }
+    for (int c = 2; c < most; ++c)
+      for (int t = 1; t < L; ++t) {
+        const CycleCost& here = at[static_cast<std::size_t>(c) * L + t];
+        const int i = (s + t) % L, back = L - t;
+        if (!std::isfinite(here.worst) || back > reach[i]) continue;
+        const CycleCost total = combine(here, cost[static_cast<std::size_t>(i) * L + back]);
+        if (!(total < best[c + 1])) continue;
+        best[c + 1] = total;
+        std::vector<int>& cycle = cycles[c + 1];
+        cycle.clear();
+        for (int k = c, u = t; k >= 0; u = from[static_cast<std::size_t>(k) * L + u], --k)
+          cycle.push_back((s + u) % L);
+        std::reverse(cycle.begin(), cycle.end());
+      }
+  }
+  // At most m sides: the best of every count up to m.
+  for (int m = 4; m <= most; ++m)
+    if (best[m - 1] < best[m]) best[m] = best[m - 1], cycles[m] = cycles[m - 1];
+  return cycles;
+}
+
+// Largest probed distance outside the solid over a grid on each face (with the vertices, edge
+// sixths and face centres), or some value above `stop` once one exceeds it.
+static double probed_bulge(const Polytope& p, const OutsideBound& outside, double stop) {
+  constexpr int kGrid = 6;
+  double worst = 0.0;
+  int hint = -1;
+  for (const Triangle& t : p.faces) {
+    const Vec3 &a = p.vertices[t[0]], &b = p.vertices[t[1]], &c = p.vertices[t[2]];
+    for (int i = 0; i <= kGrid; ++i)
+      for (int j = 0; i + j <= kGrid; ++j) {
+        const Vec3 q = a + (b - a) * (double(i) / kGrid) + (c - a) * (double(j) / kGrid);
+        worst = std::max(worst, outside(q, worst, hint));
+        if (worst > stop) return worst;
+      }
+  }
+  return worst;
+}
+
+// The polytope of `corners` (2D, in the frame) scaled by `s` about `a` at height z, with
+// `apexes` (3D); it contains `start` by construction, made sure of against rounding.
+static Polytope thin_shape(const ThinFrame& f, const std::vector<Vec2>& corners, const Vec2& a,
+                           double s, const std::vector<double>& levels,
+                           const std::vector<double>& apexes, const Polytope& start, double tol) {
+  std::vector<Vec3> pts;
+  for (double z : levels)
+    for (const Vec2& x : corners) pts.push_back(f.lift(a + s * (x - a), z));
+  for (double z : apexes) pts.push_back(f.lift(a, z));
+  const Hull3 hull = convex_hull(pts, hull_epsilon(pts));
+  if (hull.dimension < 3) return {};
+  Polytope out = from_hull(pts, hull);
+  grow_to_contain(out, start.vertices, tol);
+  return out;
+}
+
+// The best thin shape of at most `cap` vertices whose probed bulge is under `stop` (empty if
+// none is), and that bulge in `stop`.
+static Polytope thin_reduction(const Polytope& start, const ThinFrame& f, std::size_t cap,
+                               const OutsideBound& outside, double tol, double& stop) {
+  std::vector<Vec2> pts;
+  for (const Vec3& p : start.vertices) pts.emplace_back(f.u.dot(p), f.w.dot(p));
+  Vec2 lo = pts[0], hi = pts[0];
+  for (const Vec2& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const double width = (hi - lo).maxCoeff();
+  const std::vector<Vec2> ring = outline(pts, 1e-9 * width);
+  if (ring.size() < 3) return {};
+  const std::vector<SideLine> lines = side_lines(ring, pts);
+  const int most = static_cast<int>(cap) - 1;
+  const std::vector<std::vector<int>> cycles = best_cycles(lines, ring, f, most, outside);
+  Vec2 a = Vec2::Zero();
+  for (const Vec2& p : ring) a += p;
+  a /= static_cast<double>(ring.size());
+  const auto polygon = [&](int m) {
+    std::vector<Vec2> corners;
+    const std::vector<int>& cycle = cycles[m];
+    for (std::size_t i = 0; i < cycle.size(); ++i)
+      corners.push_back(corner(lines[cycle[i]], lines[cycle[(i + 1) % cycle.size()]]));
+    return corners;
+  };
+  const double T = f.zhi - f.zlo, zmid = 0.5 * (f.zlo + f.zhi);
+  Polytope best;
+  const auto consider = [&](Polytope p, double floor) {
+    if (p.vertices.empty() || p.vertices.size() > cap) return floor;
+    const double b = probed_bulge(p, outside, std::min(stop, floor));
+    if (b < stop) stop = b, best = std::move(p);
+    return b;
+  };
+  // A cone over the polygon holds the slab when the polygon is the outline scaled by
+  // (T + h) / h, h the apex's height beyond the slab (or (T / 2 + h) / h, the polygon in the
+  // middle): the corners move out by T / h of their reach. A low apex keeps the faces by the
+  // face, a high one the corners, and one that reaches into the solid covers the interior
+  // behind the face, which other hulls must grow to cover otherwise (Ankle1: a hull grew from
+  // 0.35% to 3.1% to fill what shallow cones over its two end faces left). So from where the
+  // scale costs 0.2% of the width, the apex rises while the bulge stays within 2% of the
+  // least found, and the highest such apex is kept.
+  const auto cones = [&](int sides, int kind) {
+    if (sides < 3 || cycles[sides].empty()) return;
+    const std::vector<Vec2> c = polygon(sides);
+    double reach = 0.0;
+    for (const Vec2& x : c) reach = std::max(reach, (x - a).norm());
+    const double slab = kind == 2 ? 0.5 * T : T;
+    double least = std::numeric_limits<double>::infinity();
+    Polytope chosen;
+    for (double h = std::max(4.0 * slab, slab * reach / (2e-3 * width)); h <= width; h *= 2.0) {
+      const double s = (slab + h) / h;
+      Polytope p = kind == 0   ? thin_shape(f, c, a, s, {f.zhi}, {f.zlo - h}, start, tol)
+                   : kind == 1 ? thin_shape(f, c, a, s, {f.zlo}, {f.zhi + h}, start, tol)
+                               : thin_shape(f, c, a, s, {zmid}, {f.zlo - h, f.zhi + h}, start, tol);
+      if (p.vertices.empty() || p.vertices.size() > cap) continue;
+      const double limit = 1.02 * least + 1e-9 * width;
+      const double b = probed_bulge(p, outside, limit);
+      if (b > limit) {
+        if (b > 1.5 * least) break;
+        continue;
+      }
+      least = std::min(least, b);
+      chosen = std::move(p);
+    }
+    if (!chosen.vertices.empty())
+      consider(std::move(chosen), std::numeric_limits<double>::infinity());
+  };
+  cones(most, 0);
+  cones(most, 1);
+  cones(most - 1, 2);
+  const int half = static_cast<int>(cap / 2);
+  if (half >= 3 && !cycles[half].empty())
+    consider(thin_shape(f, polygon(half), a, 1.0, {f.zlo, f.zhi}, {}, start, tol),
+             std::numeric_limits<double>::infinity());
+  return best;
+}
+
+// The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices.
+static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertices,
+                                  const OutsideBound* outside) {
   Vec3 centroid = Vec3::Zero();
   for (const Vec3& p : start.vertices) centroid += p;
   const PlaneGroups original(face_planes(start.vertices, start.faces),
@@ -608,6 +941,22 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   }
   tighten(cur, keep, tol, 4, stuck);
   return cur;
+}
+
+Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
+                         const OutsideBound* outside) {
+  max_vertices = std::max<std::size_t>(max_vertices, 4);
+  if (start.vertices.size() <= max_vertices) return start;
+  Polytope reduced = collapse_vertices(start, max_vertices, outside);
+  ThinFrame frame;
+  if (!outside || !thin_frame(start, frame)) return reduced;
+  Box box;
+  box.min = box.max = start.vertices[0];
+  for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
+  const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
+  double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
+  Polytope thin = thin_reduction(start, frame, max_vertices, *outside, tol, stop);
+  return thin.vertices.empty() ? reduced : thin;
 }
 
 double grow_to_contain(Polytope& hull, const std::vector<Vec3>& points, double tol) {

@@ -234,7 +234,9 @@ TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses t
           "[decomposition][shared]") {
   // The ATHLETE knee at 16/16: the segmentation stopped merging at 12 clusters (the next merge's
   // concavity was above 2%), and the 12 hulls, reduced to 16 vertices, left the solid by 3.55%
-  // of the diagonal (certified). Spending all 16 hulls brings it within issue 4's 3%.
+  // of the diagonal (certified). Spending all 16 hulls brought it within issue 4's 3%. Since
+  // flat clusters are reduced to cones over their outline (reduce.cpp), the first segmentation
+  // (9 clusters) is within the target already (2.31%) and nothing needs spending.
   const std::string path = shared_path("robots/jpl_athlete_t12/urdf/T12/meshes/Knee1.STL");
   if (path.empty()) return;
   const Mesh original = load_mesh(path);
@@ -254,13 +256,47 @@ TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses t
   const DecomposeOptions o = caps(16, 16);
   const DecomposeResult r = decompose(bounding, o, original);
   check(bounding, o, r, original);
-  CHECK(r.hulls.size() == 16);
+  CHECK(r.hulls.size() <= 16);
   CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
   // Independently, on samples of the hull surfaces (a lower bound of the certified one).
   std::vector<Vec3> samples;
   for (const ConvexHull& h : r.hulls)
     for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
   CHECK(max_distance_outside(closed, samples) <= 0.03 * D);
+}
+
+TEST_CASE("decompose: flat end faces of the ATHLETE ankle and foot at 16 hulls of 16 vertices",
+          "[decomposition][shared]") {
+  // Discs of 30 to 39 rim points: their flat hulls, reduced by the collapses, became 8-sided
+  // prisms whose corners stood off the rim, 4.59% (Ankle1) and 4.17% (Foot1) of the diagonal
+  // (certified), where the reduction to cones over their outline leaves 2.18% and 2.14%.
+  for (const char* link : {"Ankle1", "Foot1"}) {
+    INFO(link);
+    const std::string path =
+        shared_path(std::string("robots/jpl_athlete_t12/urdf/T12/meshes/") + link + ".STL");
+    if (path.empty()) return;
+    const Mesh original = load_mesh(path);
+    const double D = diagonal(original);
+    RepairOptions ro;
+    ro.wrapper_distance = 0.0025 * D;
+    Mesh closed, bounding;
+    for (const Mesh& part : make_closed(original, ro).parts) {
+      BoundingMeshOptions bm;
+      bm.epsilon = 0.005 * D;
+      bm.target_vertices = 3000;
+      append_mesh(closed, part);
+      append_mesh(bounding, bounding_mesh(part, bm).mesh);
+    }
+    const DecomposeOptions o = caps(16, 16);
+    const DecomposeResult r = decompose(bounding, o, original);
+    check(bounding, o, r, original);  // containment, by half-spaces written in this file
+    CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
+    // Independently, on samples of the hull surfaces (a lower bound of the certified one).
+    std::vector<Vec3> samples;
+    for (const ConvexHull& h : r.hulls)
+      for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
+    CHECK(max_distance_outside(closed, samples) <= 0.03 * D);
+  }
 }
 
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {
