@@ -216,12 +216,29 @@ double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
   return detail::max_distance_outside(closed, rays, samples);
 }
 
-double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
+// A certified bound of how far the hulls leave `closed`, refined until it is within 5% of
+// itself or within `absolute` (mesh units): a caller that only compares the bound with a
+// threshold need not refine a small one to 5% of itself, which is slow.
+static DistanceBounds bulge_bounds(const std::vector<ConvexHull>& hulls, const Mesh& closed,
+                                   double absolute) {
   const detail::VerticalRays rays(closed);
   Mesh surfaces;
   for (const ConvexHull& h : hulls) append_mesh(surfaces, h.mesh);
   const auto inside = [&](const Vec3& p) { return rays.winding(p) >= 1; };
-  return one_sided_distance(surfaces, closed, 0.05, inside).upper;
+  return one_sided_distance(surfaces, closed, 0.05, inside, absolute);
+}
+
+// Whether the certified bulge of `hulls` beyond `closed` is below `bound`. Proving a small
+// bulge small is quick, refining it to 5% of itself is not (every hull face on the surface is
+// cut into pieces that fine): a coarse bound decides unless `bound` lies between its bounds.
+static bool bulge_below(const std::vector<ConvexHull>& hulls, const Mesh& closed, double bound) {
+  DistanceBounds b = bulge_bounds(hulls, closed, 0.5 * bound);
+  if (b.upper >= bound && b.lower < bound) b = bulge_bounds(hulls, closed, 0.05 * bound);
+  return b.upper < bound;
+}
+
+double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed) {
+  return bulge_bounds(hulls, closed, 0.0).upper;
 }
 
 // The concavity threshold, relative to the requested one, of the segmentation that spends the
@@ -356,6 +373,22 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   return result;
 }
 
+// The retry of decompose below the cap: the hulls of a segmentation with the spending
+// threshold replace `result` (of certified bulge `bulge`) when their certified bulge is smaller.
+static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOptions& options,
+                        const detail::SegmentOptions& so, double D, double bulge,
+                        DecomposeResult& result) {
+  detail::SegmentOptions spend = so;
+  spend.concavity = kSpendConcavity * so.concavity;
+  // A trial that cannot be verified is dropped: the first result is verified already.
+  try {
+    DecomposeResult spent =
+        hulls_of_clusters(input, target, options, detail::segment(input, spend), D);
+    if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
+  } catch (const Error&) {
+  }
+}
+
 DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
                           const Mesh& original) {
   const auto start = std::chrono::steady_clock::now();
@@ -381,22 +414,17 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
-  // hulls were left unused and the result misses the threshold (its sampled bulge, a lower
-  // bound of the certified one, is above it: cheap, and no false alarms), the segmentation is
-  // run again with a threshold that lets it merge only to the cap, and the result with the
-  // smaller certified bulge kept: never a worse bulge, and both are verified to contain.
-  if (clusters.size() < so.max_clusters && result.max_bulge > so.concavity) {
-    detail::SegmentOptions spend = so;
-    spend.concavity = kSpendConcavity * so.concavity;
-    // A trial that cannot be verified is dropped: the first result is verified already.
-    try {
-      DecomposeResult spent =
-          hulls_of_clusters(input, target, options, detail::segment(input, spend), D);
-      if (certified_bulge(spent.hulls, input) < certified_bulge(result.hulls, input))
-        result = std::move(spent);
-    } catch (const Error&) {
-    }
-  }
+  // hulls were left unused and the result misses the threshold, the segmentation is run again
+  // with a threshold that lets it merge only to the cap, and the result with the smaller
+  // certified bulge kept: never a worse bound, and both are verified to contain.
+  // The miss is decided on the certified bulge: the sampled one (vertices, edge midpoints,
+  // centroids) misses faces that dive into a cavity between their samples, which is how the
+  // worst hulls of a nearly convex part leave it (the ATHLETE body: 1.1% sampled, 2.1%
+  // certified, so no retry, which takes it to 0.03%).
+  // Most results under the cap bulge far less than the threshold, and bulge_below proves that
+  // without refining their bound.
+  if (clusters.size() < so.max_clusters && !bulge_below(result.hulls, input, so.concavity))
+    spend_hulls(input, target, options, so, D, certified_bulge(result.hulls, input), result);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
