@@ -14,6 +14,7 @@
 #include "checkers.hpp"
 #include "cli_run.hpp"
 #include "hull_file.hpp"
+#include "shared_data.hpp"
 #include "temp_dir.hpp"
 
 using namespace safehull;
@@ -45,26 +46,25 @@ Mesh read_binary_stl(const std::string& path) {
   return m;
 }
 
-// Decomposes the demo link `link` at 16 hulls of 16 vertices with the command and checks the
-// written hulls: containment of the file's points, and a bulge of at most `limit` of the
+// Decomposes the binary STL `stl` at `cap` hulls of `cap` vertices with the command and checks
+// the written hulls: containment of the file's points, and a bulge of at most `limit` of the
 // diagonal.
-void check_demo_link(const std::string& link, double limit) {
-  const std::string stl =
-      std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/meshes/" + link + ".stl";
+void check_link(const std::string& stl, std::size_t cap, double limit) {
   REQUIRE(fs::exists(stl));
   const Mesh input = read_binary_stl(stl);
   const double D = diagonal(input);
-  const TempDir temp("safehull_test_demo_" + link);
+  const TempDir temp("safehull_test_demo_" + fs::path(stl).stem().string());
   const std::string out = (temp.path / "hulls.obj").string();
+  const std::string n = std::to_string(cap);
   std::string json;
-  REQUIRE(run_safehull(
-              "decompose '" + stl + "' '" + out + "' --max-hulls 16 --max-hull-vertices 16 --json",
-              json) == 0);
+  REQUIRE(run_safehull("decompose '" + stl + "' '" + out + "' --max-hulls " + n +
+                           " --max-hull-vertices " + n + " --json",
+                       json) == 0);
   const std::vector<Mesh> hulls = read_hulls(out);
   REQUIRE(!hulls.empty());
-  REQUIRE(hulls.size() <= 16);
+  REQUIRE(hulls.size() <= cap);
   for (const Mesh& h : hulls) {
-    REQUIRE(h.vertices.size() <= 16);
+    REQUIRE(h.vertices.size() <= cap);
     REQUIRE(check_topology(h).ok());
   }
 
@@ -93,6 +93,12 @@ void check_demo_link(const std::string& link, double limit) {
   CHECK(sampled <= limit * D);
 }
 
+// The demo link `link` at 16 hulls of 16 vertices.
+void check_demo_link(const std::string& link, double limit) {
+  check_link(std::string(SAFEHULL_SOURCE_DIR) + "/models/demo_arm/meshes/" + link + ".stl", 16,
+             limit);
+}
+
 }  // namespace
 
 TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
@@ -111,4 +117,16 @@ TEST_CASE("decompose: the demo forearm and wrist roll at 16 hulls of 16 vertices
           "[decomposition][cli]") {
   check_demo_link("forearm", 0.05);
   check_demo_link("wrist_roll", 0.045);
+}
+
+// Issue 4 asks for 2% at 64 hulls of 64 vertices. The ATHLETE body is nearly convex: its
+// segmentation stops on the concavity threshold at 17 hulls, whose sampled bulge (hull vertices,
+// edge midpoints, centroids: 1.6%) stays under the threshold while faces between the samples
+// leave the solid by 2.1%; the hulls left under the cap are now spent whenever the certified
+// bulge misses (24 hulls, 0.31%).
+TEST_CASE("decompose: the ATHLETE body at 64 hulls of 64 vertices spends hulls on its recesses",
+          "[decomposition][cli]") {
+  const std::string stl = shared_path("robots/jpl_athlete_t12/urdf/T12/meshes/Body.STL");
+  if (stl.empty()) return;
+  check_link(stl, 64, 0.02);
 }
