@@ -13,9 +13,10 @@
 //  3. Interior: the hulls of surface clusters of a closed surface need not cover the solid (a
 //     sphere cut into caps leaves its centre uncovered). uncovered_pieces (cover.cpp) finds the
 //     exact uncovered part of the reduced hulls' union as convex pieces, and each piece's
-//     vertices join the hull that must grow least to take it, which then contains the piece by
-//     convexity. That hull is rebuilt from its previous vertices and the pieces, so repairs only
-//     ever add coverage.
+//     vertices join one hull (the one that must grow least, or of the few that must grow least
+//     the one whose new faces leave the solid least: see cover_clusters), which then contains
+//     the piece by convexity. That hull is rebuilt from its previous vertices and the pieces, so
+//     repairs only ever add coverage.
 //  4. Finally every input and original triangle, and the interior, are verified against the
 //     final hulls; a failure is repaired as in 2 and 3 and verified again, and a result that
 //     cannot be verified is an error, never an output.
@@ -61,6 +62,17 @@ struct HullSet {
     for (std::size_t c = 0; c < hulls.size(); ++c)
       if (contains(c, p, tol)) return true;
     return false;
+  }
+  // How far hull c must grow to take in all of `ps` (its largest plane excess over them), or
+  // some value >= `cap` once it reaches that.
+  double excess(std::size_t c, const std::vector<Vec3>& ps, double cap) const {
+    double e = 0.0;
+    for (const Vec3& p : ps)
+      for (const Plane& pl : planes[c]) {
+        e = std::max(e, pl.n.dot(p) - pl.d);
+        if (e >= cap) return e;
+      }
+    return e;
   }
   // The hull that must grow least to take in all of `ps` (ties to the lower index).
   std::size_t nearest(const std::vector<Vec3>& ps) const {
@@ -127,6 +139,81 @@ std::vector<Vec3> hull_samples(const Mesh& hull) {
   return out;
 }
 
+// Probes of triangle (a, b, c) on a barycentric grid of `m` steps a side, its corners left out.
+// The faces a hull grows by can be long and thin across a recess: their centroid and edge
+// midpoints alone miss where they dive outside the solid (the Robotiq 2F-85 base).
+template <typename F>
+static bool probe_face(const Vec3& a, const Vec3& b, const Vec3& c, int m, F&& visit) {
+  for (int i = 0; i <= m; ++i)
+    for (int j = 0; i + j <= m; ++j) {
+      const int k = m - i - j;
+      if (i == m || j == m || k == m) continue;
+      if (!visit(Vec3((i * a + j * b + k * c) / static_cast<double>(m)))) return false;
+    }
+  return true;
+}
+
+constexpr int kProbeSteps = 4;  // probe_face grid of the faces a hull grows by
+
+// How far the faces added by taking `piece` into the hull of `vertices` leave the solid, probed
+// on a grid (some value above `floor` as soon as one probe exceeds it); `grown` receives the
+// vertices of the grown hull.
+static double growth_bulge(const std::vector<Vec3>& vertices, const std::vector<Vec3>& piece,
+                           const detail::OutsideBound& outside, double floor,
+                           std::vector<Vec3>& grown) {
+  std::vector<Vec3> pts = vertices;
+  const int base = static_cast<int>(pts.size());
+  pts.insert(pts.end(), piece.begin(), piece.end());
+  const detail::Hull3 h = detail::convex_hull(pts, detail::hull_epsilon(pts));
+  grown.clear();
+  if (h.dimension < 3) return std::numeric_limits<double>::infinity();
+  for (int i : h.vertices) grown.push_back(pts[i]);
+  double worst = 0.0;
+  for (const Triangle& t : h.faces) {
+    if (t[0] < base && t[1] < base && t[2] < base) continue;  // a face of the hull as it was
+    const bool below = probe_face(pts[t[0]], pts[t[1]], pts[t[2]], kProbeSteps, [&](const Vec3& p) {
+      worst = std::max(worst, outside(p, worst));
+      return worst <= floor;
+    });
+    if (!below) return worst;
+  }
+  return worst;
+}
+
+constexpr std::size_t kVoidCandidates = 3;  // hulls of least excess a void piece may join
+
+// Which hull takes the void piece `piece`: of the few that must grow least to take it (by plane
+// excess), the one whose grown faces leave the solid least (ties to less excess). `grown[c]`
+// holds the vertices of hull c with the pieces it took so far (empty: set.hulls[c] as it is),
+// and receives the winner's grown hull. The least excess alone can grow a hull across a recess:
+// a small step beyond a face, whose new faces from the far rim bridge the recess.
+static std::size_t void_recipient(const HullSet& set, const std::vector<Vec3>& piece,
+                                  const detail::OutsideBound& outside,
+                                  std::vector<std::vector<Vec3>>& grown) {
+  // The candidates, kept sorted by (excess, index); a hull that cannot beat the last stops early.
+  std::vector<std::pair<double, std::size_t>> keyed;
+  for (std::size_t c = 0; c < set.hulls.size(); ++c) {
+    const bool full = keyed.size() == kVoidCandidates;
+    const double cap = full ? keyed.back().first : std::numeric_limits<double>::infinity();
+    const double e = set.excess(c, piece, cap);
+    if (full && e >= cap) continue;
+    if (full) keyed.pop_back();
+    keyed.emplace(std::upper_bound(keyed.begin(), keyed.end(), std::make_pair(e, c)), e, c);
+  }
+  const std::size_t k = keyed.size();
+  std::size_t best = keyed[0].second;
+  double best_bulge = std::numeric_limits<double>::infinity();
+  std::vector<Vec3> candidate, winner;
+  for (std::size_t i = 0; i < k; ++i) {
+    const std::size_t c = keyed[i].second;
+    const std::vector<Vec3>& now = grown[c].empty() ? set.hulls[c].vertices : grown[c];
+    const double b = growth_bulge(now, piece, outside, best_bulge, candidate);
+    if (b < best_bulge) best_bulge = b, best = c, winner.swap(candidate);
+  }
+  if (!winner.empty()) grown[best] = std::move(winner);
+  return best;
+}
+
 }  // namespace
 
 namespace detail {
@@ -142,6 +229,16 @@ static double apex_bulge(const std::vector<Vec3>& points, int q, const OutsideBo
   for (const Triangle& t : hull.faces) {
     if (q >= 0 && t[0] != q && t[1] != q && t[2] != q) continue;
     const Vec3 &a = points[t[0]], &b = points[t[1]], &c = points[t[2]];
+    if (q >= 0) {
+      // The faces through the apex span the cluster's rim to a point deep inside: probed on a
+      // grid, as a hull grown over a void is (sparse probes let a 1% cluster take a 2.1% apex).
+      if (!probe_face(a, b, c, kProbeSteps, [&](const Vec3& p) {
+            worst = std::max(worst, outside(p, worst));
+            return worst <= floor;
+          }))
+        return worst;
+      continue;
+    }
     for (const Vec3& p :
          {Vec3((a + b + c) / 3.0), Vec3(0.5 * (a + b)), Vec3(0.5 * (b + c)), Vec3(0.5 * (c + a))}) {
       worst = std::max(worst, outside(p, worst));
@@ -248,9 +345,11 @@ constexpr double kSpendConcavity = 0.05;
 
 // Hulls of the clusters of `input`, reduced to the vertex cap, repaired until they contain
 // every triangle of `input` and `target` and cover the solid, then verified (see the top).
+// `by_growth`: void pieces go to the hull chosen by void_recipient, else to the nearest.
 static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                          const DecomposeOptions& options,
-                                         const std::vector<std::vector<int>>& clusters, double D) {
+                                         const std::vector<std::vector<int>>& clusters, double D,
+                                         bool by_growth) {
   const double tol = 1e-12 * D;
   const detail::OutsideBound outside(input);
   HullSet set;
@@ -294,8 +393,10 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                  options.interior_resolution, tol, sliver, &void_cells);
     grown_only = true;
     std::vector<char> kept(n, 0);
+    std::vector<std::vector<Vec3>> grown(n);
     for (const std::vector<Vec3>& piece : voids) {
-      const std::size_t c = set.nearest(piece);
+      const std::size_t c =
+          by_growth ? void_recipient(set, piece, outside, grown) : set.nearest(piece);
       if (!kept[c]) {
         // The hull stands for its point set from now on: it contains them all, and it keeps
         // the new hull small, so the reduction that follows is quick and stays local.
@@ -373,6 +474,28 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   return result;
 }
 
+// Hulls of the clusters as hulls_of_clusters makes them, with void pieces given to the nearest
+// hull; when there were voids and the result bulges more than `goal`, made again with the pieces
+// given by growth (void_recipient), and the smaller certified bulge kept. Neither rule is better
+// everywhere: the nearest hull can grow across a recess (the Robotiq 2F-85 base: 3.0% against
+// 1.2%), while the probes of the growth do not see what the reduction to the vertex cap makes
+// of a hull that took more pieces (the bunny at 16/16: 3.0% against 2.87%).
+static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
+                                      const DecomposeOptions& options,
+                                      const std::vector<std::vector<int>>& clusters, double D,
+                                      double goal) {
+  DecomposeResult nearest = hulls_of_clusters(input, target, options, clusters, D, false);
+  if (nearest.interior_uncovered == 0 || bulge_below(nearest.hulls, input, goal)) return nearest;
+  const double bulge = certified_bulge(nearest.hulls, input);
+  // A trial that cannot be verified is dropped: the first result is verified already.
+  try {
+    DecomposeResult grown = hulls_of_clusters(input, target, options, clusters, D, true);
+    if (bulge_below(grown.hulls, input, bulge)) return grown;
+  } catch (const Error&) {
+  }
+  return nearest;
+}
+
 // The retry of decompose below the cap: the hulls of a segmentation with the spending
 // threshold replace `result` (of certified bulge `bulge`) when their certified bulge is smaller.
 static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOptions& options,
@@ -383,7 +506,7 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
     DecomposeResult spent =
-        hulls_of_clusters(input, target, options, detail::segment(input, spend), D);
+        cover_clusters(input, target, options, detail::segment(input, spend), D, so.concavity);
     if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
   } catch (const Error&) {
   }
@@ -410,7 +533,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   so.max_hull_vertices = options.max_hull_vertices;
   so.virtual_distance = so.concavity;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so);
-  DecomposeResult result = hulls_of_clusters(input, target, options, clusters, D);
+  DecomposeResult result = cover_clusters(input, target, options, clusters, D, so.concavity);
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
