@@ -256,6 +256,9 @@ TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses t
   const DecomposeOptions o = caps(16, 16);
   const DecomposeResult r = decompose(bounding, o, original);
   check(bounding, o, r, original);
+  // The trial with all 16 hulls is kept only when its certified bulge is smaller: the first
+  // result (9 hulls since flat discs are reduced to cones, 2.3%) can stand. The bound is what
+  // must stay within 3%.
   CHECK(r.hulls.size() <= 16);
   CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
   // Independently, on samples of the hull surfaces (a lower bound of the certified one).
