@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <clocale>
 #include <cmath>
 #include <cstdlib>
@@ -72,9 +73,12 @@ long Args::get_int(const std::string& name, long fallback) const {
   if (!has(name)) return fallback;
   const std::string text = get(name);
   char* end = nullptr;
+  errno = 0;
   long v = std::strtol(text.c_str(), &end, 10);
   if (text.empty() || *end != '\0')
     throw UsageError{"option " + name + ": not an integer: '" + text + "'"};
+  // strtol saturates: "99999999999999999999" would silently become LONG_MAX.
+  if (errno == ERANGE) throw UsageError{"option " + name + ": out of range: '" + text + "'"};
   return v;
 }
 

@@ -38,17 +38,26 @@ int run_mesh(int argc, char** argv) {
     options.metric = Metric::classic;
   else
     throw cli::UsageError{"--metric must be modified or classic"};
+  // 0 is the library's "no vertex stop": given alone it would pass the stop check below and
+  // simplify as far as the shape allows, so a 0 the user typed is refused.
   const long vertices = args.get_int("--vertices", 0);
-  if (vertices < 0) throw cli::UsageError{"--vertices must be positive"};
+  if (args.has("--vertices") && vertices < 1) throw cli::UsageError{"--vertices must be positive"};
   options.target_vertices = std::size_t(vertices);
   options.target_ratio = args.get_double("--ratio", 0.0);
-  if (options.target_ratio < 0 || options.target_ratio > 1)
-    throw cli::UsageError{"--ratio must lie in [0, 1]"};
+  if (args.has("--ratio") && !(options.target_ratio > 0 && options.target_ratio <= 1))
+    throw cli::UsageError{"--ratio must lie in (0, 1]"};
   if (!args.has("--vertices") && !args.has("--ratio") && !args.has("--epsilon"))
     throw cli::UsageError{"give a stop: --vertices N, --ratio R or --epsilon D"};
 
   LoadOptions load;
   load.weld_tolerance = args.get_double("--weld", load.weld_tolerance);
+  // Welding moves vertices by up to the tolerance before anything is bounded, and the result
+  // contains the welded mesh only: beyond the containment tolerance (1e-6 of the diagonal, the
+  // default) the file itself would stick out of it.
+  if (load.weld_tolerance > 1e-6)
+    throw cli::UsageError{
+        "--weld must be at most 1e-6 (welding further moves the surface out of "
+        "the result); 0 welds equal positions only, a negative value none"};
   const Mesh mesh = load_mesh(input, load);
   const double diag = diagonal(mesh);
   if (args.has("--epsilon"))
@@ -195,7 +204,8 @@ SAFEHULL_COMMAND(
     "  --inner                 inner bounding mesh (needs a closed input)\n"
     "  --metric modified|classic  the paper's edge quadric (default) or\n"
     "                          Garland-Heckbert's\n"
-    "  --weld F                weld tolerance, fraction of the diagonal (default 1e-6)\n"
+    "  --weld F                weld tolerance, fraction of the diagonal (default 1e-6,\n"
+    "                          the most; 0: equal positions only; < 0: none)\n"
     "  --json                  vertices, certified distance bound, repair report\n"
     "  --quiet                 no progress\n");
 

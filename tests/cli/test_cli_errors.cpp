@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <iterator>
 #include <string>
+#include <vector>
 
+#include "checkers.hpp"
 #include "cli_run.hpp"
 #include "safehull/io.hpp"
 #include "temp_dir.hpp"
@@ -110,6 +112,44 @@ TEST_CASE("safehull mesh: bad output paths fail cleanly and leave nothing", "[cl
   const safehull::Box box = safehull::bounding_box(safehull::load_mesh(good.string()));
   CHECK((box.min.array() <= 0.0).all());
   CHECK((box.max.array() >= 1.0).all());
+}
+
+TEST_CASE("safehull mesh: options that would drop the stop or the promise are usage errors",
+          "[cli][errors]") {
+  if (!fs::exists(safehull_binary())) {
+    WARN("skipped: no safehull binary at " << safehull_binary());
+    return;
+  }
+  TempDir dir("safehull_test_cli_errors");
+  const fs::path input = dir.path / "cube.obj", out = dir.path / "out.obj";
+  write(input, cube_obj);
+  // --vertices 0 and --ratio 0 once passed as the only stop and simplified the part as far as
+  // it goes; --weld 0.02 moved the bunny's vertices by up to 2% of the diagonal and the result
+  // missed the file by 1.5% while reporting 0.15%; an overflowing count became LONG_MAX.
+  for (const char* options : {"--vertices 0", "--ratio 0", "--epsilon 1% --weld 0.02",
+                              "--vertices 99999999999999999999"}) {
+    INFO(options);
+    const Run r = run("mesh " + quote(input) + " " + quote(out) + " " + options, dir.path);
+    CHECK(r.code == 2);
+    CHECK(r.err.find("usage") != std::string::npos);
+    CHECK_FALSE(fs::exists(out));
+  }
+  // Welding less than the default (or not at all) still gives a result containing the file.
+  for (const char* weld : {"0", "-1", "1e-6"}) {
+    INFO(weld);
+    const Run r =
+        run("mesh " + quote(input) + " " + quote(out) + " --ratio 0.5 --weld " + weld, dir.path);
+    CHECK(r.code == 0);
+    REQUIRE(fs::exists(out));
+    safehull::LoadOptions exact;
+    exact.weld_tolerance = -1.0;
+    const safehull::Mesh result = safehull::load_mesh(out.string(), exact);
+    const safehull::Mesh file = safehull::load_mesh(input.string(), exact);
+    std::vector<safehull::Vec3> points = safehull::test::sample_surface(file, 500, 1);
+    points.insert(points.end(), file.vertices.begin(), file.vertices.end());
+    CHECK(safehull::test::max_distance_outside(result, points) <= 1e-9);
+    fs::remove(out);
+  }
 }
 
 TEST_CASE("cli: every command's --help exits 0 and explains every option of its usage", "[cli]") {
