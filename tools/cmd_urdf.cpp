@@ -1,6 +1,9 @@
 // safehull urdf: rewrite a robot's collision geometry as conservative hulls or bounding meshes.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "cli.hpp"
@@ -51,6 +54,27 @@ std::string report_json(const ConversionReport& r, const ConvertOptions& o) {
   j.end_array();
   j.end_object();
   return j.str();
+}
+
+// The report is written after the robot: a report path that cannot be written would fail the
+// command with the converted URDF and its meshes already in OUTPUT_DIR. Checked first instead,
+// so that a failure leaves no output (a write error after this check stays possible, but rare).
+// Its folder may be OUTPUT_DIR or OUTPUT_DIR/meshes, which the conversion creates.
+void check_report_path(const std::string& path, const std::string& output_dir) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  if (target.filename().empty()) throw Error(path, "cannot write the report: not a file name");
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) throw Error(path, "cannot write the report: it is a folder");
+  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  const auto normal = [](const fs::path& p) { return fs::absolute(p).lexically_normal(); };
+  const fs::path out = normal(fs::path(output_dir) / "");
+  const fs::path folder = normal(parent / "");
+  if (folder == out || folder == normal(fs::path(output_dir) / "meshes" / "")) return;
+  if (!fs::is_directory(parent, ec))
+    throw Error(path, "cannot write the report: no folder " + parent.string());
+  if (::access(parent.c_str(), W_OK) != 0)
+    throw Error(path, "cannot write the report: folder " + parent.string() + " is not writable");
 }
 
 double percent(double bound, double diagonal) {
@@ -154,6 +178,7 @@ int run(int argc, char** argv) {
     if (!progress) progress = std::make_unique<cli::Progress>("meshes", total, quiet);
     progress->update(done);
   };
+  if (args.has("--report")) check_report_path(args.get("--report"), args.positional()[1]);
   ConversionReport report = convert_urdf(args.positional()[0], args.positional()[1], o);
   if (progress) progress->finish();
   if (args.has("--report")) write_file_atomic(args.get("--report"), report_json(report, o));

@@ -694,4 +694,17 @@ TEST_CASE("safehull urdf: command line, report, exit codes", "[urdf][cli]") {
                            "' > '" + (dir.path / "e").string() + "' 2>&1";
   CHECK(WEXITSTATUS(std::system(miss.c_str())) == 1);
   CHECK(read(dir.path / "e").find("gone.stl") != std::string::npos);
+  // A report that cannot be written once failed after the robot was written: now nothing is.
+  const std::string fresh = (dir.path / "fresh").string();
+  const std::string unwritable = "'" + exe + "' urdf '" + (dir.path / "r.urdf").string() + "' '" +
+                                 fresh + "' --report '" + (dir.path / "no" / "r.json").string() +
+                                 "' > '" + (dir.path / "e").string() + "' 2>&1";
+  CHECK(WEXITSTATUS(std::system(unwritable.c_str())) == 1);
+  CHECK(read(dir.path / "e").find("r.json") != std::string::npos);
+  CHECK(!fs::exists(fresh));
+  // A report inside OUTPUT_DIR, which the conversion creates, is fine.
+  const std::string inside = "'" + exe + "' urdf '" + (dir.path / "r.urdf").string() + "' '" +
+                             fresh + "' --quiet --report '" + fresh + "/report.json' 2>&1";
+  CHECK(std::system(inside.c_str()) == 0);
+  CHECK(fs::exists(fs::path(fresh) / "report.json"));
 }
