@@ -3,6 +3,7 @@
 // The input is made closed (make_closed), bounded one-sidedly (bounding_mesh), and that closed
 // bounding mesh is segmented into hulls; the hulls are then made to contain every triangle of
 // the input as loaded, so the promise holds against the file, not only against its repair.
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -39,12 +40,25 @@ std::string obj_text(const std::vector<ConvexHull>& hulls, std::size_t first) {
   return out;
 }
 
+// The hulls are written as OBJ text whatever OUTPUT is called, and a reader that goes by the
+// extension would take "hulls.stl" for a binary STL and read garbage triangles.
+bool is_obj_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".obj";
+}
+
 int run_decompose(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   cli::Args args(argc, argv, {"--max-hulls", "--max-hull-vertices", "--concavity", "--epsilon"},
                  {"--split", "--json", "--quiet"});
   if (args.positional().size() != 2) throw cli::UsageError{"expected INPUT and OUTPUT"};
   const std::string input = args.positional()[0], output = args.positional()[1];
+  if (!args.flag("--split") && !is_obj_path(output))
+    throw cli::UsageError{
+        "OUTPUT must be an .obj file (one object per hull), or a folder with "
+        "--split, not '" +
+        output + "'"};
   DecomposeOptions options;
   const long hulls = args.get_int("--max-hulls", 16);
   const long verts = args.get_int("--max-hull-vertices", 32);

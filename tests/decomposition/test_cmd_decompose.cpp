@@ -1,4 +1,6 @@
 // End to end: `safehull decompose` writes hulls that contain the file it read.
+#include <sys/wait.h>
+
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -64,4 +66,11 @@ TEST_CASE("safehull decompose: the written hulls contain the input file", "[deco
   CHECK(!fs::exists(none));
   CHECK(run((dir / "u.obj").string() + " " + none + " --max-hulls 0") != 0);
   CHECK(!fs::exists(none));
+  // The hulls are OBJ text: "hulls.stl" once got it, and an STL reader would read garbage.
+  for (const char* name : {"hulls.stl", "hulls.ply", "hulls"}) {
+    const std::string wrong = (dir / name).string();
+    CHECK(WEXITSTATUS(run((dir / "u.obj").string() + " " + wrong)) == 2);
+    CHECK(!fs::exists(wrong));
+  }
+  CHECK(run((dir / "u.obj").string() + " " + (dir / "upper.OBJ").string() + " --max-hulls 2") == 0);
 }
