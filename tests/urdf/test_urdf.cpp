@@ -656,6 +656,28 @@ TEST_CASE("convert: clear errors, nothing written", "[urdf][convert][errors]") {
   CHECK(read(dir.path / "self" / "r.urdf") == before);
 }
 
+TEST_CASE("convert: --source visual warns about a link with no collision mesh to replace",
+          "[urdf][convert]") {
+  TempDir dir("safehull_test_urdf");
+  write(dir.path / "l.stl", l_shape_stl());
+  // Link a has no collision at all, link b only a box smaller than its visual: neither was
+  // converted, silently, although --source visual promises collisions containing the visuals.
+  write(dir.path / "v.urdf",
+        "<robot name=\"v\"><link name=\"a\"><visual><geometry><mesh filename=\"l.stl\"/>"
+        "</geometry></visual></link><link name=\"b\"><visual><geometry><mesh "
+        "filename=\"l.stl\"/></geometry></visual><collision><geometry><box size=\"1 1 1\"/>"
+        "</geometry></collision></link></robot>");
+  ConvertOptions o;
+  o.source = ConvertSource::visual;
+  const ConversionReport r =
+      convert_urdf((dir.path / "v.urdf").string(), (dir.path / "out").string(), o);
+  CHECK(r.links.empty());
+  REQUIRE(r.warnings.size() == 2);
+  CHECK(r.warnings[0].find("link 'a'") != std::string::npos);
+  CHECK(r.warnings[1].find("link 'b'") != std::string::npos);
+  CHECK(r.warnings[1].find("no collision mesh") != std::string::npos);
+}
+
 TEST_CASE("safehull urdf: command line, report, exit codes", "[urdf][cli]") {
   const char* binary = std::getenv("SAFEHULL_BINARY");
   const std::string exe = binary && *binary ? binary : SAFEHULL_BINARY;

@@ -279,7 +279,15 @@ ConversionReport convert_urdf(const std::string& input_urdf, const std::string& 
     for (const Parsed& c : collisions)
       if (c.geometry.kind == Geometry::Kind::mesh && !c.geometry.path.empty())
         mesh_collisions.push_back(&c);
-    if (mesh_collisions.empty()) continue;
+    if (mesh_collisions.empty()) {
+      // Only collision meshes are replaced; --source visual promises collisions containing the
+      // visuals, which such a link (no collision, or primitives only) does not get: said aloud.
+      if (options.source == ConvertSource::visual && !visual_meshes.empty())
+        report.warnings.push_back("link '" + link_name +
+                                  "' has visual meshes but no collision mesh to replace: not "
+                                  "converted, its collision does not contain its visuals");
+      continue;
+    }
     if (options.source == ConvertSource::visual && !visual_meshes.empty()) {
       Unit u;
       u.link = link;
