@@ -52,3 +52,7 @@ safehull_test_module(urdf safehull_urdf tinyxml2::tinyxml2 fcl)
 # The broad-phase test reaches the check's internal bounds.
 target_include_directories(test_urdf PRIVATE ${PROJECT_SOURCE_DIR}/urdf/src)
 safehull_test_module(cli)
+# The JSON escape test calls the CLI's own writer; cli.cpp holds no subcommand, only the shared
+# pieces, so it builds alone.
+target_sources(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/cli.cpp)
+target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools)

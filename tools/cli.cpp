@@ -107,9 +107,55 @@ const std::map<std::string, Command>& commands() {
   return registry();
 }
 
+// The length of the well-formed UTF-8 sequence starting at s[i] (RFC 3629: no overlong forms,
+// no surrogates U+D800..U+DFFF, nothing above U+10FFFF), or 0 when none starts there.
+static std::size_t utf8_sequence_length(const std::string& s, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return 1;
+  std::size_t n;
+  unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;  // overlong below U+0800
+    if (c == 0xED) hi = 0x9F;  // surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;  // overlong below U+10000
+    if (c == 0xF4) hi = 0x8F;  // above U+10FFFF
+  } else {
+    return 0;  // a continuation byte, C0/C1 (always overlong) or F5..FF
+  }
+  if (i + n > s.size()) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
+  return n;
+}
+
 std::string json_escape(const std::string& s) {
   std::string o;
-  for (unsigned char c : s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x80) {
+      // JSON text must be UTF-8, but file paths and link names are arbitrary bytes. A
+      // well-formed multibyte sequence passes through unchanged; otherwise the one byte at i
+      // becomes U+FFFD (written as the ASCII escape \ufffd) and the scan resumes at the next
+      // byte, so a truncated sequence of k bytes gives k replacements. The output is then valid
+      // UTF-8 whatever the input, and the same input always gives the same text.
+      const std::size_t n = utf8_sequence_length(s, i);
+      if (n == 0) {
+        o += "\\ufffd";
+        ++i;
+      } else {
+        o.append(s, i, n);
+        i += n;
+      }
+      continue;
+    }
+    ++i;
     switch (c) {
       case '"':
         o += "\\\"";

@@ -74,6 +74,9 @@ class Json {
   std::string out_;
   std::vector<bool> first_;
 };
+/// The body of a JSON string for the bytes `s` (every JSON text the CLI writes goes through it):
+/// quote, backslash and control characters escaped, well-formed UTF-8 passed through, and each
+/// byte that is not part of well-formed UTF-8 replaced by \ufffd, so the output is valid UTF-8.
 std::string json_escape(const std::string& s);
 
 /// Progress on stderr when it is a terminal and not quiet: "label [=====   ] 12/40".

@@ -3,11 +3,14 @@
 // The input is made closed (make_closed), bounded one-sidedly (bounding_mesh), and that closed
 // bounding mesh is segmented into hulls; the hulls are then made to contain every triangle of
 // the input as loaded, so the promise holds against the file, not only against its repair.
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "cli.hpp"
 #include "safehull/bounding_parts.hpp"
@@ -38,6 +41,50 @@ std::string obj_text(const std::vector<ConvexHull>& hulls, std::size_t first) {
     base += hulls[i].mesh.vertices.size();
   }
   return out;
+}
+
+// True when `name` is exactly "hull_N.obj" with N written as --split writes it (decimal digits,
+// no sign, no leading zero) and N >= `count`. Only names this command could have written are
+// matched, so a user's own files in the folder ("hull_01.obj", "hull_2.obj.bak") are never
+// touched.
+bool is_stale_hull_name(const std::string& name, std::size_t count) {
+  const std::string prefix = "hull_", suffix = ".obj";
+  if (name.size() <= prefix.size() + suffix.size()) return false;
+  if (name.compare(0, prefix.size(), prefix) != 0) return false;
+  if (name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
+  const std::string digits =
+      name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  for (char c : digits)
+    if (c < '0' || c > '9') return false;
+  if (digits.size() > 1 && digits[0] == '0') return false;
+  // Compared as decimal strings rather than parsed, so that a huge N cannot overflow: with no
+  // leading zeros, a longer string is a larger number, and equal lengths compare as text.
+  const std::string limit = std::to_string(count);
+  return digits.size() > limit.size() || (digits.size() == limit.size() && digits >= limit);
+}
+
+// After a --split run writes hull_0 .. hull_{count-1}, hull files of an earlier run with more
+// hulls would still sit beside them, and a user loading FOLDER/hull_*.obj would get stale hulls
+// mixed with the new ones. They go only once every new file is in place, so a run that fails
+// before that removes nothing. Only regular files and symbolic links directly in the folder are
+// removed (a link itself, never its target); failing to remove one is an error, since leaving it
+// would silently hand out a wrong decomposition.
+void remove_stale_hulls(const std::filesystem::path& folder, std::size_t count) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const fs::file_status st = it->symlink_status(ec);
+    if (ec) break;
+    if (!fs::is_regular_file(st) && !fs::is_symlink(st)) continue;
+    if (is_stale_hull_name(it->path().filename().string(), count)) stale.push_back(it->path());
+  }
+  if (ec) throw Error(folder.string(), "cannot list the folder: " + ec.message());
+  // Directory order is unspecified; sorted, the first failure reported is the same every run.
+  std::sort(stale.begin(), stale.end());
+  for (const fs::path& p : stale)
+    if (!fs::remove(p, ec) && ec)
+      throw Error(p.string(), "cannot remove the stale hull file: " + ec.message());
 }
 
 // The hulls are written as OBJ text whatever OUTPUT is called, and a reader that goes by the
@@ -121,6 +168,7 @@ int run_decompose(int argc, char** argv) {
       write_file_atomic(
           (std::filesystem::path(output) / ("hull_" + std::to_string(i) + ".obj")).string(),
           obj_text({result.hulls[i]}, i));
+    remove_stale_hulls(output, result.hulls.size());
   } else {
     write_file_atomic(output, obj_text(result.hulls, 0));
   }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "checkers.hpp"
+#include "cli_run.hpp"
 #include "hull_file.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
@@ -59,6 +60,30 @@ TEST_CASE("safehull decompose: the written hulls contain the input file", "[deco
     REQUIRE(one.size() == 1);
     CHECK(one[0].vertices == hulls[i].vertices);
   }
+
+  // A second --split run into the same folder with fewer hulls removes the first run's extra
+  // hull_K.obj, which a user loading split/hull_*.obj once got mixed with the new hulls. Files
+  // of the same look that --split never writes, and anything outside the folder, stay. The
+  // input's name is not UTF-8: --json must still be valid UTF-8, with \ufffd for the byte.
+  REQUIRE(hulls.size() >= 2);
+  const std::vector<std::string> keep = {"hull_01.obj", "hull_2.obj.bak", "hull_x.obj",
+                                         "hull_.obj",   "Hull_3.obj",     "notes.txt"};
+  for (const std::string& name : keep) write_text(fs::path(folder) / name, "keep\n");
+  fs::create_directories(fs::path(folder) / "hull_9.obj");  // a folder, not a hull file
+  write_text(dir / "hull_5.obj", "keep\n");                 // beside the folder, not in it
+  const std::string odd = (dir / "b\xff.obj").string();
+  save_mesh(odd, box(Vec3(1.0, 1.0, 1.0)));
+  std::string json;
+  REQUIRE(run_safehull("decompose " + odd + " " + folder + " --max-hulls 1 --split --json", json) ==
+          0);
+  CHECK(fs::exists(fs::path(folder) / "hull_0.obj"));
+  for (std::size_t i = 1; i < hulls.size(); ++i)
+    CHECK(!fs::exists(fs::path(folder) / ("hull_" + std::to_string(i) + ".obj")));
+  for (const std::string& name : keep) CHECK(fs::exists(fs::path(folder) / name));
+  CHECK(fs::is_directory(fs::path(folder) / "hull_9.obj"));
+  CHECK(fs::exists(dir / "hull_5.obj"));
+  CHECK(json.find("b\\ufffd.obj") != std::string::npos);
+  CHECK(json.find('\xff') == std::string::npos);
 
   // Errors: a missing file fails with no output written.
   const std::string none = (dir / "none.obj").string();
