@@ -133,6 +133,38 @@ std::vector<Named> shapes() {
           {"box", box(Vec3(1.0, 2.0, 0.5), 3)}};
 }
 
+// A robot part as `safehull decompose` and bench_decompose prepare it: closed parts, each
+// bounded; `closed` is what the bulge is measured against.
+struct PreparedPart {
+  Mesh original, closed, bounding;
+  double D = 0.0;
+};
+
+PreparedPart prepare_part(const std::string& path) {
+  PreparedPart p;
+  p.original = load_mesh(path);
+  p.D = diagonal(p.original);
+  RepairOptions ro;
+  ro.wrapper_distance = 0.0025 * p.D;
+  for (const Mesh& part : make_closed(p.original, ro).parts) {
+    BoundingMeshOptions bm;
+    bm.epsilon = 0.005 * p.D;
+    bm.target_vertices = 3000;
+    append_mesh(p.closed, part);
+    append_mesh(p.bounding, bounding_mesh(part, bm).mesh);
+  }
+  return p;
+}
+
+// The largest distance outside `closed` of samples of the hull surfaces: independent of
+// certified_bulge, and a lower bound of it.
+double sampled_bulge(const DecomposeResult& r, const Mesh& closed) {
+  std::vector<Vec3> samples;
+  for (const ConvexHull& h : r.hulls)
+    for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
+  return max_distance_outside(closed, samples);
+}
+
 }  // namespace
 
 TEST_CASE("decompose: generated shapes are contained, hulls valid, caps respected",
@@ -239,33 +271,16 @@ TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses t
   // (9 clusters) is within the target already (2.31%) and nothing needs spending.
   const std::string path = shared_path("robots/jpl_athlete_t12/urdf/T12/meshes/Knee1.STL");
   if (path.empty()) return;
-  const Mesh original = load_mesh(path);
-  const double D = diagonal(original);
-  // As `safehull decompose` and bench_decompose prepare it: closed parts, each bounded.
-  RepairOptions ro;
-  ro.wrapper_distance = 0.0025 * D;
-  Mesh closed, bounding;
-  for (const Mesh& part : make_closed(original, ro).parts) {
-    BoundingMeshOptions bm;
-    bm.epsilon = 0.005 * D;
-    bm.target_vertices = 3000;
-    const Mesh outer = bounding_mesh(part, bm).mesh;
-    append_mesh(closed, part);
-    append_mesh(bounding, outer);
-  }
+  const PreparedPart p = prepare_part(path);
   const DecomposeOptions o = caps(16, 16);
-  const DecomposeResult r = decompose(bounding, o, original);
-  check(bounding, o, r, original);
+  const DecomposeResult r = decompose(p.bounding, o, p.original);
+  check(p.bounding, o, r, p.original);
   // The trial with all 16 hulls is kept only when its certified bulge is smaller: the first
   // result (9 hulls since flat discs are reduced to cones, 2.3%) can stand. The bound is what
   // must stay within 3%.
   CHECK(r.hulls.size() <= 16);
-  CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
-  // Independently, on samples of the hull surfaces (a lower bound of the certified one).
-  std::vector<Vec3> samples;
-  for (const ConvexHull& h : r.hulls)
-    for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
-  CHECK(max_distance_outside(closed, samples) <= 0.03 * D);
+  CHECK(certified_bulge(r.hulls, p.closed) <= 0.03 * p.D);
+  CHECK(sampled_bulge(r, p.closed) <= 0.03 * p.D);
 }
 
 TEST_CASE("decompose: flat end faces of the ATHLETE ankle and foot at 16 hulls of 16 vertices",
@@ -278,27 +293,12 @@ TEST_CASE("decompose: flat end faces of the ATHLETE ankle and foot at 16 hulls o
     const std::string path =
         shared_path(std::string("robots/jpl_athlete_t12/urdf/T12/meshes/") + link + ".STL");
     if (path.empty()) return;
-    const Mesh original = load_mesh(path);
-    const double D = diagonal(original);
-    RepairOptions ro;
-    ro.wrapper_distance = 0.0025 * D;
-    Mesh closed, bounding;
-    for (const Mesh& part : make_closed(original, ro).parts) {
-      BoundingMeshOptions bm;
-      bm.epsilon = 0.005 * D;
-      bm.target_vertices = 3000;
-      append_mesh(closed, part);
-      append_mesh(bounding, bounding_mesh(part, bm).mesh);
-    }
+    const PreparedPart p = prepare_part(path);
     const DecomposeOptions o = caps(16, 16);
-    const DecomposeResult r = decompose(bounding, o, original);
-    check(bounding, o, r, original);  // containment, by half-spaces written in this file
-    CHECK(certified_bulge(r.hulls, closed) <= 0.03 * D);
-    // Independently, on samples of the hull surfaces (a lower bound of the certified one).
-    std::vector<Vec3> samples;
-    for (const ConvexHull& h : r.hulls)
-      for (const Vec3& p : sample_surface(h.mesh, 400, 3)) samples.push_back(p);
-    CHECK(max_distance_outside(closed, samples) <= 0.03 * D);
+    const DecomposeResult r = decompose(p.bounding, o, p.original);
+    check(p.bounding, o, r, p.original);  // containment, by half-spaces written in this file
+    CHECK(certified_bulge(r.hulls, p.closed) <= 0.03 * p.D);
+    CHECK(sampled_bulge(r, p.closed) <= 0.03 * p.D);
   }
 }
 
