@@ -79,12 +79,7 @@ struct HullSet {
     std::size_t best = 0;
     double best_excess = std::numeric_limits<double>::infinity();
     for (std::size_t c = 0; c < hulls.size(); ++c) {
-      double e = 0.0;
-      for (std::size_t i = 0; i < ps.size() && e < best_excess; ++i)
-        for (const Plane& pl : planes[c]) {
-          e = std::max(e, pl.n.dot(ps[i]) - pl.d);
-          if (e >= best_excess) break;
-        }
+      const double e = excess(c, ps, best_excess);
       if (e < best_excess) best_excess = e, best = c;
     }
     return best;
