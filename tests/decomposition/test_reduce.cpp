@@ -10,6 +10,7 @@
 
 #include "decompose_internal.hpp"
 #include "hull3d.hpp"
+#include "hull_file.hpp"
 #include "lp3.hpp"
 #include "safehull/decompose.hpp"
 #include "shapes.hpp"
@@ -25,18 +26,6 @@ ConvexHull as_hull(const detail::Polytope& p) {
   h.mesh.vertices = p.vertices;
   h.mesh.triangles = p.faces;
   return h;
-}
-
-// Independent containment test: p on the inner side of every face plane of `q`, each plane
-// built here from the face's own vertices.
-bool holds(const detail::Polytope& q, const Vec3& p, double tol) {
-  for (const Triangle& t : q.faces) {
-    const Vec3& a = q.vertices[t[0]];
-    const Vec3 n = (q.vertices[t[1]] - a).cross(q.vertices[t[2]] - a);
-    if (n.norm() == 0.0) continue;
-    if (n.normalized().dot(p - a) > tol) return false;
-  }
-  return true;
 }
 
 // The hull of `points` as a polytope (points on it are vertices).
@@ -139,10 +128,12 @@ TEST_CASE("reduce: the reduced hull contains the hull it started from", "[decomp
                                                 k + 1 == clouds.size() ? &outside : nullptr}) {
         const detail::Polytope r = detail::reduce_vertices(start, cap_size, bound);
         CHECK(r.vertices.size() <= cap_size);
+        // Independent containment test: planes built from the faces' own vertices.
+        const Mesh reduced = as_hull(r).mesh;
         std::size_t out = 0;
-        for (const Vec3& p : start.vertices) out += holds(r, p, 1e-9) ? 0 : 1;
+        for (const Vec3& p : start.vertices) out += in_hull(reduced, p, 1e-9) ? 0 : 1;
         CHECK(out == 0);
-        for (const Vec3& p : r.vertices) CHECK(holds(r, p, 1e-9));  // convex
+        for (const Vec3& p : r.vertices) CHECK(in_hull(reduced, p, 1e-9));  // convex
       }
     }
 }
