@@ -154,10 +154,13 @@ int run_decompose(int argc, char** argv) {
   } catch (const Error& e) {
     throw Error(input, e.problem());
   }
-  // The bulge against the input made closed: how far the hulls reach beyond the part itself.
-  // The headline is the certified bound (the whole hull surfaces); the sample at hull vertices,
-  // edge midpoints and face centroids misses faces that dive into a cavity and is kept beside it.
-  const double bulge = certified_bulge(result.hulls, closed);
+  // The headline is certified over the whole hull surfaces against the input as loaded: for a
+  // closed input how far the hulls reach beyond the solid, for an open one (no inside) how far
+  // they lie from its triangles, the thin shell they were built around included (see
+  // certified_loss). The sample at hull vertices, edge midpoints and face centroids, beyond the
+  // input made closed, misses faces that dive into a cavity and is kept beside it.
+  const bool open = repaired.report.components_wrapped > 0 || repaired.report.components_capped > 0;
+  const double bulge = certified_loss(result.hulls, repaired, mesh);
   const double bulge_sampled = hull_bulge(result.hulls, closed);
 
   if (args.flag("--split")) {
@@ -192,6 +195,7 @@ int run_decompose(int argc, char** argv) {
     j.end_array()
         .value("max_bulge", bulge)
         .value("max_bulge_percent", 100.0 * bulge / diag)
+        .value("max_bulge_measured_to", open ? "input surface" : "input solid")
         .value("max_bulge_sampled", bulge_sampled)
         .value("bounding_mesh_bound", bound)
         .value("volume_ratio", result.volume_ratio)
@@ -230,6 +234,8 @@ SAFEHULL_COMMAND(
     "                          (default 0.5%)\n"
     "  --split                 one file per hull\n"
     "  --json                  hull count, vertices, bulge, volume ratio, time\n"
-    "  --quiet                 no progress\n");
+    "  --quiet                 no progress\n"
+    "\nThe bulge is certified: no hull surface point lies farther outside the input's solid,\n"
+    "or, for open input (no inside), farther from its triangles, thin shell included.\n");
 
 }  // namespace safehull

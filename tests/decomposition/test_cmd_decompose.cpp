@@ -1,6 +1,7 @@
 // End to end: `safehull decompose` writes hulls that contain the file it read.
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -98,4 +99,41 @@ TEST_CASE("safehull decompose: the written hulls contain the input file", "[deco
     CHECK(!fs::exists(wrong));
   }
   CHECK(run((dir / "u.obj").string() + " " + (dir / "upper.OBJ").string() + " --max-hulls 2") == 0);
+}
+
+TEST_CASE("safehull decompose: an open cube's bulge counts its distance to the open surface",
+          "[decomposition][cli]") {
+  // A unit cube without its top face: ten triangles, one open component, built around a thin
+  // shell. The bulge was certified beyond that shell, not the input: it left out the shell's
+  // thickness, and proving hull faces inside a shell that thin took 11.9G instructions.
+  const TempDir temp("safehull_test_cmd_decompose_open");
+  Mesh open;
+  open.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0),
+                   Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(1, 1, 1), Vec3(0, 1, 1)};
+  open.triangles = {{0, 2, 1}, {0, 3, 2}, {0, 1, 5}, {0, 5, 4}, {1, 2, 6},
+                    {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  const std::string in = (temp.path / "open_cube.obj").string();
+  const std::string out = (temp.path / "hulls.obj").string();
+  write_obj(in, open);
+  std::string json;
+  REQUIRE(run_safehull("decompose '" + in + "' '" + out + "' --json", json) == 0);
+  INFO(json);
+  CHECK(json.find("\"max_bulge_measured_to\": \"input surface\"") != std::string::npos);
+  const std::vector<Mesh> hulls = read_hulls(out);
+  REQUIRE(!hulls.empty());
+  CHECK(count_outside_hulls(hulls, sample_surface(open, 2000, 3), 1e-9) == 0);
+  // The certified bound holds at independent samples of every hull surface, measured to the
+  // input's triangles.
+  const double bulge = json_number(json, "max_bulge");
+  double sampled = 0.0;
+  for (std::size_t i = 0; i < hulls.size(); ++i) {
+    std::vector<Vec3> points = sample_surface(hulls[i], 2000, 11 + i);
+    points.insert(points.end(), hulls[i].vertices.begin(), hulls[i].vertices.end());
+    sampled = std::max(sampled, max_distance_to(open, points));
+  }
+  CHECK(sampled > 0.0);
+  CHECK(sampled <= bulge * (1 + 1e-9));
+  // Refined to 5% of itself: not far above what the samples attain.
+  CHECK(bulge <= 1.25 * sampled);
+  CHECK(json_number(json, "max_bulge_percent") <= 0.5);
 }

@@ -72,18 +72,7 @@ Result process(const Mesh& original, const ConvertOptions& options, const std::s
     if (dr.hulls.empty()) throw Error(name, "decomposition produced no hull");
     // The decomposition's own bulge is sampled, not certified; the bound reported is certified
     // by branch and bound over the hull surfaces.
-    if (repaired.report.components_wrapped == 0 && repaired.report.components_capped == 0) {
-      // A closed input: a probe outside it can only lose what the hulls reach beyond the solid
-      // (the parts are the input's own surfaces, welded; the weld is within extra_distance).
-      Mesh solid;
-      for (const Mesh& part : repaired.parts) append_mesh(solid, part);
-      result.distance_bound = repaired.report.extra_distance + certified_bulge(dr.hulls, solid);
-    } else {
-      // Open input: it has no inside, every hull point's distance to its triangles counts.
-      Mesh surfaces;
-      for (const ConvexHull& hull : dr.hulls) append_mesh(surfaces, hull.mesh);
-      result.distance_bound = one_sided_distance(surfaces, original).upper;
-    }
+    result.distance_bound = certified_loss(dr.hulls, repaired, original);
     for (ConvexHull& hull : dr.hulls) result.outputs.push_back(std::move(hull.mesh));
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

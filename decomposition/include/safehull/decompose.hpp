@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "safehull/mesh.hpp"
+#include "safehull/repair.hpp"
 
 namespace safehull {
 
@@ -62,5 +63,14 @@ double hull_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed);
 /// proven inside the solid count nothing). Bounds the distance a query can lose against
 /// `closed` by using the hulls instead.
 double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed);
+
+/// Certified upper bound of the distance from any point of the hulls' surfaces to `original`,
+/// the input as loaded, whose make_closed result is `repaired`: what a distance query can lose
+/// by using the hulls instead of the input. Closed input (nothing wrapped or capped): the
+/// certified bulge beyond the repaired solid plus the repair's extra distance (points inside
+/// the solid count nothing). Open input has no inside: the one-sided distance from the hull
+/// surfaces to the input triangles, so the thin shell's thickness counts too.
+double certified_loss(const std::vector<ConvexHull>& hulls, const RepairResult& repaired,
+                      const Mesh& original);
 
 }  // namespace safehull
