@@ -355,6 +355,30 @@ TEST_CASE("check: bounds from a conversion report", "[check]") {
   CHECK_THROWS_AS(check_robot(scene.original, conv, o), Error);
 }
 
+TEST_CASE("check: a bound report naming none of the robot's links is an error", "[check]") {
+  // Another robot's report compared nothing and passed, as if every bound held.
+  BoxScene scene;
+  std::string conv = scene.converted(0.002), report = scene.dir / "other_robot.json";
+  CheckOptions o = quick(100);
+  o.bound_report = report;
+  write(report,
+        "{\"links\": [{\"link\": \"gripper\", \"distance_bound\": 0.01}, "
+        "{\"link\": \"wrist\", \"distance_bound\": 0.02}]}");
+  try {
+    check_robot(scene.original, conv, o);
+    FAIL("a report of another robot must be an error");
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    CHECK(what.find("other_robot.json") != std::string::npos);
+    CHECK(what.find("gripper") != std::string::npos);
+  }
+  // One matching link is enough: the rest may be links this robot no longer has.
+  write(report,
+        "{\"links\": [{\"link\": \"gripper\", \"distance_bound\": 0.01}, "
+        "{\"link\": \"part\", \"distance_bound\": 0.01}]}");
+  CHECK(link_of(check_robot(scene.original, conv, o), "part").has_bound);
+}
+
 TEST_CASE("check: deterministic for a seed, whatever the thread count", "[check]") {
   TempDir dir("safehull_test_check");
   save_mesh(dir / "u.obj", test::u_shape(0.03, 0.05, 2));

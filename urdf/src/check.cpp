@@ -411,6 +411,25 @@ LinkCheck check_link(const LinkWork& work, const CheckOptions& options) {
   return lc;
 }
 
+// A report of another robot (or of an older conversion with other link names) would match no
+// link, compare nothing and let the check pass as if every bound held: that is an error, named
+// after the report, before any probing.
+void require_bound_match(const std::vector<std::pair<std::string, double>>& bounds,
+                         const Robot& original, const std::string& report) {
+  std::map<std::string, bool> links;
+  for (const Link& link : original.links) links[link.name] = true;
+  for (const auto& entry : bounds)
+    if (links.count(entry.first)) return;
+  std::string names;
+  for (std::size_t i = 0; i < bounds.size() && i < 3; ++i)
+    names += (i ? ", '" : "'") + bounds[i].first + "'";
+  if (bounds.size() > 3) names += ", ...";
+  throw Error(report, "none of the report's " + std::to_string(bounds.size()) + " link bounds (" +
+                          names + ") names a link of " + original.path +
+                          ": nothing would be compared; pass the report `safehull urdf --report` "
+                          "wrote for this robot");
+}
+
 }  // namespace
 
 CheckReport check_robot(const std::string& original_urdf, const std::string& converted_urdf,
@@ -433,7 +452,10 @@ CheckReport check_robot(const std::string& original_urdf, const std::string& con
   require(original, options.reference == CheckReference::visual);
   require(converted, false);
   std::vector<std::pair<std::string, double>> bounds;
-  if (!options.bound_report.empty()) bounds = read_bound_report(options.bound_report);
+  if (!options.bound_report.empty()) {
+    bounds = read_bound_report(options.bound_report);
+    require_bound_match(bounds, original, options.bound_report);
+  }
 
   CheckReport report;
   report.original = original_urdf;
