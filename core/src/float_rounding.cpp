@@ -1,5 +1,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "constrained_minimizer.hpp"
@@ -7,6 +9,24 @@
 #include "safehull/error.hpp"
 
 namespace safehull {
+
+// Why vertex v (at p) has no float32 point that keeps the promise, and what to do. Such a vertex
+// is usually one of the input's own, kept where the input is not simplified and off the float32
+// grid (a file's node transform or unit scale): where its triangles fold around it, no direction
+// leaves all their planes, so any move cuts into the solid. STL stores float32 only, so refusing
+// is right; the formats that keep doubles keep the promise exactly.
+static std::string unroundable(std::size_t v, const Vec3& p, bool feasible) {
+  char at[96];
+  std::snprintf(at, sizeof at, "(%.9g, %.9g, %.9g)", p.x(), p.y(), p.z());
+  const std::string why = feasible ? "every float32 point near it lies on the wrong side of one "
+                                     "of its triangles' planes or folds one of them"
+                                   : "its triangles fold around it, so that no direction leaves "
+                                     "all their planes";
+  return "cannot write float32 STL: vertex " + std::to_string(v) + " at " + at +
+         " is not on a float32 point, and " + why +
+         ": rounding it would break containment; write .obj, .off or .ply instead, which keep "
+         "double precision";
+}
 
 double round_to_float(Mesh& mesh, Side side) {
   const double sign = side == Side::outer ? 1.0 : -1.0;
@@ -66,10 +86,7 @@ double round_to_float(Mesh& mesh, Side side) {
       x = to_float(old + dir.x * (ulp * std::ldexp(1.0, step)));
       done = acceptable(x);
     }
-    if (!done)
-      throw Error("",
-                  "cannot round vertex " + std::to_string(v) +
-                      " to float32 without breaking containment; write OBJ, OFF or PLY instead");
+    if (!done) throw Error("", unroundable(v, old, dir.feasible));
     largest = std::max(largest, (x - old).norm());
     mesh.vertices[v] = x;
   }

@@ -13,6 +13,7 @@
 #include "cli_run.hpp"
 #include "safehull/io.hpp"
 #include "shapes.hpp"
+#include "shared_data.hpp"
 #include "temp_dir.hpp"
 
 using namespace safehull;
@@ -80,4 +81,27 @@ TEST_CASE("cli: STL output of a voxel-wrapped part", "[cli]") {
   const Mesh out = load_mesh(out_path);
   CHECK(check_topology(out).ok());
   CHECK(max_distance_outside(out, sample_surface(fin, 2000, 3)) <= 1e-9);
+}
+
+TEST_CASE("cli: an STL that float32 cannot hold is refused, saying why and what to write",
+          "[cli][shared]") {
+  // The duck's node transform moves its vertices off the float32 grid, and at --epsilon 0.5%
+  // one that stays has no float32 point near it outside all its triangles. The refusal named
+  // only a vertex index; it now says where, why, and which formats keep the promise.
+  const std::string duck = shared_path("meshes/assimp_testmodels/models/Collada/duck.dae");
+  if (duck.empty()) return;
+  TempDir dir("safehull_test_cli_float32");
+  const std::string stl = dir / "duck.stl", obj = dir / "duck.obj", err_path = dir / "err.txt";
+  std::string out, err;
+  CHECK(run_safehull("mesh '" + duck + "' '" + stl + "' --epsilon 0.5% --quiet", out, err_path,
+                     &err) == 1);
+  INFO(err);
+  CHECK(err.find(stl) != std::string::npos);
+  CHECK(err.find("float32") != std::string::npos);
+  CHECK(err.find("write .obj, .off or .ply") != std::string::npos);
+  CHECK_FALSE(std::ifstream(stl).good());
+  // What it says to do works, and keeps the promise.
+  REQUIRE(run_safehull("mesh '" + duck + "' '" + obj + "' --epsilon 0.5% --quiet", out) == 0);
+  const Mesh input = load_mesh(duck);
+  CHECK(max_distance_outside(load_mesh(obj), sample_surface(input, 2000, 5)) <= 1e-9);
 }
