@@ -283,6 +283,46 @@ TEST_CASE("decompose: hulls left under the cap are spent when the bulge misses t
   CHECK(sampled_bulge(r, p.closed) <= 0.03 * p.D);
 }
 
+TEST_CASE("decompose: void pieces of a cup go to the hull whose new faces stay in the solid",
+          "[decomposition]") {
+  // The cup at 8 hulls of 8 vertices: the reduced hulls of its wall and floor patches leave
+  // pieces of the solid uncovered. Given each to the hull of least plane excess, a wall's hull
+  // grows across the well (4.55% of the diagonal, certified); given by void_recipient to the
+  // hull whose grown faces, probed on a grid, leave the solid least, they stay in the walls
+  // (0.26%).
+  const Mesh cup = open_box(2.0, 1.2, 4);
+  const DecomposeOptions o = caps(8, 8);
+  const DecomposeResult r = decompose(cup, o);
+  check(cup, o, r);
+  INFO(r.hulls.size() << " hulls, " << r.interior_uncovered << " void pieces, certified "
+                      << 100 * certified_bulge(r.hulls, cup) / diagonal(cup) << "%");
+  CHECK(r.interior_uncovered > 0);  // the rule had pieces to give
+  CHECK(certified_bulge(r.hulls, cup) <= 0.01 * diagonal(cup));
+}
+
+TEST_CASE("decompose: hulls left under the cap are spent on a sphere of few-vertex hulls",
+          "[decomposition]") {
+  // The knee above no longer needs spending. A sphere is one cluster (its merges have no
+  // concavity), and that hull reduced to 8 vertices leaves the solid far beyond the 2%
+  // threshold with 15 hulls unused: spending them must lower the certified bulge. At a cap of
+  // one hull the same first result stands (nothing is left to spend).
+  const Mesh sphere = icosphere(3);
+  const double D = diagonal(sphere);
+  const DecomposeResult first = decompose(sphere, caps(1, 8));
+  const DecomposeOptions o = caps(16, 8);
+  const DecomposeResult spent = decompose(sphere, o);
+  check(sphere, o, spent);
+  const double before = certified_bulge(first.hulls, sphere);
+  const double after = certified_bulge(spent.hulls, sphere);
+  INFO("one hull " << 100 * before / D << "%, " << spent.hulls.size() << " hulls "
+                   << 100 * after / D << "%");
+  REQUIRE(first.hulls.size() == 1);
+  CHECK(before > 0.02 * D);  // the first result misses the threshold
+  CHECK(spent.hulls.size() > 1);
+  CHECK(spent.hulls.size() <= 16);
+  CHECK(after < 0.5 * before);
+}
+
 TEST_CASE("decompose: flat end faces of the ATHLETE ankle and foot at 16 hulls of 16 vertices",
           "[decomposition][shared]") {
   // Discs of 30 to 39 rim points: their flat hulls, reduced by the collapses, became 8-sided
