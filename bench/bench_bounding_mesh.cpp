@@ -3,6 +3,7 @@
 // certified distance of the result (computed after the timed run, in % of the diagonal).
 // Arguments: 6 and 7 are the bumpy spheres (41k and 164k vertices) reduced to 1,000 vertices, 0
 // the closed bunny of the shared data (1.8k vertices) reduced to 400, as in the tests.
+// BM_bounding_mesh_relaxed: the same in the relaxed greedy order (order_slack = 4).
 //   ./build/bin/bench_bounding_mesh [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 #include <malloc.h>
@@ -84,7 +85,7 @@ static double peak_rss_bytes() {
   return 1024.0 * double(usage.ru_maxrss);
 }
 
-static void BM_bounding_mesh(benchmark::State& state) {
+static void run_bounding_mesh(benchmark::State& state, double order_slack) {
   const Mesh& m = bumpy(int(state.range(0)));
   // The process peak before simplifying (libraries, the loaded mesh): the peak grows from here
   // only when bounding_mesh needs more.
@@ -94,6 +95,7 @@ static void BM_bounding_mesh(benchmark::State& state) {
   BoundingMeshOptions o;
   o.target_vertices = target_vertices(int(state.range(0)));
   o.certify_distance = false;
+  o.order_slack = order_slack;
   BoundingMeshResult r;
   for (auto _ : state) {
     r = bounding_mesh(m, o);
@@ -121,6 +123,15 @@ static void BM_bounding_mesh(benchmark::State& state) {
   state.counters["distance_pct_diag"] = 100.0 * bound / diagonal(m);
 }
 
+static void BM_bounding_mesh(benchmark::State& state) {
+  run_bounding_mesh(state, 0.0);
+}
+
+// The relaxed greedy order (BoundingMeshOptions::order_slack), the second argument in percent.
+static void BM_bounding_mesh_relaxed(benchmark::State& state) {
+  run_bounding_mesh(state, double(state.range(1)) / 100.0);
+}
+
 static void BM_meshopt_simplify(benchmark::State& state) {
   const Mesh& m = bumpy(int(state.range(0)));
   std::vector<float> positions;
@@ -142,5 +153,11 @@ static void BM_meshopt_simplify(benchmark::State& state) {
 }
 
 BENCHMARK(BM_bounding_mesh)->Arg(6)->Arg(7)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_bounding_mesh_relaxed)
+    ->Args({6, 400})
+    ->Args({7, 400})
+    ->Args({0, 400})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_meshopt_simplify)->Arg(6)->Arg(7)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -19,6 +19,7 @@
 
 #include "bounding_mesh_simplifier.hpp"
 #include "safehull/distance.hpp"
+#include "safehull/error.hpp"
 
 namespace safehull {
 namespace bounding_detail {
@@ -138,7 +139,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   for (int e : scratch_edges_) {
     edge_flags_[e] = 0;
     edge_[e].floor = unconstrained_bound(e);
-    heap_.set(e, edge_[e].floor);
+    heap_.set(e, waiting_key(edge_[e].floor));
   }
   // Each 2-ring edge once: an edge between two ring vertices is met from the first walked.
   const std::uint32_t walked = ++mark_stamp_;
@@ -170,6 +171,9 @@ Mesh Simplifier::extract() const {
 BoundingMeshResult Simplifier::run() {
   const auto start = std::chrono::steady_clock::now();
   sign_ = options_.side == Side::outer ? 1.0 : -1.0;
+  if (!(options_.order_slack >= 0.0 && options_.order_slack < 1e6))
+    throw Error("", "bounding mesh: order_slack must be finite and non-negative");
+  slack_ = 1.0 + options_.order_slack;
   build();
   result_.input_vertices = live_vertices_;
 
@@ -183,24 +187,38 @@ BoundingMeshResult Simplifier::run() {
   // Every edge starts waiting with its bound: many change before they come near the top.
   for (std::size_t e = 0; e < edge_corner_.size(); ++e) {
     edge_[e].floor = unconstrained_bound(int(e));
-    heap_.set(int(e), edge_[e].floor);
+    heap_.set(int(e), waiting_key(edge_[e].floor));
   }
   result_.stop_reason = "no valid contraction";
   double max_cost = 0.0;
+  bool over_epsilon = false;  // an edge left the heap for costing more than epsilon^2
   while (live_vertices_ > target) {
-    if (heap_.empty()) break;
+    if (heap_.empty()) {
+      if (over_epsilon) result_.stop_reason = "epsilon";
+      break;
+    }
     const int edge = heap_.top();
     const double cost = heap_.top_key();  // exact costs are rounded up: epsilon is kept
-    if (cost > epsilon2) {
+    // Every key above epsilon^2 (1 + order_slack): no edge costs epsilon^2 or less (an exact cost
+    // is its key, a bound at most its key / (1 + order_slack)).
+    if (cost > epsilon2 * slack_) {
       result_.stop_reason = "epsilon";
       break;
+    }
+    if ((edge_flags_[edge] & kExact) && cost > epsilon2) {
+      // Only in the relaxed order: edges waiting with lower keys may still cost less than
+      // epsilon^2. This one leaves the heap like a refused edge; its next change brings it back.
+      over_epsilon = true;
+      edge_flags_[edge] &= std::uint8_t(~kExact);
+      heap_.remove(edge);
+      continue;
     }
     if (!(edge_flags_[edge] & kExact)) {
       // A lower bound: first the tighter subset bound, which often sends the edge back down the
       // heap; then the exact cost.
       if (!(edge_flags_[edge] & kRefined)) {
         edge_flags_[edge] |= kRefined;
-        const float bound = subset_bound(edge);
+        const float bound = waiting_key(subset_bound(edge));
         if (bound > cost) {
           heap_.set(edge, bound);
           continue;

@@ -238,7 +238,7 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   // only the re-entry is left. Neither its active triangles nor its heap slot (anywhere in
   // memory) need be fetched.
   if (flags == 0) {
-    if (!heap_.contains(edge)) heap_.set(edge, edge_[edge].floor);
+    if (!heap_.contains(edge)) heap_.set(edge, waiting_key(edge_[edge].floor));
     return;
   }
   auto changed = [&](int t) {
@@ -260,7 +260,7 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   // most went back down. (Not so for the edges at the contraction point, nor at the start: most
   // of those change again before their floor reaches the top.)
   flags = kRefined;
-  heap_.set(edge, subset_bound(edge));
+  heap_.set(edge, waiting_key(subset_bound(edge)));
 }
 
 }  // namespace safehull::bounding_detail

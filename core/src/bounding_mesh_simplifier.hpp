@@ -107,6 +107,12 @@ class Simplifier {
     }
     return e.q;
   }
+  // The heap key of an edge known only by a lower bound: the bound itself in the strict order,
+  // else the bound times (1 + order_slack), rounded down (see BoundingMeshOptions::order_slack).
+  // An exact cost at the top then costs at most that factor more than any edge's true cost.
+  float waiting_key(float bound) const {
+    return slack_ == 1.0 ? bound : detail::key_below(double(bound) * slack_);
+  }
   void forget_vertex(int v) { vertex_quadric_cache_[unsigned(v) & vertex_quadric_mask_].v = -1; }
   Quadric edge_quadric(int e) const { return edge_quadric_[e].unpack(edge_anchor(e), diagonal_); }
   Quadric* find_fan_quadric(int e) {
@@ -134,6 +140,7 @@ class Simplifier {
   double sign_ = 1.0;  // +1 outer, -1 inner
   Vec3 origin_;        // quadrics and the grid live in coordinates relative to the bbox centre
   double diagonal_ = 1.0;
+  double slack_ = 1.0;      // 1 + order_slack
   double margin_ = 0.0;     // required clearance of x above every plane
   double tolerance_ = 0.0;  // lengths below this count as zero in the intersection test
 

@@ -67,17 +67,19 @@ Check check_result(const Mesh& input, const BoundingMeshResult& r, Side side) {
   return c;
 }
 
-void require_promise(const Mesh& input, std::size_t target, Side side, const char* name) {
+BoundingMeshResult require_promise(const Mesh& input, std::size_t target, Side side,
+                                   const char* name, double order_slack = 0.0) {
   BoundingMeshOptions o;
   o.side = side;
   o.target_vertices = target;
+  o.order_slack = order_slack;
   const BoundingMeshResult r = bounding_mesh(input, o);
   const Check c = check_result(input, r, side);
   const double diag = diagonal(input);
-  INFO(name << (side == Side::outer ? " outer" : " inner") << ": " << input.vertices.size()
-            << " -> " << c.vertices << " vertices, stop " << r.stop_reason << ", outside "
-            << c.outside / diag << " of diag, measured " << c.measured / diag << " bound "
-            << r.distance_bound / diag);
+  INFO(name << (side == Side::outer ? " outer" : " inner") << " (order slack " << order_slack
+            << "): " << input.vertices.size() << " -> " << c.vertices << " vertices, stop "
+            << r.stop_reason << ", outside " << c.outside / diag << " of diag, measured "
+            << c.measured / diag << " bound " << r.distance_bound / diag);
   CHECK(c.closed_manifold);
   CHECK(c.intersections == 0);
   CHECK(c.outside <= 1e-6 * diag);
@@ -89,6 +91,7 @@ void require_promise(const Mesh& input, std::size_t target, Side side, const cha
     CHECK(vout >= vin * (1 - 1e-9));
   else
     CHECK(vout <= vin * (1 + 1e-9));
+  return r;
 }
 
 }  // namespace
@@ -293,6 +296,43 @@ TEST_CASE("outer and inner bounding meshes of generated shapes keep the promise"
   }
 }
 
+// The relaxed order changes which edge goes next, never the checks a contraction passes: the
+// promise holds just the same. (How close the result is depends on the whole sequence of
+// contractions, for either order: see the bench for the numbers.)
+TEST_CASE("a relaxed greedy order keeps the promise", "[bounding_mesh]") {
+  struct Shape {
+    const char* name;
+    Mesh mesh;
+    std::size_t target;
+  };
+  const Shape shapes[] = {
+      {"icosphere", icosphere(4, 1.0), 120},    {"torus", torus(2.0, 0.5, 64, 32), 200},
+      {"fine cube", box(Vec3(1, 2, 3), 16), 8}, {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
+      {"fork", fork_shape(1.0, 1.0, 6), 60},
+  };
+  for (const Shape& s : shapes)
+    for (Side side : {Side::outer, Side::inner}) {
+      const BoundingMeshResult relaxed = require_promise(s.mesh, s.target, side, s.name, 1.0);
+      CHECK(relaxed.stop_reason == "target");
+      require_promise(s.mesh, s.target, side, s.name, 4.0);
+    }
+}
+
+TEST_CASE("a relaxed order still stops before a cost above epsilon^2", "[bounding_mesh]") {
+  const Mesh m = icosphere(4, 1.0);
+  BoundingMeshOptions o;
+  o.epsilon = 0.01;
+  o.order_slack = 4.0;
+  const auto r = bounding_mesh(m, o);
+  CHECK(r.stop_reason == "epsilon");
+  CHECK(r.max_cost_distance <= 0.01);
+  CHECK(r.mesh.vertices.size() < m.vertices.size());
+  o.order_slack = -1.0;
+  CHECK_THROWS_WITH(bounding_mesh(m, o), Catch::Contains("order_slack"));
+  o.order_slack = std::nan("");
+  CHECK_THROWS_WITH(bounding_mesh(m, o), Catch::Contains("order_slack"));
+}
+
 TEST_CASE("far from the origin the promise still holds", "[bounding_mesh]") {
   const Mesh m = translated(torus(0.2, 0.05, 48, 24), Vec3(1000.0, -2000.0, 500.0));
   require_promise(m, 100, Side::outer, "far torus");
@@ -421,6 +461,8 @@ TEST_CASE("bunny: outer and inner bounding meshes keep the promise", "[bounding_
   const Mesh bunny = load_mesh(path);
   require_promise(bunny, 400, Side::outer, "bunny");
   require_promise(bunny, 400, Side::inner, "bunny");
+  require_promise(bunny, 400, Side::outer, "bunny", 4.0);
+  require_promise(bunny, 400, Side::inner, "bunny", 4.0);
 }
 
 TEST_CASE("bumpy sphere 41k -> 1000 keeps the promise", "[bounding_mesh][data]") {
@@ -428,6 +470,7 @@ TEST_CASE("bumpy sphere 41k -> 1000 keeps the promise", "[bounding_mesh][data]")
   if (path.empty()) return;
   const Mesh bumpy = load_mesh(path);
   require_promise(bumpy, 1000, Side::outer, "bumpy_s6");
+  require_promise(bumpy, 1000, Side::outer, "bumpy_s6", 4.0);
 }
 
 TEST_CASE("safehull mesh: clear errors, no output file", "[bounding_mesh][cli]") {

@@ -49,6 +49,12 @@ struct BoundingMeshOptions {
   /// Record BoundingMeshResult::cost_history (one value per contraction): lets a caller share a
   /// vertex budget between parts by cost instead of by size.
   bool record_costs = false;
+  /// Relaxed greedy order (experimental; 0: the strict order). Each contraction then costs at
+  /// most (1 + order_slack) times the cheapest valid contraction at that moment, rather than
+  /// exactly the cheapest: an edge known only by a lower bound waits until that bound times
+  /// (1 + order_slack) reaches the top, so fewer edges are solved before a nearby contraction
+  /// changes them again. The promise does not depend on the order.
+  double order_slack = 0.0;
 };
 
 struct BoundingMeshResult {
