@@ -50,10 +50,11 @@ struct BoundingMeshOptions {
   /// vertex budget between parts by cost instead of by size.
   bool record_costs = false;
   /// Relaxed greedy order (experimental; 0: the strict order). Each contraction then costs at
-  /// most (1 + order_slack) times the cheapest valid contraction at that moment, rather than
-  /// exactly the cheapest: an edge known only by a lower bound waits until that bound times
-  /// (1 + order_slack) reaches the top, so fewer edges are solved before a nearby contraction
-  /// changes them again. The promise does not depend on the order.
+  /// most (1 + order_slack) times what any edge still in the queue costs (up to the tiny
+  /// midpoint pull), rather than the least: an edge known only by a lower bound waits until that
+  /// bound times (1 + order_slack) reaches the top, so fewer edges are solved before a nearby
+  /// contraction changes them again. The promise does not depend on the order; the result does
+  /// (bench_bounding_mesh's BM_bounding_mesh_relaxed has the numbers). Finite, >= 0.
   double order_slack = 0.0;
 };
 
