@@ -491,6 +491,40 @@ static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
   return nearest;
 }
 
+// The least gain, in thresholds, of the certified bulge (against the solid decomposed, the
+// bounding mesh) for which the hulls of refined clusters replace those of the segmentation's: a
+// smaller one need not hold against the part inside it. Measured on the demo's base: 4.1765% ->
+// 4.1737% against its bounding mesh was 4.20% -> 4.26% against the part; the gripper palm gains
+// 0.59% (4.47% -> 3.89%).
+constexpr double kRefinedGain = 0.05;
+
+// Hulls of the clusters as cover_clusters makes them, and of the clusters refined at their worst
+// boundary (refine_clusters) when that moved anything: those of the refined clusters are kept
+// when their certified bulge is smaller by kRefinedGain thresholds (both verified). The
+// refinement lowers the largest bulge of the clusters' own hulls, which the reduction to the
+// vertex cap and the void pieces need not follow.
+static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
+                                     const DecomposeOptions& options,
+                                     const std::vector<std::vector<int>>& clusters, double D,
+                                     double goal) {
+  DecomposeResult result = cover_clusters(input, target, options, clusters, D, goal);
+  double floor = 0.0;
+  const std::vector<std::vector<int>> refined =
+      detail::refine_clusters(input, clusters, goal, &floor);
+  if (refined == clusters) return result;
+  // Hulls that contain the refined clusters bulge at least as far as their grid maximum: when
+  // that is no less than the result's certified bulge, they cannot do better.
+  const double bulge = certified_bulge(result.hulls, input);
+  if (floor >= bulge) return result;
+  // A trial that cannot be verified is dropped: the first result is verified already.
+  try {
+    DecomposeResult other = cover_clusters(input, target, options, refined, D, goal);
+    if (bulge_below(other.hulls, input, bulge - kRefinedGain * goal)) result = std::move(other);
+  } catch (const Error&) {
+  }
+  return result;
+}
+
 // The retry of decompose below the cap: the hulls of a segmentation with the spending
 // threshold replace `result` (of certified bulge `bulge`) when their certified bulge is smaller.
 static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOptions& options,
@@ -501,7 +535,7 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
     DecomposeResult spent =
-        cover_clusters(input, target, options, detail::segment(input, spend), D, so.concavity);
+        cover_refined(input, target, options, detail::segment(input, spend), D, so.concavity);
     if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
   } catch (const Error&) {
   }
@@ -529,7 +563,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   so.virtual_distance = so.concavity;
   std::vector<std::vector<int>> near;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
-  DecomposeResult result = cover_clusters(input, target, options, clusters, D, so.concavity);
+  DecomposeResult result = cover_refined(input, target, options, clusters, D, so.concavity);
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
@@ -549,7 +583,7 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // parts: the demo's shoulder 3.3% against 6.3%, the bunny 2.9% against 3.6% at 16/16.
   if (!near.empty() && near != clusters) {
     try {
-      DecomposeResult other = cover_clusters(input, target, options, near, D, so.concavity);
+      DecomposeResult other = cover_refined(input, target, options, near, D, so.concavity);
       if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input)))
         result = std::move(other);
     } catch (const Error&) {

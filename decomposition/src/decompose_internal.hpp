@@ -24,6 +24,18 @@ struct SegmentOptions {
 std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options,
                                       std::vector<std::vector<int>>* near = nullptr);
 
+/// The clusters (ascending triangle lists of the closed `mesh`) after moving triangles out of
+/// the cluster whose hull bulges most, near its worst point, to the clusters beside them, a few
+/// times, each time only when that lowers the larger bulge of the clusters involved (the exact
+/// distance outside the solid on a grid over their hulls' faces, spaced half of `threshold`).
+/// Only clusters bulging more than 1.75 `threshold` are touched; `clusters` when nothing moves.
+/// The result is a partition of the same triangles, in the order segment() returns. `largest`,
+/// when given, receives the largest grid bulge of the refined clusters' hulls when anything moved
+/// (0 otherwise): a lower bound of the bulge of any hulls containing them.
+std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
+                                              const std::vector<std::vector<int>>& clusters,
+                                              double threshold, double* largest = nullptr);
+
 /// A convex polytope during reduction and repair: its vertices and outward triangles.
 struct Polytope {
   std::vector<Vec3> vertices;

@@ -140,3 +140,11 @@ TEST_CASE("decompose: the ATHLETE body at 64 hulls of 64 vertices spends hulls o
   if (stl.empty()) return;
   check_link(stl, 64, 0.02);
 }
+
+// The gripper palm's four counterbores (radius 5.5 mm, 4.5% of its diagonal) each lay inside
+// one cluster at the cap, whose hull bridges it (4.54%); a hole's rim needs three clusters for
+// every chord of a cluster's part of it to stay near the wall. refine_clusters moves the
+// triangles around the worst one out to the clusters beside it, split among them.
+TEST_CASE("decompose: the demo gripper palm at 16 hulls of 16 vertices", "[decomposition][cli]") {
+  check_demo_link("gripper_palm", 0.041);
+}
