@@ -201,6 +201,67 @@ TEST_CASE("decompose: walled parts meet the bulge targets", "[decomposition]") {
     }
 }
 
+// A slotted bar: two prongs either side of a slot one cell wide on a base. Three clusters
+// (each prong, the base) keep their hulls in the solid; here the left prong's cluster also holds
+// a small patch of the slot's far wall, as a greedy merge can leave it, and its hull bridges the
+// slot. refine_clusters moves the patch back. Checked independently: the partition, and the
+// clusters' hulls sampled (chords and convex combinations) against the solid by winding number
+// and surface distance.
+TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[decomposition]") {
+  const Mesh bar = extrude_cells({"####.####", "####.####", "####.####", "####.####", "#########"},
+                                 1.0, 0.25, 2);
+  const double D = diagonal(bar);
+  std::vector<std::vector<int>> clusters(3);  // left prong and patch, right prong, base
+  for (int t = 0; t < static_cast<int>(bar.triangles.size()); ++t) {
+    Vec3 lo = bar.vertices[bar.triangles[t][0]], hi = lo, centre = Vec3::Zero();
+    for (int v : bar.triangles[t]) {
+      lo = lo.cwiseMin(bar.vertices[v]);
+      hi = hi.cwiseMax(bar.vertices[v]);
+      centre += bar.vertices[v] / 3.0;
+    }
+    const bool left = hi.x() <= -0.5 + 1e-9 && lo.y() >= -1.5 - 1e-9;
+    const bool right = lo.x() >= 0.5 - 1e-9 && lo.y() >= -1.5 - 1e-9;
+    const bool patch = right && centre.x() < 0.5 + 1e-9 && centre.y() > 1.5 && centre.y() < 2.0;
+    clusters[left || patch ? 0 : right ? 1 : 2].push_back(t);
+  }
+  auto worst = [&](const std::vector<std::vector<int>>& cs) {
+    double w = 0.0;
+    for (const std::vector<int>& c : cs) {
+      std::vector<Vec3> points;
+      for (int t : c)
+        for (int v : bar.triangles[t]) points.push_back(bar.vertices[v]);
+      std::vector<Vec3> samples = chord_points(points, 60);
+      for (const Vec3& p : hull_points(points, 2000, 11)) samples.push_back(p);
+      w = std::max(w, farthest_outside(bar, samples));
+    }
+    return w;
+  };
+  const double before = worst(clusters);
+  REQUIRE(before > 0.03 * D);  // the slot is 1 wide, the diagonal 10.3
+
+  const double threshold = 0.02 * D;  // decompose's default
+  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
+  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
+  REQUIRE(refined.size() == clusters.size());
+  std::vector<int> all;
+  for (const std::vector<int>& c : refined) {
+    REQUIRE(!c.empty());
+    CHECK(std::is_sorted(c.begin(), c.end()));
+    all.insert(all.end(), c.begin(), c.end());
+  }
+  std::sort(all.begin(), all.end());
+  std::vector<int> every(bar.triangles.size());
+  for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
+  CHECK(all == every);  // a partition of the same triangles
+  const double after = worst(refined);
+  CHECK(after <= 0.005 * D);
+
+  // The clusters of the segmentation itself, at the same cap, are left as they are: they do
+  // not bridge the slot.
+  const std::vector<std::vector<int>> own = clusters_of(bar, 3);
+  CHECK(detail::refine_clusters(bar, own, threshold) == own);
+}
+
 TEST_CASE("segment: bunny table and the 10k torus time", "[.report]") {
   // The bunny beside the generated shapes of test_decompose's table; the time of a 10k-triangle
   // decomposition as the fastest of three runs (the machine is shared).
