@@ -24,6 +24,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "decompose_internal.hpp"
 #include "safehull/decompose.hpp"
@@ -512,6 +513,119 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
   }
 }
 
+// How many of the pairs ranked by their sampled bulge rebalance_clusters prices exactly.
+constexpr std::size_t kRebalancePairs = 8;
+
+// At most how many rounds of rebalance_clusters decompose runs.
+constexpr int kRebalanceRounds = 3;
+
+// The two halves of the triangles `cluster` of `mesh` on either side of the median of their
+// centroids along the longest side of the centroids' box: a cut across the cluster's long
+// direction, the one that most shortens what its hull must span. Ties are broken by triangle
+// index, so the split is deterministic. Both halves ascending.
+static std::array<std::vector<int>, 2> halve_cluster(const Mesh& mesh,
+                                                     const std::vector<int>& cluster) {
+  std::vector<Vec3> centroids;
+  centroids.reserve(cluster.size());
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (int t : cluster) {
+    const Triangle& tri = mesh.triangles[t];
+    const Vec3 c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+    centroids.push_back(c);
+  }
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  std::vector<std::pair<double, int>> order;
+  order.reserve(cluster.size());
+  for (std::size_t i = 0; i < cluster.size(); ++i)
+    order.emplace_back(centroids[i][axis], cluster[i]);
+  std::sort(order.begin(), order.end());
+  std::array<std::vector<int>, 2> halves;
+  for (std::size_t i = 0; i < order.size(); ++i)
+    halves[2 * i < order.size() ? 0 : 1].push_back(order[i].second);
+  for (std::vector<int>& h : halves) std::sort(h.begin(), h.end());
+  return halves;
+}
+
+// At the hull cap, the clusters with the worst hull halved and the two others whose union's
+// exact hull bulges least merged, so the count stays; empty when no pair is found. A cluster of
+// many triangles can be concave only a little yet lose much to the reduction to the vertex cap
+// (the demo's wrist_pitch: a cluster of 867 triangles, exact hull 1.7%, reduced 4.8%), which the
+// segmentation, pricing merges by their clusters' exact hulls, does not see.
+static std::vector<std::vector<int>> rebalance_clusters(
+    const Mesh& input, const std::vector<std::vector<int>>& clusters, const DecomposeResult& result,
+    double D, std::size_t max_hull_vertices) {
+  const std::size_t n = clusters.size();
+  if (n < 3 || result.hulls.size() != n) return {};
+  std::size_t worst = 0;
+  double worst_bulge = -1.0;
+  for (std::size_t c = 0; c < n; ++c) {
+    const double b = certified_bulge({result.hulls[c]}, input);
+    if (b > worst_bulge) worst_bulge = b, worst = c;
+  }
+  if (clusters[worst].size() < 2) return {};
+  std::vector<std::vector<Vec3>> points(n);
+  std::vector<int> seen(input.vertices.size(), -1);
+  for (std::size_t c = 0; c < n; ++c)
+    for (int t : clusters[c])
+      for (int v : input.triangles[t])
+        if (seen[v] != static_cast<int>(c)) {
+          seen[v] = static_cast<int>(c);
+          points[c].push_back(input.vertices[v]);
+        }
+  // Pairs are priced by the certified bulge of their union's hull reduced to the vertex cap, as
+  // the pipeline reduces it: the exact hull of two large clusters has its vertices on the
+  // surface, and its sampled bulge says nothing of what the reduction costs (the wrist_pitch:
+  // 0.01% sampled, 5.3% after). That pricing is slow, so the pairs are first ranked by the
+  // sampled bulge of their exact union and only the few best are priced.
+  std::vector<std::pair<double, std::pair<std::size_t, std::size_t>>> ranked;
+  std::vector<detail::Polytope> unions;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i == worst) continue;
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (j == worst) continue;
+      std::vector<Vec3> ps = points[i];
+      ps.insert(ps.end(), points[j].begin(), points[j].end());
+      const detail::Polytope p = detail::solid_hull(ps, 1e-6 * D);
+      ConvexHull h;
+      h.mesh.vertices = p.vertices;
+      h.mesh.triangles = p.faces;
+      ranked.push_back({hull_bulge({h}, input), {i, j}});
+    }
+  }
+  std::sort(ranked.begin(), ranked.end());
+  const detail::OutsideBound outside(input);
+  double best = worst_bulge;
+  std::size_t bi = n, bj = n;
+  for (std::size_t k = 0; k < std::min<std::size_t>(kRebalancePairs, ranked.size()); ++k) {
+    const auto [i, j] = ranked[k].second;
+    std::vector<Vec3> ps = points[i];
+    ps.insert(ps.end(), points[j].begin(), points[j].end());
+    const detail::Polytope p =
+        detail::reduce_vertices(detail::solid_hull(ps, 1e-6 * D), max_hull_vertices, &outside);
+    ConvexHull h;
+    h.mesh.vertices = p.vertices;
+    h.mesh.triangles = p.faces;
+    const double b = certified_bulge({h}, input);
+    if (b < best) best = b, bi = i, bj = j;
+  }
+  if (bi == n) return {};
+  std::vector<std::vector<int>> out;
+  for (std::size_t c = 0; c < n; ++c)
+    if (c != worst && c != bi && c != bj) out.push_back(clusters[c]);
+  std::vector<int> merged = clusters[bi];
+  merged.insert(merged.end(), clusters[bj].begin(), clusters[bj].end());
+  std::sort(merged.begin(), merged.end());
+  out.push_back(std::move(merged));
+  for (std::vector<int>& h : halve_cluster(input, clusters[worst])) out.push_back(std::move(h));
+  // The order of segment: ascending by first triangle.
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
                           const Mesh& original) {
   const auto start = std::chrono::steady_clock::now();
@@ -552,13 +666,38 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // The segmentation whose last merges were priced by their hulls' exact bulge, when it differs:
   // the result with the smaller certified bulge is kept (both verified). Either wins on some
   // parts: the demo's shoulder 3.3% against 6.3%, the bunny 2.9% against 3.6% at 16/16.
+  const std::vector<std::vector<int>>* chosen = &clusters;
   if (!near.empty() && near != clusters) {
     try {
       DecomposeResult other = cover_clusters(input, target, options, near, D, so.concavity);
-      if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input)))
+      if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
         result = std::move(other);
+        chosen = &near;
+      }
     } catch (const Error&) {
     }
+  }
+  // At the cap and missing the threshold: the worst hull's cluster halved, two others merged
+  // (rebalance_clusters), kept when its certified bulge is smaller (both verified); again from
+  // the kept one, a few rounds, as the next worst hull may be halved the same way.
+  std::vector<std::vector<int>> current = *chosen;
+  for (int round = 0; round < kRebalanceRounds && clusters.size() == so.max_clusters &&
+                      !bulge_below(result.hulls, input, so.concavity);
+       ++round) {
+    std::vector<std::vector<int>> rebalanced =
+        rebalance_clusters(input, current, result, D, options.max_hull_vertices);
+    if (rebalanced.empty()) break;
+    bool kept = false;
+    try {
+      DecomposeResult other = cover_clusters(input, target, options, rebalanced, D, so.concavity);
+      if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
+        result = std::move(other);
+        current = std::move(rebalanced);
+        kept = true;
+      }
+    } catch (const Error&) {
+    }
+    if (!kept) break;
   }
   if (spend)
     spend_hulls(input, target, options, so, D, certified_bulge(result.hulls, input), result);
