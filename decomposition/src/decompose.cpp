@@ -550,8 +550,9 @@ static std::array<std::vector<int>, 2> halve_cluster(const Mesh& mesh,
   return halves;
 }
 
-// At the hull cap, the clusters with the worst hull halved and the two others whose union's
-// exact hull bulges least merged, so the count stays; empty when no pair is found. A cluster of
+// At the hull cap: `clusters` with the cluster of the worst hull of `result` halved
+// (halve_cluster) and the two others whose union, reduced to the vertex cap, bulges least
+// merged, so the count stays; empty when no union bulges less than the worst hull. A cluster of
 // many triangles can be concave only a little yet lose much to the reduction to the vertex cap
 // (the demo's wrist_pitch: a cluster of 867 triangles, exact hull 1.7%, reduced 4.8%), which the
 // segmentation, pricing merges by their clusters' exact hulls, does not see.
@@ -582,7 +583,6 @@ static std::vector<std::vector<int>> rebalance_clusters(
   // 0.01% sampled, 5.3% after). That pricing is slow, so the pairs are first ranked by the
   // sampled bulge of their exact union and only the few best are priced.
   std::vector<std::pair<double, std::pair<std::size_t, std::size_t>>> ranked;
-  std::vector<detail::Polytope> unions;
   for (std::size_t i = 0; i < n; ++i) {
     if (i == worst) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
