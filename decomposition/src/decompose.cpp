@@ -25,6 +25,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <optional>
 
 #include "decompose_internal.hpp"
 #include "safehull/decompose.hpp"
@@ -86,6 +88,24 @@ struct HullSet {
     return best;
   }
 };
+
+// Lexicographic order of point sets (sizes first), for ReducedHulls' map.
+struct PointsLess {
+  bool operator()(const std::vector<Vec3>& a, const std::vector<Vec3>& b) const {
+    if (a.size() != b.size()) return a.size() < b.size();
+    for (std::size_t i = 0; i < a.size(); ++i)
+      for (int k = 0; k < 3; ++k)
+        if (a[i][k] != b[i][k]) return a[i][k] < b[i][k];
+    return false;
+  }
+};
+
+// The reduced hulls of point sets made during one decompose call. Its trials (the void rule of
+// cover_clusters, the near segmentation, rebalancing, spending) share most clusters, and the
+// reduction of a cluster's points to the vertex cap, a function of the points alone for one
+// input and vertex cap, is most of what making their hulls costs: a trial then only reduces
+// the clusters it changed, and its output is the same as without the cache.
+using ReducedHulls = std::map<std::vector<Vec3>, Polytope, PointsLess>;
 
 void validate(const Mesh& mesh, const char* what) {
   if (mesh.triangles.empty())
@@ -345,7 +365,7 @@ constexpr double kSpendConcavity = 0.05;
 static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                          const DecomposeOptions& options,
                                          const std::vector<std::vector<int>>& clusters, double D,
-                                         bool by_growth) {
+                                         bool by_growth, ReducedHulls& reduced_hulls) {
   const double tol = 1e-12 * D;
   const detail::OutsideBound outside(input);
   HullSet set;
@@ -417,15 +437,19 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
       if (!dirty[c]) continue;
       if (!holds[c]) grown_only = false;
       holds[c] = 0;
-      Polytope full = detail::solid_hull(set.points[c], set.thickness);
-      Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
-      // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
-      // triangle that does not support the rest when vertices are nearly coplanar. The hull of
-      // the vertices contains the polytope, so containment only gains.
-      Polytope convex;
-      if (detail::qhull_polytope(reduced.vertices, convex)) reduced = std::move(convex);
-      detail::grow_to_contain(reduced, set.points[c], tol);
-      set.rebuild(c, &reduced);
+      auto known = reduced_hulls.find(set.points[c]);
+      if (known == reduced_hulls.end()) {
+        Polytope full = detail::solid_hull(set.points[c], set.thickness);
+        Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
+        // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
+        // triangle that does not support the rest when vertices are nearly coplanar. The hull
+        // of the vertices contains the polytope, so containment only gains.
+        Polytope convex;
+        if (detail::qhull_polytope(reduced.vertices, convex)) reduced = std::move(convex);
+        detail::grow_to_contain(reduced, set.points[c], tol);
+        known = reduced_hulls.emplace(set.points[c], std::move(reduced)).first;
+      }
+      set.rebuild(c, &known->second);
       dirty[c] = 0;
     }
     auto repair = [&](const std::vector<Vec3>& ps) {
@@ -479,13 +503,15 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
 static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
                                       const DecomposeOptions& options,
                                       const std::vector<std::vector<int>>& clusters, double D,
-                                      double goal) {
-  DecomposeResult nearest = hulls_of_clusters(input, target, options, clusters, D, false);
+                                      double goal, ReducedHulls& reduced_hulls) {
+  DecomposeResult nearest =
+      hulls_of_clusters(input, target, options, clusters, D, false, reduced_hulls);
   if (nearest.interior_uncovered == 0 || bulge_below(nearest.hulls, input, goal)) return nearest;
   const double bulge = certified_bulge(nearest.hulls, input);
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
-    DecomposeResult grown = hulls_of_clusters(input, target, options, clusters, D, true);
+    DecomposeResult grown =
+        hulls_of_clusters(input, target, options, clusters, D, true, reduced_hulls);
     if (bulge_below(grown.hulls, input, bulge)) return grown;
   } catch (const Error&) {
   }
@@ -496,13 +522,13 @@ static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
 // threshold replace `result` (of certified bulge `bulge`) when their certified bulge is smaller.
 static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOptions& options,
                         const detail::SegmentOptions& so, double D, double bulge,
-                        DecomposeResult& result) {
+                        DecomposeResult& result, ReducedHulls& reduced_hulls) {
   detail::SegmentOptions spend = so;
   spend.concavity = kSpendConcavity * so.concavity;
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
-    DecomposeResult spent =
-        cover_clusters(input, target, options, detail::segment(input, spend), D, so.concavity);
+    DecomposeResult spent = cover_clusters(input, target, options, detail::segment(input, spend), D,
+                                           so.concavity, reduced_hulls);
     if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
   } catch (const Error&) {
   }
@@ -510,6 +536,23 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
 
 // How many of the pairs ranked by their sampled bulge rebalance_clusters prices exactly.
 constexpr std::size_t kRebalancePairs = 8;
+
+// The least gain, relative to the worst hull's bulge, a round of rebalance_clusters must be
+// able to make to be tried: the bunny's rounds gain 2% and 1%.
+constexpr double kRebalanceGain = 0.01;
+
+// The vertices of the triangles `cluster` of `mesh`, each once, in order of first use.
+static std::vector<Vec3> cluster_points(const Mesh& mesh, const std::vector<int>& cluster) {
+  std::vector<char> seen(mesh.vertices.size(), 0);
+  std::vector<Vec3> out;
+  for (int t : cluster)
+    for (int v : mesh.triangles[t])
+      if (!seen[v]) seen[v] = 1, out.push_back(mesh.vertices[v]);
+  return out;
+}
+
+// How closely, relative to the threshold, rebalance_clusters bounds the bulge of hulls.
+constexpr double kRebalanceTolerance = 0.05;
 
 // At most how many rounds of rebalance_clusters decompose runs.
 constexpr int kRebalanceRounds = 3;
@@ -545,6 +588,98 @@ static std::array<std::vector<int>, 2> halve_cluster(const Mesh& mesh,
   return halves;
 }
 
+// Pairs (i < j, ascending) of `clusters` of `mesh` that may merge: those that share a mesh
+// edge (neighbours in the dual graph), and those of different connected components whose
+// vertex boxes lie within `reach` of each other (the segmentation's virtual dual edges join
+// such components). Two clusters apart on one surface leave the solid between them when merged.
+static std::vector<std::pair<std::size_t, std::size_t>> mergeable_pairs(
+    const Mesh& mesh, const std::vector<std::vector<int>>& clusters, double reach) {
+  std::vector<int> label(mesh.triangles.size(), -1);
+  for (std::size_t c = 0; c < clusters.size(); ++c)
+    for (int t : clusters[c]) label[t] = static_cast<int>(c);
+  // Each edge as its sorted vertex pair with the triangle it came from; a sort puts the two
+  // triangles of an edge side by side.
+  std::vector<std::pair<std::pair<int, int>, int>> edges;
+  edges.reserve(3 * mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
+      edges.push_back({{std::min(a, b), std::max(a, b)}, static_cast<int>(t)});
+    }
+  std::sort(edges.begin(), edges.end());
+  std::vector<int> parent(mesh.triangles.size());
+  for (std::size_t t = 0; t < parent.size(); ++t) parent[t] = static_cast<int>(t);
+  const auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t k = 1; k < edges.size(); ++k) {
+    if (edges[k].first != edges[k - 1].first) continue;
+    const int s = edges[k - 1].second, t = edges[k].second;
+    parent[find(s)] = find(t);
+    const int a = label[s], b = label[t];
+    if (a >= 0 && b >= 0 && a != b) pairs.emplace_back(std::min(a, b), std::max(a, b));
+  }
+  std::vector<Box> boxes(clusters.size());
+  std::vector<std::vector<int>> components(clusters.size());
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    Box& b = boxes[c];
+    b.min = b.max = mesh.vertices[mesh.triangles[clusters[c][0]][0]];
+    for (int t : clusters[c]) {
+      for (int v : mesh.triangles[t])
+        b.min = b.min.cwiseMin(mesh.vertices[v]), b.max = b.max.cwiseMax(mesh.vertices[v]);
+      components[c].push_back(find(t));
+    }
+    std::sort(components[c].begin(), components[c].end());
+    components[c].erase(std::unique(components[c].begin(), components[c].end()),
+                        components[c].end());
+  }
+  for (std::size_t i = 0; i < clusters.size(); ++i)
+    for (std::size_t j = i + 1; j < clusters.size(); ++j) {
+      const Vec3 gap = (boxes[i].min - boxes[j].max).cwiseMax(boxes[j].min - boxes[i].max);
+      if (gap.cwiseMax(0.0).norm() > reach) continue;
+      if (components[i] != components[j]) pairs.emplace_back(i, j);
+    }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  return pairs;
+}
+
+// What the rounds of rebalance_clusters share: the input's ray and distance structures, and
+// each pair's prices by the two clusters' triangles, for the pairs a round leaves alone keep
+// them.
+struct Rebalancing {
+  using Key = std::pair<std::vector<int>, std::vector<int>>;
+  Rebalancing(const Mesh& input, double goal)
+      : rays(input), outside(input), absolute(kRebalanceTolerance * goal) {}
+  // A certified bound of the bulge of `hulls`, refined to within `absolute`: hulls and unions
+  // are compared with each other and with the threshold, and refining the bound of a hull that
+  // lies on the surface to 5% of its small bulge takes seconds (the ATHLETE body).
+  double bulge(const std::vector<ConvexHull>& hulls, const Mesh& input) const {
+    return bulge_bounds(hulls, input, absolute).upper;
+  }
+  detail::VerticalRays rays;
+  detail::OutsideBound outside;
+  double absolute;                // mesh units
+  std::map<Key, double> sampled;  // sampled bulge of the union's exact hull
+  std::map<Key, double> reduced;  // certified bulge of the union's hull reduced to the cap
+  // Certified bulge of each hull by its vertices: most hulls of a kept round are those of the
+  // round before, and certifying them all again is most of what finding the worst costs.
+  std::map<std::vector<Vec3>, double, PointsLess> hulls;
+};
+
+// The hull of `points` reduced to `max_vertices` as a ConvexHull (exact when 0).
+static ConvexHull union_hull(const std::vector<Vec3>& points, double thickness,
+                             std::size_t max_vertices, const detail::OutsideBound& outside) {
+  detail::Polytope p = detail::solid_hull(points, thickness);
+  if (max_vertices > 0) p = detail::reduce_vertices(p, max_vertices, &outside);
+  ConvexHull h;
+  h.mesh.vertices = std::move(p.vertices);
+  h.mesh.triangles = std::move(p.faces);
+  return h;
+}
+
 // At the hull cap: `clusters` with the cluster of the worst hull of `result` halved
 // (halve_cluster) and the two others whose union, reduced to the vertex cap, bulges least
 // merged, so the count stays; empty when no union bulges less than the worst hull. A cluster of
@@ -553,61 +688,81 @@ static std::array<std::vector<int>, 2> halve_cluster(const Mesh& mesh,
 // segmentation, pricing merges by their clusters' exact hulls, does not see.
 static std::vector<std::vector<int>> rebalance_clusters(
     const Mesh& input, const std::vector<std::vector<int>>& clusters, const DecomposeResult& result,
-    double D, std::size_t max_hull_vertices) {
+    double D, double reach, std::size_t max_hull_vertices, Rebalancing& state) {
   const std::size_t n = clusters.size();
   if (n < 3 || result.hulls.size() != n) return {};
   std::size_t worst = 0;
   double worst_bulge = -1.0;
   for (std::size_t c = 0; c < n; ++c) {
-    const double b = certified_bulge({result.hulls[c]}, input);
-    if (b > worst_bulge) worst_bulge = b, worst = c;
+    auto it = state.hulls.find(result.hulls[c].mesh.vertices);
+    if (it == state.hulls.end())
+      it = state.hulls.emplace(result.hulls[c].mesh.vertices, state.bulge({result.hulls[c]}, input))
+               .first;
+    if (it->second > worst_bulge) worst_bulge = it->second, worst = c;
   }
-  if (clusters[worst].size() < 2) return {};
-  std::vector<std::vector<Vec3>> points(n);
-  std::vector<int> seen(input.vertices.size(), -1);
+  const auto bulge_of = [&](std::size_t c) {
+    return state.hulls.at(result.hulls[c].mesh.vertices);
+  };
+  double second = 0.0;
   for (std::size_t c = 0; c < n; ++c)
-    for (int t : clusters[c])
-      for (int v : input.triangles[t])
-        if (seen[v] != static_cast<int>(c)) {
-          seen[v] = static_cast<int>(c);
-          points[c].push_back(input.vertices[v]);
-        }
+    if (c != worst) second = std::max(second, bulge_of(c));
+  // A round lowers the bound to no less than the next worst hull's (unless that one is merged):
+  // not worth a cover when that is within kRebalanceGain of the worst (the ATHLETE hip and body,
+  // whose two worst hulls are mirror images, and the Robotiq base's second round).
+  if (clusters[worst].size() < 2 || second > (1.0 - kRebalanceGain) * worst_bulge) return {};
+  std::vector<std::vector<Vec3>> points(n);
+  for (std::size_t c = 0; c < n; ++c) points[c] = cluster_points(input, clusters[c]);
+  const auto both = [&](std::size_t i, std::size_t j) {
+    std::vector<Vec3> ps = points[i];
+    ps.insert(ps.end(), points[j].begin(), points[j].end());
+    return ps;
+  };
   // Pairs are priced by the certified bulge of their union's hull reduced to the vertex cap, as
   // the pipeline reduces it: the exact hull of two large clusters has its vertices on the
   // surface, and its sampled bulge says nothing of what the reduction costs (the wrist_pitch:
-  // 0.01% sampled, 5.3% after). That pricing is slow, so the pairs are first ranked by the
-  // sampled bulge of their exact union and only the few best are priced.
+  // 0.01% sampled, 5.3% after). That pricing is slow, so the pairs that may merge
+  // (mergeable_pairs) are first ranked by the sampled bulge of their exact union and only the
+  // few best are priced; both prices are kept for later rounds.
   std::vector<std::pair<double, std::pair<std::size_t, std::size_t>>> ranked;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i == worst) continue;
-    for (std::size_t j = i + 1; j < n; ++j) {
-      if (j == worst) continue;
-      std::vector<Vec3> ps = points[i];
-      ps.insert(ps.end(), points[j].begin(), points[j].end());
-      const detail::Polytope p = detail::solid_hull(ps, 1e-6 * D);
-      ConvexHull h;
-      h.mesh.vertices = p.vertices;
-      h.mesh.triangles = p.faces;
-      ranked.push_back({hull_bulge({h}, input), {i, j}});
+  for (const auto& [i, j] : mergeable_pairs(input, clusters, reach)) {
+    if (i == worst || j == worst) continue;
+    const Rebalancing::Key key{clusters[i], clusters[j]};
+    auto it = state.sampled.find(key);
+    if (it == state.sampled.end()) {
+      const ConvexHull h = union_hull(both(i, j), 1e-6 * D, 0, state.outside);
+      const double b = detail::max_distance_outside(input, state.rays, hull_samples(h.mesh));
+      it = state.sampled.emplace(key, b).first;
     }
+    ranked.push_back({it->second, {i, j}});
   }
   std::sort(ranked.begin(), ranked.end());
-  const detail::OutsideBound outside(input);
   double best = worst_bulge;
   std::size_t bi = n, bj = n;
   for (std::size_t k = 0; k < std::min<std::size_t>(kRebalancePairs, ranked.size()); ++k) {
     const auto [i, j] = ranked[k].second;
-    std::vector<Vec3> ps = points[i];
-    ps.insert(ps.end(), points[j].begin(), points[j].end());
-    const detail::Polytope p =
-        detail::reduce_vertices(detail::solid_hull(ps, 1e-6 * D), max_hull_vertices, &outside);
-    ConvexHull h;
-    h.mesh.vertices = p.vertices;
-    h.mesh.triangles = p.faces;
-    const double b = certified_bulge({h}, input);
-    if (b < best) best = b, bi = i, bj = j;
+    const Rebalancing::Key key{clusters[i], clusters[j]};
+    auto it = state.reduced.find(key);
+    if (it == state.reduced.end()) {
+      const ConvexHull h = union_hull(both(i, j), 1e-6 * D, max_hull_vertices, state.outside);
+      it = state.reduced.emplace(key, state.bulge({h}, input)).first;
+    }
+    if (it->second < best) best = it->second, bi = i, bj = j;
   }
   if (bi == n) return {};
+  // What the round can reach by the same prices, the halves included: the hulls it keeps, the
+  // merged pair and the two halves, each reduced to the cap. A round that cannot beat the worst
+  // hull is not covered (the bunny's third round: a half bulges 2.9%).
+  std::array<std::vector<int>, 2> halves = halve_cluster(input, clusters[worst]);
+  double reach_bulge = best;
+  for (std::size_t c = 0; c < n; ++c)
+    if (c != worst && c != bi && c != bj) reach_bulge = std::max(reach_bulge, bulge_of(c));
+  for (const std::vector<int>& h : halves) {
+    if (reach_bulge >= worst_bulge) break;
+    const ConvexHull hull =
+        union_hull(cluster_points(input, h), 1e-6 * D, max_hull_vertices, state.outside);
+    reach_bulge = std::max(reach_bulge, state.bulge({hull}, input));
+  }
+  if (reach_bulge >= worst_bulge) return {};
   std::vector<std::vector<int>> out;
   for (std::size_t c = 0; c < n; ++c)
     if (c != worst && c != bi && c != bj) out.push_back(clusters[c]);
@@ -615,7 +770,7 @@ static std::vector<std::vector<int>> rebalance_clusters(
   merged.insert(merged.end(), clusters[bj].begin(), clusters[bj].end());
   std::sort(merged.begin(), merged.end());
   out.push_back(std::move(merged));
-  for (std::vector<int>& h : halve_cluster(input, clusters[worst])) out.push_back(std::move(h));
+  for (std::vector<int>& h : halves) out.push_back(std::move(h));
   // The order of segment: ascending by first triangle.
   std::sort(out.begin(), out.end());
   return out;
@@ -643,7 +798,9 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   so.virtual_distance = so.concavity;
   std::vector<std::vector<int>> near;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
-  DecomposeResult result = cover_clusters(input, target, options, clusters, D, so.concavity);
+  ReducedHulls reduced_hulls;
+  DecomposeResult result =
+      cover_clusters(input, target, options, clusters, D, so.concavity, reduced_hulls);
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
@@ -664,7 +821,8 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   const std::vector<std::vector<int>>* chosen = &clusters;
   if (!near.empty() && near != clusters) {
     try {
-      DecomposeResult other = cover_clusters(input, target, options, near, D, so.concavity);
+      DecomposeResult other =
+          cover_clusters(input, target, options, near, D, so.concavity, reduced_hulls);
       if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
         result = std::move(other);
         chosen = &near;
@@ -676,15 +834,18 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // (rebalance_clusters), kept when its certified bulge is smaller (both verified); again from
   // the kept one, a few rounds, as the next worst hull may be halved the same way.
   std::vector<std::vector<int>> current = *chosen;
+  std::optional<Rebalancing> rebalancing;
   for (int round = 0; round < kRebalanceRounds && clusters.size() == so.max_clusters &&
                       !bulge_below(result.hulls, input, so.concavity);
        ++round) {
-    std::vector<std::vector<int>> rebalanced =
-        rebalance_clusters(input, current, result, D, options.max_hull_vertices);
+    if (!rebalancing) rebalancing.emplace(input, so.concavity);
+    std::vector<std::vector<int>> rebalanced = rebalance_clusters(
+        input, current, result, D, so.virtual_distance, options.max_hull_vertices, *rebalancing);
     if (rebalanced.empty()) break;
     bool kept = false;
     try {
-      DecomposeResult other = cover_clusters(input, target, options, rebalanced, D, so.concavity);
+      DecomposeResult other =
+          cover_clusters(input, target, options, rebalanced, D, so.concavity, reduced_hulls);
       if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
         result = std::move(other);
         current = std::move(rebalanced);
@@ -695,7 +856,8 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
     if (!kept) break;
   }
   if (spend)
-    spend_hulls(input, target, options, so, D, certified_bulge(result.hulls, input), result);
+    spend_hulls(input, target, options, so, D, certified_bulge(result.hulls, input), result,
+                reduced_hulls);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
