@@ -140,3 +140,13 @@ TEST_CASE("decompose: the ATHLETE body at 64 hulls of 64 vertices spends hulls o
   if (stl.empty()) return;
   check_link(stl, 64, 0.02);
 }
+
+// At the hull cap the wrist pitch's worst hull came from reducing a large, nearly convex
+// cluster to 16 vertices (its exact hull 1.7%, reduced 4.8%), which the segmentation, pricing
+// merges by exact hulls, does not see. Rebalancing halves that cluster and merges the two
+// neighbours whose reduced union bulges least, kept while the certified bulge falls: 4.2% to
+// 2.7%.
+TEST_CASE("decompose: the demo wrist pitch at 16 hulls of 16 vertices is rebalanced",
+          "[decomposition][cli]") {
+  check_demo_link("wrist_pitch", 0.028);
+}
