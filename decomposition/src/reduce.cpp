@@ -120,6 +120,13 @@ static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_
 namespace {
 
 constexpr int kFinal = 4;
+// Vertex counts up to this multiple of the cap may be reduced one collapse per round (see
+// reduce_vertices).
+constexpr std::size_t kSingle = 4;
+// The one-at-a-time reduction replaces the batched one only when its probed bulge is this much
+// smaller: a small probed gain is within what the probes miss, and taken on every hull it costs
+// more than it gains downstream (Robotiq 2F-85 inner knuckle, outer finger: 1.0 loses there).
+constexpr double kSingleGain = 0.95;
 
 struct Collapse {
   bool feasible = false;
@@ -721,9 +728,10 @@ static Polytope thin_reduction(const Polytope& start, const ThinFrame& f, std::s
   return best;
 }
 
-// The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices.
+// The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices;
+// `single`: one collapse per round within kSingle times the cap.
 static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertices,
-                                  const OutsideBound* outside) {
+                                  const OutsideBound* outside, bool single) {
   Vec3 centroid = Vec3::Zero();
   for (const Vec3& p : start.vertices) centroid += p;
   const PlaneGroups original(face_planes(start.vertices, start.faces),
@@ -868,7 +876,11 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
     // alone, so several are made per round (cheapest first), then the hull is rebuilt once.
-    const std::size_t budget = std::max<std::size_t>(1, (nv - max_vertices) / 4);
+    // `single` near the cap: one per round, each priced on the hull (tightened) that the last
+    // one left rather than on the one before it (see reduce_vertices).
+    const std::size_t budget = single && static_cast<std::size_t>(nv) <= kSingle * max_vertices
+                                   ? 1
+                                   : std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
     std::vector<Vec3> added;
     // Only collapses nearly as cheap as the best join a round, so batching costs little quality.
@@ -947,14 +959,26 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                          const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
-  Polytope reduced = collapse_vertices(start, max_vertices, outside);
+  Polytope reduced = collapse_vertices(start, max_vertices, outside, false);
+  if (!outside) return reduced;
+  double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
+  // Batched rounds near the cap price each collapse on a hull that the others of its round then
+  // change; collapsing one at a time there is better on some hulls and worse on others (the
+  // Robotiq 2F-85 visual base at 16/16 gains, the bunny and the inner knuckle lose when it is
+  // used for every hull), so both are made and the one-at-a-time result kept when it leaves the
+  // solid clearly less (probed, kSingleGain). Below 8 vertices over the cap the rounds hold one
+  // collapse anyway.
+  if (start.vertices.size() >= max_vertices + 8) {
+    Polytope single = collapse_vertices(start, max_vertices, outside, true);
+    const double b = probed_bulge(single, *outside, stop);
+    if (b < kSingleGain * stop) reduced = std::move(single), stop = b;
+  }
   ThinFrame frame;
-  if (!outside || !thin_frame(start, frame)) return reduced;
+  if (!thin_frame(start, frame)) return reduced;
   Box box;
   box.min = box.max = start.vertices[0];
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
-  double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
   Polytope thin = thin_reduction(start, frame, max_vertices, *outside, tol, stop);
   return thin.vertices.empty() ? reduced : thin;
 }
