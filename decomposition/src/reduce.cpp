@@ -728,10 +728,40 @@ static Polytope thin_reduction(const Polytope& start, const ThinFrame& f, std::s
   return best;
 }
 
+namespace {
+
+// A collapse cached by persistent edge (ascending), valid while both ends keep the same faces
+// around them (the signature).
+struct Cached {
+  std::pair<std::int64_t, std::int64_t> key;
+  std::uint64_t signature;
+  Collapse c;
+};
+
+// What the collapses carry from one round to the next: all a run needs to go on from there.
+struct CollapseState {
+  Polytope cur;
+  std::vector<std::int64_t> ids;  // persistent vertex ids
+  std::int64_t next_id = 0;
+  std::vector<Cached> cache;                // by key
+  std::unordered_set<std::uint64_t> stuck;  // see tighten
+  // After a tighten that moved vertices every collapse is evaluated afresh: a cached one whose
+  // star is unchanged still had its weight (whether it reaches past another face) judged
+  // against faces that have moved, and keeping those made the hulls measurably looser
+  // (icosphere 10k at 16 x 32: certified 1.33% against 1.03% of the diagonal).
+  bool retightened = false;
+  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
+};
+
+}  // namespace
+
 // The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices;
-// `single`: one collapse per round within kSingle times the cap.
+// `single`: one collapse per round within kSingle times the cap. Batched and single rounds
+// differ only there, so `fork`, when given, receives the batched run's state at the first round
+// within kSingle times the cap, and a single run starts from it (made the same way, so the same
+// result as from `start`, without redoing the rounds above).
 static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertices,
-                                  const OutsideBound* outside, bool single) {
+                                  const OutsideBound* outside, bool single, CollapseState* fork) {
   Vec3 centroid = Vec3::Zero();
   for (const Vec3& p : start.vertices) centroid += p;
   const PlaneGroups original(face_planes(start.vertices, start.faces),
@@ -741,35 +771,39 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
-  std::unordered_set<std::uint64_t> stuck;  // see tighten
   std::vector<Vec3> keep = start.vertices;
   std::sort(keep.begin(), keep.end(), lex_less);
-  Polytope cur = start;
-  std::vector<std::int64_t> ids(cur.vertices.size());
-  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
-  std::int64_t next_id = static_cast<std::int64_t>(ids.size());
-  // Cached collapses by persistent edge (ascending), valid while both ends keep the same faces
-  // around them (the signature).
-  struct Cached {
-    std::pair<std::int64_t, std::int64_t> key;
-    std::uint64_t signature;
-    Collapse c;
-  };
-  std::vector<Cached> cache, next;
-  // After a tighten that moved vertices every collapse is evaluated afresh: a cached one whose
-  // star is unchanged still had its weight (whether it reaches past another face) judged
-  // against faces that have moved, and keeping those made the hulls measurably looser
-  // (icosphere 10k at 16 x 32: certified 1.33% against 1.03% of the diagonal).
-  bool retightened = false;
+  const bool resume = single && fork;
+  CollapseState state;
+  if (resume) {
+    state = std::move(*fork);
+  } else {
+    state.cur = start;
+    state.ids.resize(start.vertices.size());
+    for (std::size_t i = 0; i < state.ids.size(); ++i) state.ids[i] = static_cast<std::int64_t>(i);
+    state.next_id = static_cast<std::int64_t>(state.ids.size());
+  }
+  Polytope& cur = state.cur;
+  std::vector<std::int64_t>& ids = state.ids;
+  std::int64_t& next_id = state.next_id;
+  std::vector<Cached>& cache = state.cache;
+  std::unordered_set<std::uint64_t>& stuck = state.stuck;
+  bool& retightened = state.retightened;
+  int& last_near = state.last_near;
+  bool forked = resume;
+  std::vector<Cached> next;
   std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
   std::vector<Plane> star;
   std::vector<double> weight;
-  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
 
   FaceStars around;
   std::vector<int> star_faces;
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
+    if (!forked && fork && static_cast<std::size_t>(nv) <= kSingle * max_vertices) {
+      *fork = state;
+      forked = true;
+    }
     around.build(nv, cur.faces);
     const std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<double> area(cur.faces.size());
@@ -959,7 +993,9 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
                          const OutsideBound* outside) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
-  Polytope reduced = collapse_vertices(start, max_vertices, outside, false);
+  const bool both = outside && start.vertices.size() >= max_vertices + 8;
+  CollapseState fork;
+  Polytope reduced = collapse_vertices(start, max_vertices, outside, false, both ? &fork : nullptr);
   if (!outside) return reduced;
   double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
   // Batched rounds near the cap price each collapse on a hull that the others of its round then
@@ -968,8 +1004,10 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   // used for every hull), so both are made and the one-at-a-time result kept when it leaves the
   // solid clearly less (probed, kSingleGain). Below 8 vertices over the cap the rounds hold one
   // collapse anyway.
-  if (start.vertices.size() >= max_vertices + 8) {
-    Polytope single = collapse_vertices(start, max_vertices, outside, true);
+  // The batched run forks before it returns early (no collapse left, a flat hull) unless it
+  // did so above kSingle times the cap, where a single run would have done the same.
+  if (both && !fork.cur.vertices.empty()) {
+    Polytope single = collapse_vertices(start, max_vertices, outside, true, &fork);
     const double b = probed_bulge(single, *outside, stop);
     if (b < kSingleGain * stop) reduced = std::move(single), stop = b;
   }
