@@ -410,6 +410,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   // Reduce, then verify everything against the final hulls; repair and redo what fails. Every
   // hull ends up containing its point set, so a repair is never undone by a later pass.
   std::vector<char> dirty(n, 1);
+  double worst = 0.0;  // the largest probed bulge of a reduced hull so far (see reduce_vertices)
   bool verified = false;
   for (int pass = 0; pass < 8 && !verified; ++pass) {
     for (std::size_t c = 0; c < n; ++c) {
@@ -417,7 +418,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
       if (!holds[c]) grown_only = false;
       holds[c] = 0;
       Polytope full = detail::solid_hull(set.points[c], set.thickness);
-      Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
+      Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside, &worst);
       // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
       // triangle that does not support the rest when vertices are nearly coplanar. The hull of
       // the vertices contains the polytope, so containment only gains.

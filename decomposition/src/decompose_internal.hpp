@@ -41,9 +41,11 @@ class OutsideBound;
 /// cheapest first: by how far they leave the solid behind `outside` when given (plus a little of
 /// the growth), else by the distance beyond the starting hull; a bounding box or tetrahedron
 /// when no collapse is possible. The result contains the input polytope up to rounding (repair
-/// with grow_to_contain).
+/// with grow_to_contain). `worst`, when given with `outside`: the largest probed bulge of the
+/// hulls reduced so far for the same decomposition, raised to this one's; a costlier second try
+/// is only made for hulls that come near it (the others cannot set the decomposition's bulge).
 Polytope reduce_vertices(const Polytope& hull, std::size_t max_vertices,
-                         const OutsideBound* outside = nullptr);
+                         const OutsideBound* outside = nullptr, double* worst = nullptr);
 
 /// Scale `hull` about its vertex centroid just enough that every point lies within `tol` inside
 /// every face plane computed from the returned vertices. Returns the scale factor applied - 1.

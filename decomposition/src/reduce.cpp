@@ -120,13 +120,20 @@ static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_
 namespace {
 
 constexpr int kFinal = 4;
-// Vertex counts up to this multiple of the cap may be reduced one collapse per round (see
-// reduce_vertices).
-constexpr std::size_t kSingle = 4;
+// Vertex counts up to this many over the cap may be reduced one collapse per round (see
+// reduce_vertices): three times the cap at 16, where it was measured; at larger caps each
+// round costs more, and a span that grew with the cap took the 10k torus at the defaults (32)
+// from 0.80 s to 1.13 s of CPU.
+constexpr std::size_t kSingleSpan = 48;
 // The one-at-a-time reduction replaces the batched one only when its probed bulge is this much
 // smaller: a small probed gain is within what the probes miss, and taken on every hull it costs
 // more than it gains downstream (Robotiq 2F-85 inner knuckle, outer finger: 1.0 loses there).
 constexpr double kSingleGain = 0.95;
+// Given the worst probed bulge of a decomposition's hulls so far, the one-at-a-time reduction is
+// only tried for hulls whose batched result reaches this fraction of it (see reduce_vertices).
+// 0.8 took the 10k torus at the defaults, whose hulls are all alike, from 0.80 s to 1.2 s of
+// CPU; 1.0 costs 0.88 s and keeps the icosphere 10k's gain at 16/16 (2.76% -> 2.36%).
+constexpr double kNear = 1.0;
 
 struct Collapse {
   bool feasible = false;
@@ -756,9 +763,9 @@ struct CollapseState {
 }  // namespace
 
 // The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices;
-// `single`: one collapse per round within kSingle times the cap. Batched and single rounds
+// `single`: one collapse per round within kSingleSpan of the cap. Batched and single rounds
 // differ only there, so `fork`, when given, receives the batched run's state at the first round
-// within kSingle times the cap, and a single run starts from it (made the same way, so the same
+// within kSingleSpan of the cap, and a single run starts from it (made the same way, so the same
 // result as from `start`, without redoing the rounds above).
 static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertices,
                                   const OutsideBound* outside, bool single, CollapseState* fork) {
@@ -800,7 +807,7 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
   std::vector<int> star_faces;
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
-    if (!forked && fork && static_cast<std::size_t>(nv) <= kSingle * max_vertices) {
+    if (!forked && fork && static_cast<std::size_t>(nv) <= max_vertices + kSingleSpan) {
       *fork = state;
       forked = true;
     }
@@ -912,7 +919,7 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
     // alone, so several are made per round (cheapest first), then the hull is rebuilt once.
     // `single` near the cap: one per round, each priced on the hull (tightened) that the last
     // one left rather than on the one before it (see reduce_vertices).
-    const std::size_t budget = single && static_cast<std::size_t>(nv) <= kSingle * max_vertices
+    const std::size_t budget = single && static_cast<std::size_t>(nv) <= max_vertices + kSingleSpan
                                    ? 1
                                    : std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
@@ -989,8 +996,20 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
   return cur;
 }
 
+// The thin shape (see thin_reduction) whose probed bulge is under `stop` (then updated), or empty.
+static Polytope thin_candidate(const Polytope& start, std::size_t max_vertices,
+                               const OutsideBound& outside, double& stop) {
+  ThinFrame frame;
+  if (!thin_frame(start, frame)) return {};
+  Box box;
+  box.min = box.max = start.vertices[0];
+  for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
+  const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
+  return thin_reduction(start, frame, max_vertices, outside, tol, stop);
+}
+
 Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
-                         const OutsideBound* outside) {
+                         const OutsideBound* outside, double* worst) {
   max_vertices = std::max<std::size_t>(max_vertices, 4);
   if (start.vertices.size() <= max_vertices) return start;
   const bool both = outside && start.vertices.size() >= max_vertices + 8;
@@ -999,25 +1018,24 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   if (!outside) return reduced;
   double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
   // Batched rounds near the cap price each collapse on a hull that the others of its round then
-  // change; collapsing one at a time there is better on some hulls and worse on others (the
-  // Robotiq 2F-85 visual base at 16/16 gains, the bunny and the inner knuckle lose when it is
-  // used for every hull), so both are made and the one-at-a-time result kept when it leaves the
-  // solid clearly less (probed, kSingleGain). Below 8 vertices over the cap the rounds hold one
-  // collapse anyway.
+  // change; collapsing one at a time there is better on some hulls and worse on others, so both
+  // are made and the one-at-a-time result kept when it leaves the solid clearly less (probed,
+  // kSingleGain). Below 8 vertices over the cap the rounds hold one collapse anyway.
+  // A decomposition bulges as much as its worst hull, so given `worst` the second run is only
+  // made for a hull whose batched result reaches it (kNear): made for every hull it doubled
+  // the reduction's time, and changing hulls far below the worst only moved the result by
+  // chance (the demo's wrist_roll 3.75% -> 3.78%, the Robotiq 2F-85 visual base 3.52% -> 3.39%
+  // through the voids the other hulls left, both at 16/16).
   // The batched run forks before it returns early (no collapse left, a flat hull) unless it
-  // did so above kSingle times the cap, where a single run would have done the same.
-  if (both && !fork.cur.vertices.empty()) {
+  // did so above kSingleSpan over the cap, where a single run would have done the same.
+  const bool near = !worst || stop >= kNear * *worst;
+  if (both && near && !fork.cur.vertices.empty()) {
     Polytope single = collapse_vertices(start, max_vertices, outside, true, &fork);
     const double b = probed_bulge(single, *outside, stop);
     if (b < kSingleGain * stop) reduced = std::move(single), stop = b;
   }
-  ThinFrame frame;
-  if (!thin_frame(start, frame)) return reduced;
-  Box box;
-  box.min = box.max = start.vertices[0];
-  for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
-  const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
-  Polytope thin = thin_reduction(start, frame, max_vertices, *outside, tol, stop);
+  Polytope thin = thin_candidate(start, max_vertices, *outside, stop);
+  if (worst) *worst = std::max(*worst, stop);
   return thin.vertices.empty() ? reduced : thin;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "checkers.hpp"
 #include "decompose_internal.hpp"
 #include "hull3d.hpp"
 #include "hull_file.hpp"
@@ -155,6 +156,52 @@ TEST_CASE("reduce: a sphere cap over the centre is fitted closely", "[decomposit
   std::printf("sphere cap: %zu -> %zu vertices, certified bulge %.4f (radius 1)\n",
               start.vertices.size(), r.vertices.size(), bulge);
   CHECK(bulge < 0.042);
+}
+
+TEST_CASE("reduce: a hull that sets the worst bulge is also reduced one collapse at a time",
+          "[decomposition]") {
+  // A cap of the icosphere (z > 0.6, 133 vertices) reduced to 16: batched rounds alone leave the
+  // solid by 0.104 of the radius (measured as below), collapsing one at a time near the cap by
+  // 0.092. Given a decomposition's worst bulge so far, the second run is only made for a hull
+  // that reaches it: at infinity it is never made. The bulge is measured independently: the
+  // solid is convex, so the distance outside it is a convex function, whose largest value on a
+  // polytope is at a vertex (winding number, then the distance to the nearest triangle).
+  const Mesh sphere = icosphere(3);
+  std::vector<Vec3> cap;
+  for (const Vec3& v : sphere.vertices)
+    if (v.z() > 0.6) cap.push_back(v);
+  const detail::Polytope start = hull_of(cap);
+  const detail::OutsideBound outside(sphere);
+  double never = std::numeric_limits<double>::infinity(), worst = 0.0;
+  const detail::Polytope batched = detail::reduce_vertices(start, 16, &outside, &never);
+  const detail::Polytope both = detail::reduce_vertices(start, 16, &outside, &worst);
+  const auto bulge = [&](const detail::Polytope& p) {
+    double most = 0.0;
+    for (const Vec3& v : p.vertices) {
+      if (winding_number(sphere, v) > 0.5) continue;
+      double d = std::numeric_limits<double>::infinity();
+      for (const Triangle& t : sphere.triangles)
+        d = std::min(d, point_triangle_distance(v, sphere.vertices[t[0]], sphere.vertices[t[1]],
+                                                sphere.vertices[t[2]]));
+      most = std::max(most, d);
+    }
+    return most;
+  };
+  for (const detail::Polytope* r : {&batched, &both}) {
+    REQUIRE(r->vertices.size() <= 16);
+    const Mesh reduced = as_hull(*r).mesh;
+    std::size_t out = 0;
+    for (const Vec3& p : start.vertices) out += in_hull(reduced, p, 1e-9) ? 0 : 1;
+    CHECK(out == 0);
+  }
+  const double b = bulge(batched), s = bulge(both);
+  std::printf("icosphere cap: %zu -> 16 vertices, bulge batched %.4f, with one at a time %.4f\n",
+              start.vertices.size(), b, s);
+  CHECK(s < 0.1);
+  CHECK(s < 0.95 * b);
+  // `worst` is raised to the hull's probed bulge, which includes its vertices.
+  CHECK(worst == Approx(s).epsilon(1e-6));
+  CHECK(never == std::numeric_limits<double>::infinity());
 }
 
 TEST_CASE("reduce: per-cluster bulge before and after reduction", "[.diag]") {
