@@ -43,7 +43,8 @@ class OutsideBound;
 /// when no collapse is possible. The result contains the input polytope up to rounding (repair
 /// with grow_to_contain). `worst`, when given with `outside`: the largest probed bulge of the
 /// hulls reduced so far for the same decomposition, raised to this one's; a costlier second try
-/// is only made for hulls that come near it (the others cannot set the decomposition's bulge).
+/// is only made for hulls that reach it, once it is above 0 (the others cannot set the
+/// decomposition's bulge).
 Polytope reduce_vertices(const Polytope& hull, std::size_t max_vertices,
                          const OutsideBound* outside = nullptr, double* worst = nullptr);
 

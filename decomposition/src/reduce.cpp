@@ -1025,10 +1025,12 @@ Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
   // made for a hull whose batched result reaches it (kNear): made for every hull it doubled
   // the reduction's time, and changing hulls far below the worst only moved the result by
   // chance (the demo's wrist_roll 3.75% -> 3.78%, the Robotiq 2F-85 visual base 3.52% -> 3.39%
-  // through the voids the other hulls left, both at 16/16).
+  // through the voids the other hulls left, both at 16/16). Nor for the first hull, with no
+  // worst to reach yet: each decomposition tried (see decompose) starts one, and trying them
+  // cost the ATHLETE Thigh 16/16 1.39 times the instructions, where 1.06 remain.
   // The batched run forks before it returns early (no collapse left, a flat hull) unless it
   // did so above kSingleSpan over the cap, where a single run would have done the same.
-  const bool near = !worst || stop >= kNear * *worst;
+  const bool near = !worst || (*worst > 0.0 && stop >= kNear * *worst);
   if (both && near && !fork.cur.vertices.empty()) {
     Polytope single = collapse_vertices(start, max_vertices, outside, true, &fork);
     const double b = probed_bulge(single, *outside, stop);

@@ -163,16 +163,17 @@ TEST_CASE("reduce: a hull that sets the worst bulge is also reduced one collapse
   // A cap of the icosphere (z > 0.6, 133 vertices) reduced to 16: batched rounds alone leave the
   // solid by 0.104 of the radius (measured as below), collapsing one at a time near the cap by
   // 0.092. Given a decomposition's worst bulge so far, the second run is only made for a hull
-  // that reaches it: at infinity it is never made. The bulge is measured independently: the
-  // solid is convex, so the distance outside it is a convex function, whose largest value on a
-  // polytope is at a vertex (winding number, then the distance to the nearest triangle).
+  // that reaches it: at infinity it is never made, at 0.001 it is. The bulge is measured
+  // independently: the solid is convex, so the distance outside it is a convex function, whose
+  // largest value on a polytope is at a vertex (winding number, then the distance to the nearest
+  // triangle).
   const Mesh sphere = icosphere(3);
   std::vector<Vec3> cap;
   for (const Vec3& v : sphere.vertices)
     if (v.z() > 0.6) cap.push_back(v);
   const detail::Polytope start = hull_of(cap);
   const detail::OutsideBound outside(sphere);
-  double never = std::numeric_limits<double>::infinity(), worst = 0.0;
+  double never = std::numeric_limits<double>::infinity(), worst = 1e-3;
   const detail::Polytope batched = detail::reduce_vertices(start, 16, &outside, &never);
   const detail::Polytope both = detail::reduce_vertices(start, 16, &outside, &worst);
   const auto bulge = [&](const detail::Polytope& p) {
