@@ -102,9 +102,11 @@ struct PointsLess {
 
 // The reduced hulls of point sets made during one decompose call. Its trials (the void rule of
 // cover_clusters, the near segmentation, rebalancing, spending) share most clusters, and the
-// reduction of a cluster's points to the vertex cap, a function of the points alone for one
-// input and vertex cap, is most of what making their hulls costs: a trial then only reduces
-// the clusters it changed, and its output is the same as without the cache.
+// reduction of a cluster's points to the vertex cap is most of what making their hulls costs: a
+// trial then only reduces the clusters it changed. A reused hull contains its points as a fresh
+// one would; it may differ from one reduced now, as the reduction also depends on the worst
+// bulge reached so far (reduce_vertices), but the trials run in a fixed order, so the output is
+// still deterministic.
 using ReducedHulls = std::map<std::vector<Vec3>, Polytope, PointsLess>;
 
 void validate(const Mesh& mesh, const char* what) {
@@ -431,6 +433,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   // Reduce, then verify everything against the final hulls; repair and redo what fails. Every
   // hull ends up containing its point set, so a repair is never undone by a later pass.
   std::vector<char> dirty(n, 1);
+  double worst = 0.0;  // the largest probed bulge of a reduced hull so far (see reduce_vertices)
   bool verified = false;
   for (int pass = 0; pass < 8 && !verified; ++pass) {
     for (std::size_t c = 0; c < n; ++c) {
@@ -440,7 +443,8 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
       auto known = reduced_hulls.find(set.points[c]);
       if (known == reduced_hulls.end()) {
         Polytope full = detail::solid_hull(set.points[c], set.thickness);
-        Polytope reduced = detail::reduce_vertices(full, options.max_hull_vertices, &outside);
+        Polytope reduced =
+            detail::reduce_vertices(full, options.max_hull_vertices, &outside, &worst);
         // Qhull re-hulls the reduced vertices: the quickhull inside the reduction may leave a
         // triangle that does not support the rest when vertices are nearly coplanar. The hull
         // of the vertices contains the polytope, so containment only gains.

@@ -120,6 +120,20 @@ static Polytope bounding_shape(const std::vector<Vec3>& points, std::size_t max_
 namespace {
 
 constexpr int kFinal = 4;
+// Vertex counts up to this many over the cap may be reduced one collapse per round (see
+// reduce_vertices): three times the cap at 16, where it was measured; at larger caps each
+// round costs more, and a span that grew with the cap took the 10k torus at the defaults (32)
+// from 0.80 s to 1.13 s of CPU.
+constexpr std::size_t kSingleSpan = 48;
+// The one-at-a-time reduction replaces the batched one only when its probed bulge is this much
+// smaller: a small probed gain is within what the probes miss, and taken on every hull it costs
+// more than it gains downstream (Robotiq 2F-85 inner knuckle, outer finger: 1.0 loses there).
+constexpr double kSingleGain = 0.95;
+// Given the worst probed bulge of a decomposition's hulls so far, the one-at-a-time reduction is
+// only tried for hulls whose batched result reaches this fraction of it (see reduce_vertices).
+// 0.8 took the 10k torus at the defaults, whose hulls are all alike, from 0.80 s to 1.2 s of
+// CPU; 1.0 costs 0.88 s and keeps the icosphere 10k's gain at 16/16 (2.76% -> 2.36%).
+constexpr double kNear = 1.0;
 
 struct Collapse {
   bool feasible = false;
@@ -721,9 +735,40 @@ static Polytope thin_reduction(const Polytope& start, const ThinFrame& f, std::s
   return best;
 }
 
-// The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices.
+namespace {
+
+// A collapse cached by persistent edge (ascending), valid while both ends keep the same faces
+// around them (the signature).
+struct Cached {
+  std::pair<std::int64_t, std::int64_t> key;
+  std::uint64_t signature;
+  Collapse c;
+};
+
+// What the collapses carry from one round to the next: all a run needs to go on from there.
+struct CollapseState {
+  Polytope cur;
+  std::vector<std::int64_t> ids;  // persistent vertex ids
+  std::int64_t next_id = 0;
+  std::vector<Cached> cache;                // by key
+  std::unordered_set<std::uint64_t> stuck;  // see tighten
+  // After a tighten that moved vertices every collapse is evaluated afresh: a cached one whose
+  // star is unchanged still had its weight (whether it reaches past another face) judged
+  // against faces that have moved, and keeping those made the hulls measurably looser
+  // (icosphere 10k at 16 x 32: certified 1.33% against 1.03% of the diagonal).
+  bool retightened = false;
+  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
+};
+
+}  // namespace
+
+// The collapses (see the top), from `start` with more than `max_vertices` (>= 4) vertices;
+// `single`: one collapse per round within kSingleSpan of the cap. Batched and single rounds
+// differ only there, so `fork`, when given, receives the batched run's state at the first round
+// within kSingleSpan of the cap, and a single run starts from it (made the same way, so the same
+// result as from `start`, without redoing the rounds above).
 static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertices,
-                                  const OutsideBound* outside) {
+                                  const OutsideBound* outside, bool single, CollapseState* fork) {
   Vec3 centroid = Vec3::Zero();
   for (const Vec3& p : start.vertices) centroid += p;
   const PlaneGroups original(face_planes(start.vertices, start.faces),
@@ -733,35 +778,39 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
 
-  std::unordered_set<std::uint64_t> stuck;  // see tighten
   std::vector<Vec3> keep = start.vertices;
   std::sort(keep.begin(), keep.end(), lex_less);
-  Polytope cur = start;
-  std::vector<std::int64_t> ids(cur.vertices.size());
-  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
-  std::int64_t next_id = static_cast<std::int64_t>(ids.size());
-  // Cached collapses by persistent edge (ascending), valid while both ends keep the same faces
-  // around them (the signature).
-  struct Cached {
-    std::pair<std::int64_t, std::int64_t> key;
-    std::uint64_t signature;
-    Collapse c;
-  };
-  std::vector<Cached> cache, next;
-  // After a tighten that moved vertices every collapse is evaluated afresh: a cached one whose
-  // star is unchanged still had its weight (whether it reaches past another face) judged
-  // against faces that have moved, and keeping those made the hulls measurably looser
-  // (icosphere 10k at 16 x 32: certified 1.33% against 1.03% of the diagonal).
-  bool retightened = false;
+  const bool resume = single && fork;
+  CollapseState state;
+  if (resume) {
+    state = std::move(*fork);
+  } else {
+    state.cur = start;
+    state.ids.resize(start.vertices.size());
+    for (std::size_t i = 0; i < state.ids.size(); ++i) state.ids[i] = static_cast<std::int64_t>(i);
+    state.next_id = static_cast<std::int64_t>(state.ids.size());
+  }
+  Polytope& cur = state.cur;
+  std::vector<std::int64_t>& ids = state.ids;
+  std::int64_t& next_id = state.next_id;
+  std::vector<Cached>& cache = state.cache;
+  std::unordered_set<std::uint64_t>& stuck = state.stuck;
+  bool& retightened = state.retightened;
+  int& last_near = state.last_near;
+  bool forked = resume;
+  std::vector<Cached> next;
   std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<int, int>>> edges;
   std::vector<Plane> star;
   std::vector<double> weight;
-  int last_near = -1;  // the nearest triangle of the last probe, a hint for the next
 
   FaceStars around;
   std::vector<int> star_faces;
   while (cur.vertices.size() > max_vertices) {
     const int nv = static_cast<int>(cur.vertices.size());
+    if (!forked && fork && static_cast<std::size_t>(nv) <= max_vertices + kSingleSpan) {
+      *fork = state;
+      forked = true;
+    }
     around.build(nv, cur.faces);
     const std::vector<Plane> planes = face_planes(cur.vertices, cur.faces);
     std::vector<double> area(cur.faces.size());
@@ -868,7 +917,11 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
     std::make_heap(options.begin(), options.end(), later);
     // Collapses whose stars share no face are independent: each replaces faces the others leave
     // alone, so several are made per round (cheapest first), then the hull is rebuilt once.
-    const std::size_t budget = std::max<std::size_t>(1, (nv - max_vertices) / 4);
+    // `single` near the cap: one per round, each priced on the hull (tightened) that the last
+    // one left rather than on the one before it (see reduce_vertices).
+    const std::size_t budget = single && static_cast<std::size_t>(nv) <= max_vertices + kSingleSpan
+                                   ? 1
+                                   : std::max<std::size_t>(1, (nv - max_vertices) / 4);
     std::vector<char> face_used(cur.faces.size(), 0), gone(nv, 0);
     std::vector<Vec3> added;
     // Only collapses nearly as cheap as the best join a round, so batching costs little quality.
@@ -943,19 +996,48 @@ static Polytope collapse_vertices(const Polytope& start, std::size_t max_vertice
   return cur;
 }
 
-Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
-                         const OutsideBound* outside) {
-  max_vertices = std::max<std::size_t>(max_vertices, 4);
-  if (start.vertices.size() <= max_vertices) return start;
-  Polytope reduced = collapse_vertices(start, max_vertices, outside);
+// The thin shape (see thin_reduction) whose probed bulge is under `stop` (then updated), or empty.
+static Polytope thin_candidate(const Polytope& start, std::size_t max_vertices,
+                               const OutsideBound& outside, double& stop) {
   ThinFrame frame;
-  if (!outside || !thin_frame(start, frame)) return reduced;
+  if (!thin_frame(start, frame)) return {};
   Box box;
   box.min = box.max = start.vertices[0];
   for (const Vec3& p : start.vertices) box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
   const double tol = 1e-12 * std::max(box.diagonal(), box.max.cwiseAbs().maxCoeff());
+  return thin_reduction(start, frame, max_vertices, outside, tol, stop);
+}
+
+Polytope reduce_vertices(const Polytope& start, std::size_t max_vertices,
+                         const OutsideBound* outside, double* worst) {
+  max_vertices = std::max<std::size_t>(max_vertices, 4);
+  if (start.vertices.size() <= max_vertices) return start;
+  const bool both = outside && start.vertices.size() >= max_vertices + 8;
+  CollapseState fork;
+  Polytope reduced = collapse_vertices(start, max_vertices, outside, false, both ? &fork : nullptr);
+  if (!outside) return reduced;
   double stop = probed_bulge(reduced, *outside, std::numeric_limits<double>::infinity());
-  Polytope thin = thin_reduction(start, frame, max_vertices, *outside, tol, stop);
+  // Batched rounds near the cap price each collapse on a hull that the others of its round then
+  // change; collapsing one at a time there is better on some hulls and worse on others, so both
+  // are made and the one-at-a-time result kept when it leaves the solid clearly less (probed,
+  // kSingleGain). Below 8 vertices over the cap the rounds hold one collapse anyway.
+  // A decomposition bulges as much as its worst hull, so given `worst` the second run is only
+  // made for a hull whose batched result reaches it (kNear): made for every hull it doubled
+  // the reduction's time, and changing hulls far below the worst only moved the result by
+  // chance (the demo's wrist_roll 3.75% -> 3.78%, the Robotiq 2F-85 visual base 3.52% -> 3.39%
+  // through the voids the other hulls left, both at 16/16). Nor for the first hull, with no
+  // worst to reach yet: each decomposition tried (see decompose) starts one, and trying them
+  // cost the ATHLETE Thigh 16/16 1.39 times the instructions, where 1.06 remain.
+  // The batched run forks before it returns early (no collapse left, a flat hull) unless it
+  // did so above kSingleSpan over the cap, where a single run would have done the same.
+  const bool near = !worst || (*worst > 0.0 && stop >= kNear * *worst);
+  if (both && near && !fork.cur.vertices.empty()) {
+    Polytope single = collapse_vertices(start, max_vertices, outside, true, &fork);
+    const double b = probed_bulge(single, *outside, stop);
+    if (b < kSingleGain * stop) reduced = std::move(single), stop = b;
+  }
+  Polytope thin = thin_candidate(start, max_vertices, *outside, stop);
+  if (worst) *worst = std::max(*worst, stop);
   return thin.vertices.empty() ? reduced : thin;
 }
 
