@@ -177,19 +177,15 @@ double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* w
     const double before = worst;
     Vec3 at = Vec3::Zero();
     const int n = std::min(kMaxSide, static_cast<int>(std::ceil(longest / h)));
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j) {
-        const Vec3 q = p0 + (p1 - p0) * (static_cast<double>(i) / n) +
-                       (p2 - p0) * (static_cast<double>(j) / n);
-        if (lines(q, worst) <= worst) continue;
-        if (!exact) exact.emplace(mesh, true);
-        const double d = (*exact)(q, worst, hint);
-        if (d <= worst) continue;
-        worst = d;
-        at = q;
-        if (where) *where = q;
-        if (worst >= cap) return worst;  // the face's maximum is not known: not kept
-      }
+    worst = grid_bulge(
+        p0, p1, p2, n, lines,
+        [&](const Vec3& q, double floor) {
+          if (!exact) exact.emplace(mesh, true);
+          return (*exact)(q, floor, hint);
+        },
+        worst, cap, &at);
+    if (worst > before && where) *where = at;
+    if (worst >= cap) return worst;  // the face's maximum is not known: not kept
     if (known) *known = worst > before ? FaceBulge{worst, true, at} : FaceBulge{before, false, at};
   }
   return worst;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "segment_estimate.hpp"
 #include "segmenter.hpp"
@@ -302,14 +303,10 @@ double Segmenter::exact_bulge(const Union& u, double floor) {
     }
     const double before = worst;
     const int n = std::min(16, static_cast<int>(std::ceil(longest / h)));
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j) {
-        const Vec3 q = p0 + (p1 - p0) * (static_cast<double>(i) / n) +
-                       (p2 - p0) * (static_cast<double>(j) / n);
-        // The line bound, an upper bound, clears most points without the distance tree.
-        if (outside_(q, worst) <= worst) continue;
-        worst = std::max(worst, (*exact_)(q, worst, hint));
-      }
+    worst = grid_bulge(
+        p0, p1, p2, n, outside_,
+        [&](const Vec3& q, double floor) { return (*exact_)(q, floor, hint); }, worst,
+        std::numeric_limits<double>::infinity());
     if (known) *known = worst > before ? FaceBulge{worst, true} : FaceBulge{before, false};
   }
   return worst;

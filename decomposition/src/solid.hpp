@@ -76,6 +76,28 @@ class OutsideBound {
 /// Distance from p to triangle (a, b, c).
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
+/// The largest distance outside the solid over the barycentric grid of `n` steps a side on the
+/// triangle (p0, p1, p2), if above `worst` (else `worst`): `lines`, an upper bound, clears most
+/// points before `exact(q, floor)`, the distance itself, is asked. Returns as soon as the value
+/// reaches `cap`; `at` receives the point of the last new maximum. The pricing of hull faces
+/// near the cap (segment_union.cpp) and of refined clusters (refine_clusters.cpp) share it.
+template <class Exact>
+double grid_bulge(const Vec3& p0, const Vec3& p1, const Vec3& p2, int n, const OutsideBound& lines,
+                  Exact&& exact, double worst, double cap, Vec3* at = nullptr) {
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; i + j <= n; ++j) {
+      const Vec3 q =
+          p0 + (p1 - p0) * (static_cast<double>(i) / n) + (p2 - p0) * (static_cast<double>(j) / n);
+      if (lines(q, worst) <= worst) continue;
+      const double d = exact(q, worst);
+      if (d <= worst) continue;
+      worst = d;
+      if (at) *at = q;
+      if (worst >= cap) return worst;
+    }
+  return worst;
+}
+
 /// Largest distance to `closed` over the points that lie outside it (winding number < 1).
 double max_distance_outside(const Mesh& closed, const VerticalRays& rays,
                             const std::vector<Vec3>& points);
