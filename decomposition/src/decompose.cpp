@@ -361,6 +361,16 @@ double certified_bulge(const std::vector<ConvexHull>& hulls, const Mesh& closed)
 // below the cap. Measured on the ATHLETE knee (16/16) and the Robotiq base (64/64).
 constexpr double kSpendConcavity = 0.05;
 
+// The vertices of the triangles `cluster` of `mesh`, each once, in order of first use.
+static std::vector<Vec3> cluster_points(const Mesh& mesh, const std::vector<int>& cluster) {
+  std::vector<char> seen(mesh.vertices.size(), 0);
+  std::vector<Vec3> out;
+  for (int t : cluster)
+    for (int v : mesh.triangles[t])
+      if (!seen[v]) seen[v] = 1, out.push_back(mesh.vertices[v]);
+  return out;
+}
+
 // Hulls of the clusters of `input`, reduced to the vertex cap, repaired until they contain
 // every triangle of `input` and `target` and cover the solid, then verified (see the top).
 // `by_growth`: void pieces go to the hull chosen by void_recipient, else to the nearest.
@@ -377,14 +387,8 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   set.planes.resize(n);
   set.boxes.resize(n);
   set.thickness = 1e-6 * D;
-  std::vector<int> seen(input.vertices.size(), -1);
   for (std::size_t c = 0; c < n; ++c) {
-    for (int t : clusters[c])
-      for (int v : input.triangles[t])
-        if (seen[v] != static_cast<int>(c)) {
-          seen[v] = static_cast<int>(c);
-          set.points[c].push_back(input.vertices[v]);
-        }
+    set.points[c] = cluster_points(input, clusters[c]);
     Vec3 apex;
     if (detail::inner_apex(input, clusters[c], outside, apex)) set.points[c].push_back(apex);
     set.rebuild(c);
@@ -582,16 +586,6 @@ constexpr std::size_t kRebalancePairs = 8;
 // The least gain, relative to the worst hull's bulge, a round of rebalance_clusters must be
 // able to make to be tried: the bunny's rounds gain 2% and 1%.
 constexpr double kRebalanceGain = 0.01;
-
-// The vertices of the triangles `cluster` of `mesh`, each once, in order of first use.
-static std::vector<Vec3> cluster_points(const Mesh& mesh, const std::vector<int>& cluster) {
-  std::vector<char> seen(mesh.vertices.size(), 0);
-  std::vector<Vec3> out;
-  for (int t : cluster)
-    for (int v : mesh.triangles[t])
-      if (!seen[v]) seen[v] = 1, out.push_back(mesh.vertices[v]);
-  return out;
-}
 
 // How closely, relative to the threshold, rebalance_clusters bounds the bulge of hulls.
 constexpr double kRebalanceTolerance = 0.05;
