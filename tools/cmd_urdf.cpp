@@ -193,8 +193,9 @@ SAFEHULL_COMMAND(
     "convert a robot's collision meshes into conservative hulls "
     "or bounding meshes",
     run,
-    "Writes OUTPUT_DIR/NAME.urdf and OUTPUT_DIR/meshes/; everything but the\n"
-    "converted <collision> elements is kept as it was.\n\n"
+    "Writes OUTPUT_DIR/NAME.urdf (NAME: the robot's name attribute, made safe as a\n"
+    "file name) and OUTPUT_DIR/meshes/; everything but the converted <collision>\n"
+    "elements is kept as it was.\n\n"
     "  --mode hulls|mesh        convex hulls (default) or one bounding mesh per mesh\n"
     "  --source collision|visual  convert the collision meshes (default), or make each\n"
     "                          link's collision contain its visual meshes\n"
