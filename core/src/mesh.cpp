@@ -1,5 +1,6 @@
 #include "safehull/mesh.hpp"
 
+#include "safehull/disjoint_sets.hpp"
 #include "safehull/error.hpp"
 
 #include <algorithm>
@@ -217,20 +218,6 @@ std::size_t weld_vertices(Mesh& mesh, double tolerance) {
 
 namespace {
 
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
 struct HalfEdge {
   int lo, hi;     // undirected key
   int triangle;   // index into triangles
@@ -275,7 +262,7 @@ Topology analyse_topology(const Mesh& mesh) {
   // Triangles sharing an edge form components; triangle corners sharing an edge form the fans
   // around each vertex. A vertex whose corners fall into more than one fan touches the rest of
   // the mesh through a single point (bow-tie): it is non-manifold even if all its edges are fine.
-  UnionFind components(nt), corners(3 * nt);
+  DisjointSets components(nt), corners(3 * nt);
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i;
     std::size_t forward = 0;

@@ -48,6 +48,7 @@
 #include <unordered_map>
 
 #include "repair_nesting.hpp"
+#include "safehull/disjoint_sets.hpp"
 #include "safehull/error.hpp"
 #include "safehull/repair.hpp"
 #include "wrap_shell.hpp"
@@ -150,11 +151,6 @@ struct HalfEdge {
     return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : tri < o.tri;
   }
 };
-
-int find_root(std::vector<int>& parent, int v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
 
 // Caps each boundary loop of a component that is closed but for holes with a fan from the
 // loop's centroid c, oriented like the component. A cap triangle (c, a, b) lies within
@@ -290,8 +286,7 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
   // Neighbours across two-triangle edges (at most three), and whether they run it the same way.
   std::vector<std::array<std::pair<int, bool>, 3>> nb(kt);
   std::vector<std::uint8_t> nb_count(kt, 0);
-  std::vector<int> parent(kt);
-  std::iota(parent.begin(), parent.end(), 0);
+  DisjointSets sets(kt);
   for (const auto& g : groups) {
     const std::size_t count = g.second - g.first;
     if (count >= 3) ++report.nonmanifold_splits;
@@ -299,14 +294,13 @@ RepairResult make_closed(const Mesh& input, const RepairOptions& options) {
     const HalfEdge &a = he[g.first], &b = he[g.first + 1];
     nb[a.tri][nb_count[a.tri]++] = {b.tri, a.forward == b.forward};
     nb[b.tri][nb_count[b.tri]++] = {a.tri, a.forward == b.forward};
-    const int ra = find_root(parent, a.tri), rb = find_root(parent, b.tri);
-    parent[std::max(ra, rb)] = std::min(ra, rb);
+    sets.unite(a.tri, b.tri);
   }
   std::vector<int> comp(kt, -1);
   int ncomp = 0;
   std::vector<int> comp_of_root(kt, -1);
   for (int t = 0; t < kt; ++t) {
-    const int r = find_root(parent, t);
+    const int r = sets.find(t);
     if (comp_of_root[r] < 0) comp_of_root[r] = ncomp++;
     comp[t] = comp_of_root[r];
   }

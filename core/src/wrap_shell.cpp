@@ -39,6 +39,7 @@
 #include <numeric>
 
 #include "constrained_minimizer.hpp"
+#include "safehull/disjoint_sets.hpp"
 #include "triangle_grid.hpp"
 #include "triangle_tests.hpp"
 
@@ -51,11 +52,6 @@ constexpr int kRounds = 14;
 // Crossing pairs reported at most (they tell thicken_in_pieces where to cut: with too few, a
 // surface crossing itself in many places is cut over and over).
 constexpr std::size_t kMaxPairs = std::size_t(1) << 20;
-
-int find_root(std::vector<int>& parent, int v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
 
 std::uint64_t edge_key(int a, int b) {
   return std::uint64_t(std::uint32_t(a)) << 32 | std::uint32_t(b);
@@ -259,8 +255,7 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
   auto next = [](int c) { return c % 3 == 2 ? c - 2 : c + 1; };
 
   // One copy of each vertex per fan: corners at the same vertex joined across interior edges.
-  std::vector<int> parent(3 * std::size_t(nt));
-  std::iota(parent.begin(), parent.end(), 0);
+  DisjointSets sets(3 * std::size_t(nt));
   std::vector<int> boundary;  // corners starting a boundary edge
   for (int c = 0; c < 3 * nt; ++c) {
     const int a = vertex_at(c), b = vertex_at(next(c));
@@ -269,12 +264,12 @@ ShellWrap thicken_surface(const std::vector<Vec3>& positions, std::vector<Triang
       boundary.push_back(c);
       continue;
     }
-    parent[find_root(parent, c)] = find_root(parent, next(r));  // both at a
+    sets.unite(next(r), c);  // both at a
   }
   std::vector<int> copy_of_corner(3 * std::size_t(nt)), copy_of_root(3 * std::size_t(nt), -1);
   std::vector<int> source;  // vertex of each copy
   for (int c = 0; c < 3 * nt; ++c) {
-    const int root = find_root(parent, c);
+    const int root = sets.find(c);
     if (copy_of_root[root] < 0) {
       copy_of_root[root] = int(source.size());
       source.push_back(vertex_at(c));

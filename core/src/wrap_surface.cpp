@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <numeric>
 
+#include "safehull/disjoint_sets.hpp"
 #include "wrap_voxels.hpp"
 
 namespace safehull::detail {
@@ -75,11 +76,6 @@ int popcount(std::uint64_t x) {  // portable: the builtin is a library call with
   x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
   x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
   return int((x * 0x0101010101010101ULL) >> 56);
-}
-
-int find_root(std::vector<int>& parent, int v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
 }
 
 }  // namespace
@@ -231,15 +227,14 @@ std::vector<Mesh> voxel_surface(const VoxelGrid& g, const FaceBound& bound_face,
     for (int k = 0; k < n; ++k) emit(centre, at(k), at(k + 1));
   }
   // Shells by connectivity; vertices numbered by first use, in triangle order.
-  std::vector<int> parent(vertices.size());
-  std::iota(parent.begin(), parent.end(), 0);
+  DisjointSets sets(vertices.size());
   for (const Triangle& t : triangles)
-    for (int k = 1; k < 3; ++k) parent[find_root(parent, t[k])] = find_root(parent, t[0]);
+    for (int k = 1; k < 3; ++k) sets.unite(t[0], t[k]);
   std::vector<int> shell_of_root(vertices.size(), -1), local(vertices.size(), -1);
   std::vector<int> shell_of(triangles.size());
   std::vector<std::size_t> shell_triangles;
   for (std::size_t i = 0; i < triangles.size(); ++i) {
-    const int root = find_root(parent, triangles[i][0]);
+    const int root = sets.find(triangles[i][0]);
     if (shell_of_root[root] < 0) {
       shell_of_root[root] = int(shell_triangles.size());
       shell_triangles.push_back(0);
