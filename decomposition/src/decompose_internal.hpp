@@ -25,9 +25,10 @@ std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& op
                                       std::vector<std::vector<int>>* near = nullptr);
 
 /// The clusters (ascending triangle lists of the closed `mesh`) after moving triangles out of
-/// the cluster whose hull bulges most, near its worst point, to the clusters beside them, a few
-/// times, each time only when that lowers the larger bulge of the clusters involved (the exact
-/// distance outside the solid on a grid over their hulls' faces, spaced half of `threshold`).
+/// the cluster whose hull bulges most, near its worst point or near a corner of the hull face
+/// that point lies on, to the clusters beside them, a few times, each time only when that
+/// lowers the larger bulge of the clusters involved (the exact distance outside the solid on a
+/// grid over their hulls' faces, spaced half of `threshold`).
 /// Only clusters bulging more than 1.75 `threshold` are touched; `clusters` when nothing moves.
 /// The result is a partition of the same triangles, in the order segment() returns. `largest`,
 /// when given, receives the largest grid bulge of the refined clusters' hulls when anything moved

@@ -5,9 +5,11 @@
 // at the cap are those the merge order left. A cluster may then hold the whole rim of a hole
 // (a counterbore of the demo's gripper palm, 4.5% of the diagonal across) while the clusters
 // around it would each take a part of the rim whose chord stays near the wall. This moves the
-// triangles of the worst cluster near where its hull leaves the solid most to the clusters
-// beside them, when that lowers the larger bulge of the clusters involved.
+// triangles of the worst cluster near where its hull leaves the solid most, or near a corner of
+// the hull face that reaches there, to the clusters beside them, when that lowers the larger
+// bulge of the clusters involved.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -63,6 +65,7 @@ struct Refiner {
   std::vector<std::vector<int>> clusters;
   std::vector<double> bulge;
   std::vector<Vec3> worst_at;
+  std::vector<std::array<Vec3, 3>> worst_face;  // the corners of the hull face holding it
   std::vector<unsigned> mark;
   unsigned stamp = 0;
   // The grid maximum of each hull face met so far, by its corners in order (the same face comes
@@ -86,7 +89,7 @@ struct Refiner {
 
   void build_across();
   double set_bulge(const std::vector<int>& triangles, double cap, Vec3* where,
-                   const Vec3* probe = nullptr);
+                   const Vec3* probe = nullptr, std::array<Vec3, 3>* face = nullptr);
   std::vector<int> patch_labels(int w, const Vec3& q, double radius,
                                 const std::vector<int>& allowed);
   double try_move(int w, const std::vector<std::pair<int, int>>& moves, double cap);
@@ -121,15 +124,16 @@ void Refiner::build_across() {
 
 // The largest exact distance outside the solid over a barycentric grid (kStep thresholds) on
 // the faces of the hull of the triangles' vertices, or some value >= `cap` once it reaches it;
-// `where` receives the worst grid point. As exact_bulge (segment_union.cpp): the distance
-// outside is 1-Lipschitz and the corners are on the surface, so a face all of whose points lie
-// within the worst so far of a corner is skipped. A flat set is thickened along its plane's
+// `where` receives the worst grid point, and `face` the corners of the hull face it lies on.
+// As exact_bulge (segment_union.cpp): the distance outside is 1-Lipschitz and the corners are
+// on the surface, so a face all of whose points lie within the worst so far of a corner is
+// skipped. A flat set is thickened along its plane's
 // normal, as the segmentation does, so its polygon is sampled too. A bulge within
 // kRefineAbove thresholds is returned as that value. `probe`, when given, is a
 // point at least `cap` outside the solid: a hull that holds it bulges that far, and `cap` is
 // returned without sampling (most moves tried leave the worst point in some hull).
 double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* where,
-                          const Vec3* probe) {
+                          const Vec3* probe, std::array<Vec3, 3>* face) {
   std::vector<Vec3> points;
   std::vector<int> ids;
   ++stamp;
@@ -168,6 +172,7 @@ double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* w
         if (known->value > worst) {
           worst = known->value;
           if (where) *where = known->at;
+          if (face) *face = {p0, p1, p2};
         }
         if (worst >= cap) return worst;
         continue;
@@ -185,6 +190,7 @@ double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* w
         },
         worst, cap, &at);
     if (worst > before && where) *where = at;
+    if (worst > before && face) *face = {p0, p1, p2};
     if (worst >= cap) return worst;  // the face's maximum is not known: not kept
     if (known) *known = worst > before ? FaceBulge{worst, true, at} : FaceBulge{before, false, at};
   }
@@ -282,14 +288,20 @@ void Refiner::apply(int w, const std::vector<std::pair<int, int>>& moves) {
   std::sort(touched.begin(), touched.end());
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
   for (int c : touched)
-    bulge[c] = set_bulge(clusters[c], std::numeric_limits<double>::infinity(), &worst_at[c]);
+    bulge[c] = set_bulge(clusters[c], std::numeric_limits<double>::infinity(), &worst_at[c],
+                         nullptr, &worst_face[c]);
 }
 
-// One move out of the worst cluster: of the patches around its worst point (every radius; to
-// each neighbour the triangles it reached first, or the patch split among up to kSplit of the
-// neighbours by the search from their boundaries alone), the one that leaves the lowest larger
-// bulge of the clusters involved, if that is at least kGain thresholds below the worst's.
-// False when there is none, or the worst cluster is within kRefineAbove thresholds.
+// One move out of the worst cluster: of the patches around its worst point and around each
+// corner of the hull face that point lies on (every radius; to each neighbour the triangles it
+// reached first, or the patch split among up to kSplit of the neighbours by the search from
+// their boundaries alone), the one that leaves the lowest larger bulge of the clusters
+// involved, if that is at least kGain thresholds below the worst's. False when there is none,
+// or the worst cluster is within kRefineAbove thresholds.
+// The corners matter where a face runs far: the point lies on that face because of its
+// corners, and one of them may be a stray triangle far from it (the demo's base: a long bottom
+// triangle 54 mm from the flange overhang its cluster's hull bridged, out of reach of every
+// patch around the point).
 bool Refiner::round() {
   int w = 0;
   for (std::size_t c = 1; c < clusters.size(); ++c)
@@ -298,14 +310,19 @@ bool Refiner::round() {
   double best = bulge[w] - kGain * threshold;
   std::vector<std::pair<int, int>> chosen;
   std::vector<std::pair<int, int>> last_all;
-  for (int k = 1; k <= kRadii; ++k) {
-    const double radius = 0.5 * k * threshold;
-    const std::vector<int> label = patch_labels(w, worst_at[w], radius, {});
+  // Balls around the worst point, then around each corner of its face, every radius.
+  std::vector<std::pair<Vec3, double>> balls;
+  std::vector<Vec3> centres = {worst_at[w]};
+  for (const Vec3& p : worst_face[w]) centres.push_back(p);
+  for (const Vec3& centre : centres)
+    for (int k = 1; k <= kRadii; ++k) balls.emplace_back(centre, 0.5 * k * threshold);
+  for (const auto& [centre, radius] : balls) {
+    const std::vector<int> label = patch_labels(w, centre, radius, {});
     std::vector<std::pair<int, int>> all;
     std::vector<int> neighbours;
     for (std::size_t i = 0; i < label.size(); ++i)
       if (label[i] >= 0) all.emplace_back(clusters[w][i], label[i]), neighbours.push_back(label[i]);
-    if (all.empty() || all == last_all) continue;  // the same patch as the smaller radius
+    if (all.empty() || all == last_all) continue;  // the same patch as the last one tried
     last_all = all;
     std::sort(neighbours.begin(), neighbours.end());
     neighbours.erase(std::unique(neighbours.begin(), neighbours.end()), neighbours.end());
@@ -322,7 +339,7 @@ bool Refiner::round() {
       for (int i = 0; i < m; ++i)
         if (subset & (1u << i)) allowed.push_back(neighbours[i]);
       if (allowed.size() > kSplit) continue;
-      const std::vector<int> sub = patch_labels(w, worst_at[w], radius, allowed);
+      const std::vector<int> sub = patch_labels(w, centre, radius, allowed);
       std::vector<std::pair<int, int>> moves;
       for (std::size_t i = 0; i < sub.size(); ++i)
         if (sub[i] >= 0) moves.emplace_back(clusters[w][i], sub[i]);
@@ -349,9 +366,10 @@ std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
   Refiner r(mesh, clusters, threshold);
   r.bulge.resize(clusters.size());
   r.worst_at.assign(clusters.size(), Vec3::Zero());
+  r.worst_face.assign(clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
   for (std::size_t c = 0; c < clusters.size(); ++c)
-    r.bulge[c] =
-        r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(), &r.worst_at[c]);
+    r.bulge[c] = r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(), &r.worst_at[c],
+                             nullptr, &r.worst_face[c]);
   int moves = 0;
   while (moves < kRounds && r.round()) ++moves;
   if (moves == 0) return clusters;

@@ -103,10 +103,12 @@ void check_demo_link(const std::string& link, double limit) {
 
 TEST_CASE("decompose: the demo base at 16 hulls of 16 vertices does not bridge its bore",
           "[decomposition][cli]") {
-  // Issue 4 asks for 3%; the segmentation reaches 4.4% (it was 9.4%, the bore's radius; 4.6%
-  // before the merges near the cap were priced by exact bulges): the column's wall still joins
-  // the flange, whose 10 mm overhang the joint hull bridges.
-  check_demo_link("base_link", 0.045);
+  // Issue 4 asks for 3%; the segmentation reaches 4.0% (it was 9.4%, the bore's radius; 4.6%
+  // before the merges near the cap were priced by exact bulges; 4.2% while a long bottom
+  // triangle of a bore cluster took its hull across the flange's 10 mm overhang, until
+  // refine_clusters tried the corners of the worst face): the column's wall still joins the
+  // flange, and a cluster of the bore's wall spans 124 degrees of it.
+  check_demo_link("base_link", 0.041);
 }
 
 // Both end in a fork. A normal ray that runs up free space between walls (a slot between
@@ -144,9 +146,10 @@ TEST_CASE("decompose: the ATHLETE body at 64 hulls of 64 vertices spends hulls o
 // The gripper palm's four counterbores (radius 5.5 mm, 4.5% of its diagonal) each lay inside
 // one cluster at the cap, whose hull bridges it (4.54%); a hole's rim needs three clusters for
 // every chord of a cluster's part of it to stay near the wall. refine_clusters moves the
-// triangles around the worst one out to the clusters beside it, split among them.
+// triangles around the worst one out to the clusters beside it, split among them (3.95%), and
+// those around the corners of the worst hull face (3.74%).
 TEST_CASE("decompose: the demo gripper palm at 16 hulls of 16 vertices", "[decomposition][cli]") {
-  check_demo_link("gripper_palm", 0.041);
+  check_demo_link("gripper_palm", 0.038);
 }
 
 // At the hull cap the wrist pitch's worst hull came from reducing a large, nearly convex

@@ -262,6 +262,61 @@ TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[
   CHECK(detail::refine_clusters(bar, own, threshold) == own);
 }
 
+// The same bar, the left prong's cluster now holding a patch at the far end of the right
+// prong's outer wall, 4.5 cells from the slot its hull bridges: no triangle of the cluster near
+// the hull's worst point (over the slot) can take that point out of the hull, but those around
+// a corner of the face holding it can (the demo's base: a bottom triangle 54 mm from where its
+// cluster's hull bridged the flange's overhang, 4.2% -> 4.0%). Checked as above.
+TEST_CASE("refine_clusters: a far patch the worst face reaches goes back to its own side",
+          "[decomposition]") {
+  const Mesh bar = extrude_cells({"####.####", "####.####", "####.####", "####.####", "#########"},
+                                 1.0, 0.25, 2);
+  const double D = diagonal(bar);
+  std::vector<std::vector<int>> clusters(3);  // left prong and patch, right prong, base
+  for (int t = 0; t < static_cast<int>(bar.triangles.size()); ++t) {
+    Vec3 lo = bar.vertices[bar.triangles[t][0]], hi = lo;
+    for (int v : bar.triangles[t]) {
+      lo = lo.cwiseMin(bar.vertices[v]);
+      hi = hi.cwiseMax(bar.vertices[v]);
+    }
+    const bool left = hi.x() <= -0.5 + 1e-9 && lo.y() >= -1.5 - 1e-9;
+    const bool right = lo.x() >= 0.5 - 1e-9 && lo.y() >= -1.5 - 1e-9;
+    const bool patch = right && lo.x() >= 4.5 - 1e-9 && lo.y() >= 2.0 - 1e-9;
+    clusters[left || patch ? 0 : right ? 1 : 2].push_back(t);
+  }
+  REQUIRE(!clusters[0].empty());
+  auto worst = [&](const std::vector<std::vector<int>>& cs) {
+    double w = 0.0;
+    for (const std::vector<int>& c : cs) {
+      std::vector<Vec3> points;
+      for (int t : c)
+        for (int v : bar.triangles[t]) points.push_back(bar.vertices[v]);
+      std::vector<Vec3> samples = chord_points(points, 60);
+      for (const Vec3& p : hull_points(points, 2000, 11)) samples.push_back(p);
+      w = std::max(w, farthest_outside(bar, samples));
+    }
+    return w;
+  };
+  const double before = worst(clusters);
+  REQUIRE(before > 0.04 * D);  // half the slot's width, 0.5, against a diagonal of 10.3
+
+  const double threshold = 0.02 * D;  // decompose's default
+  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
+  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
+  REQUIRE(refined.size() == clusters.size());
+  std::vector<int> all;
+  for (const std::vector<int>& c : refined) {
+    REQUIRE(!c.empty());
+    CHECK(std::is_sorted(c.begin(), c.end()));
+    all.insert(all.end(), c.begin(), c.end());
+  }
+  std::sort(all.begin(), all.end());
+  std::vector<int> every(bar.triangles.size());
+  for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
+  CHECK(all == every);  // a partition of the same triangles
+  CHECK(worst(refined) <= 0.005 * D);
+}
+
 TEST_CASE("segment: bunny table and the 10k torus time", "[.report]") {
   // The bunny beside the generated shapes of test_decompose's table; the time of a 10k-triangle
   // decomposition as the fastest of three runs (the machine is shared).
