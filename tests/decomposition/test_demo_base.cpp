@@ -119,7 +119,9 @@ TEST_CASE("decompose: the demo forearm and wrist roll at 16 hulls of 16 vertices
           "[decomposition][cli]") {
   // The forearm went on to 3.0% with the merges near the cap priced by exact bulges (below).
   check_demo_link("forearm", 0.033);
-  check_demo_link("wrist_roll", 0.045);
+  // The wrist roll's worst hull is its blind cable bore's drill point, a cone of air 4.1 mm
+  // deep that one cluster holds whole (3.74%).
+  check_demo_link("wrist_roll", 0.038);
 }
 
 // The last merges priced by how far their hulls leave the solid, exactly, rather than by rays
