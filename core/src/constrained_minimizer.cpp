@@ -16,16 +16,15 @@ static double violation_tolerance(const HalfSpace& h, const Vector3d& x) {
 
 // Step directions for adding constraint p to the active set: z moves the primal point within the
 // face of the active constraints, r tells how their multipliers change. Fixed small sizes, solved
-// directly: this runs for every edge evaluation.
-static void step_directions(const Matrix3d& Gi, const Vector3d* active_c, int k, const Vector3d& cp,
-                            Vector3d& z, double r[3]) {
-  const Vector3d gcp = Gi * cp;
+// directly: this runs for every edge evaluation. gcp = Gi cp and gn[j] = Gi active_c[j] come from
+// the caller, which keeps them with the active set: cp stays the same through a constraint's
+// inner iterations and an active normal through its whole stay, so each is multiplied once.
+static void step_directions(const Vector3d* active_c, const Vector3d* gn, int k, const Vector3d& cp,
+                            const Vector3d& gcp, Vector3d& z, double r[3]) {
   if (k == 0) {
     z = gcp;
     return;
   }
-  Vector3d gn[3];
-  for (int j = 0; j < k; ++j) gn[j] = Gi * active_c[j];
   if (k == 1) {
     r[0] = gn[0].dot(cp) / active_c[0].dot(gn[0]);
     z = gcp - gn[0] * r[0];
@@ -148,7 +147,7 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
   const Matrix3d Gi = G.inverse();
   Vector3d x = Gi * g;
   int active[3];
-  Vector3d active_c[3];
+  Vector3d active_c[3], gn[3];  // the active normals, and Gi times each
   double u[3];
   int k = 0;
   const int n = int(constraints.size());
@@ -173,6 +172,7 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
     if (ok) {
       x = xs;
       moved = false;
+      for (int j = 0; j < k; ++j) gn[j] = Gi * active_c[j];
     } else {
       k = 0;
     }
@@ -181,6 +181,7 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
     for (int j = l; j + 1 < k; ++j) {
       active[j] = active[j + 1];
       active_c[j] = active_c[j + 1];
+      gn[j] = gn[j + 1];
       u[j] = u[j + 1];
     }
     --k;
@@ -211,12 +212,13 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
       return result;
     }
     const Vector3d& cp = constraints[p].c;
-    const double cp_norm = cp.dot(Gi * cp);
+    const Vector3d gcp = Gi * cp;
+    const double cp_norm = cp.dot(gcp);
     double up = 0.0;
     for (int inner = 0; inner < 16; ++inner) {
       Vector3d z;
       double r[3] = {0, 0, 0};
-      step_directions(Gi, active_c, k, cp, z, r);
+      step_directions(active_c, gn, k, cp, gcp, z, r);
       double t2 = std::numeric_limits<double>::infinity();
       int l = -1;
       for (int j = 0; j < k; ++j)
@@ -242,6 +244,7 @@ static MinimizerResult dual_active_set(const Matrix3d& G, const Vector3d& g,
       }
       active[k] = p;
       active_c[k] = cp;
+      gn[k] = gcp;
       u[k] = up;
       ++k;
       moved = true;
