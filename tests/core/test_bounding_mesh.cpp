@@ -515,3 +515,44 @@ TEST_CASE("safehull mesh: clear errors, no output file", "[bounding_mesh][cli]")
   }
   fs::remove_all(dir);
 }
+
+// The certified distance (percent of the diagonal) and the exact solves per contraction of the
+// generated shapes, the bunny and the bumpy sphere, strict and relaxed: the numbers behind the
+// choice of a default order.
+TEST_CASE("bounding mesh: table of distances by order", "[.report]") {
+  struct Shape {
+    std::string name;
+    Mesh mesh;
+    std::size_t target;
+  };
+  std::vector<Shape> shapes = {
+      {"icosphere", icosphere(4, 1.0), 120},
+      {"torus", torus(2.0, 0.5, 64, 32), 200},
+      {"fine cube", box(Vec3(1, 2, 3), 16), 8},
+      {"plate with holes", box_with_through_holes(), 60},
+      {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
+      {"L", l_shape(1.0, 1.0, 6), 40},
+      {"U", u_shape(1.0, 1.0, 6), 40},
+      {"fork", fork_shape(1.0, 1.0, 6), 60},
+      {"hollow box", hollow_box(2.0, 1.0, 8), 40},
+  };
+  for (const char* name : {"bunny/bunny.obj", "bumpy/bumpy_s6.off"}) {
+    const std::string path = shared_path(std::string("meshes/") + name);
+    if (!path.empty()) shapes.push_back({name, load_mesh(path), name[2] == 'm' ? 1000u : 400u});
+  }
+  std::printf("%-20s %-5s %5s %8s %12s %8s\n", "shape", "side", "slack", "vertices", "distance %",
+              "solves");
+  for (const Shape& s : shapes)
+    for (Side side : {Side::outer, Side::inner})
+      for (double slack : {0.0, 1.0, 4.0}) {
+        BoundingMeshOptions o;
+        o.side = side;
+        o.target_vertices = s.target;
+        o.order_slack = slack;
+        const BoundingMeshResult r = bounding_mesh(s.mesh, o);
+        std::printf("%-20s %-5s %5.1f %8zu %12.6g %8.3f\n", s.name.c_str(),
+                    side == Side::outer ? "outer" : "inner", slack, r.mesh.vertices.size(),
+                    100.0 * r.distance_bound / diagonal(s.mesh),
+                    double(r.evaluations) / double(std::max<std::size_t>(r.contractions, 1)));
+      }
+}
