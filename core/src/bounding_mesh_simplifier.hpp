@@ -209,9 +209,19 @@ class Simplifier {
   std::vector<int> scratch_edges_, scratch_triangles_;
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
   struct CandidateBox {
-    Vec3 lo, hi;
+    double box[6];            // lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z (see QueryBox)
     detail::TriangleRef ref;  // with its plane
   };
+  // The new fan's ring vertices get slots 0..62 (assign_slots), so that the side of each to each
+  // new triangle's plane is tabled once, and the new triangles' pairs tested on bit masks.
+  static constexpr int kNoSlot = 63;
+  struct NewTriangle {
+    std::uint8_t p, q;           // the slots of its ring vertices (ref.id[1], ref.id[2])
+    std::uint64_t ring;          // their bits
+    std::uint64_t above, below;  // the ring vertices strictly above, below its plane
+  };
+  std::vector<NewTriangle> scratch_new_;
+  bool assign_slots(std::uint32_t& base);
   std::vector<CandidateBox> scratch_boxes_;
   std::vector<int> scratch_near_;  // the candidates near one new triangle
   struct OldBox {

@@ -2,6 +2,9 @@
 // degenerate triangle, no self-intersection.
 #include "bounding_mesh_simplifier.hpp"
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #include <Eigen/Geometry>
 #include <algorithm>
 
@@ -28,8 +31,11 @@ bool Simplifier::link_condition(int k, int r, int a, int b) {
 // a_shared, b_shared: bit i set when vertex i of a (of b) is also the other's. Once apart is false,
 // triangles_intersect's own quick rejection (the same side tests, reached only for valid
 // triangles sharing at most one vertex) is false too: callers tell it to skip them.
-static bool apart_sharing(const detail::TriangleRef& a, const detail::TriangleRef& b,
-                          unsigned a_shared, unsigned b_shared, double tol) {
+// Always inlined: GCC made it a call once geometry_valid grew, and it runs ~50 times a check.
+__attribute__((always_inline)) static inline bool apart_sharing(const detail::TriangleRef& a,
+                                                                const detail::TriangleRef& b,
+                                                                unsigned a_shared,
+                                                                unsigned b_shared, double tol) {
   if (!a.valid || !b.valid) return false;
   // Every unshared vertex strictly on the same side. All three sides are computed and masked
   // rather than tested one by one: which vertex decides is unpredictable, and the branches of
@@ -75,12 +81,68 @@ static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleR
   return apart_sharing(a, b, a_shared, b_shared, tol);
 }
 
-// Whether boxes [alo, ahi] and [blo, bhi] overlap (closed), with one branch for all six
-// comparisons: Eigen's any() branches on each, and overlaps come at no predictable place.
-static bool boxes_overlap(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
-  const bool apart = (alo.x() > bhi.x()) | (alo.y() > bhi.y()) | (alo.z() > bhi.z()) |
-                     (ahi.x() < blo.x()) | (ahi.y() < blo.y()) | (ahi.z() < blo.z());
-  return !apart;
+// Whether closed boxes overlap, one fixed box against many, on SSE2 pairs and without a branch
+// (overlaps come at no predictable place): a candidate box is stored as (lo, -hi), the query as
+// (hi, -lo), and the two are apart exactly when some candidate entry is greater (lo > hi', or
+// -hi > -lo', that is hi < lo': negation is exact, and a NaN compares false either way, as the
+// six scalar comparisons this replaces did). Three packed compares instead of six.
+struct QueryBox {
+#ifdef __SSE2__
+  __m128d v[3];
+  QueryBox(const Vec3& lo, const Vec3& hi) {
+    v[0] = _mm_set_pd(hi.y(), hi.x());
+    v[1] = _mm_set_pd(-lo.x(), hi.z());
+    v[2] = _mm_set_pd(-lo.z(), -lo.y());
+  }
+  bool meets(const double* box) const {  // box: lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z
+    const __m128d apart = _mm_or_pd(
+        _mm_or_pd(_mm_cmpgt_pd(_mm_loadu_pd(box), v[0]), _mm_cmpgt_pd(_mm_loadu_pd(box + 2), v[1])),
+        _mm_cmpgt_pd(_mm_loadu_pd(box + 4), v[2]));
+    return _mm_movemask_pd(apart) == 0;
+  }
+#else
+  double v[6];
+  QueryBox(const Vec3& lo, const Vec3& hi) {
+    for (int i = 0; i < 3; ++i) v[i] = hi[i], v[3 + i] = -lo[i];
+  }
+  bool meets(const double* box) const {
+    bool apart = false;
+    for (int i = 0; i < 6; ++i) apart |= box[i] > v[i];
+    return !apart;
+  }
+#endif
+};
+
+// The new fan's ring vertices numbered 0..n-1 in mark_ (as base + slot: link_condition's stamps
+// lie below base), each once however many new triangles hold it. False when the ring has more
+// than 63 vertices (the masks' width): the ids are compared then.
+bool Simplifier::assign_slots(std::uint32_t& base) {
+  if (mark_stamp_ > 0xffffff00u) {  // far from wrapping round, restart the stamps
+    std::fill(mark_.begin(), mark_.end(), 0u);
+    mark_stamp_ = 0;
+  }
+  base = mark_stamp_ + 1;
+  unsigned n = 0;
+  bool fits = true;
+  auto slot = [&](int v) {
+    const unsigned s = mark_[v] - base;
+    if (s < n) return std::uint8_t(s);
+    if (n == kNoSlot) {
+      fits = false;
+      return std::uint8_t(0);
+    }
+    mark_[v] = base + n;
+    return std::uint8_t(n++);
+  };
+  scratch_new_.clear();
+  for (int c : scratch_triangles_) {
+    NewTriangle& t = scratch_new_.emplace_back();
+    t.p = slot(vertex(next_corner(c)));
+    t.q = slot(vertex(prev_corner(c)));
+    t.ring = std::uint64_t(1) << t.p | std::uint64_t(1) << t.q;
+  }
+  mark_stamp_ = base + n;  // above every slot given
+  return fits;
 }
 
 bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
@@ -117,28 +179,33 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     lo = lo.cwiseMin(p).cwiseMin(q);
     hi = hi.cwiseMax(p).cwiseMax(q);
   }
+  std::uint32_t base;
+  const bool slots = assign_slots(base);
 
   // No new triangle may cross the rest of the mesh (or another new triangle folded onto it).
   const Vec3 pad = Vec3::Constant(tolerance_);
   const Vec3 fan_lo = lo - pad, fan_hi = hi + pad;
   scratch_boxes_.clear();  // candidate triangles whose box meets the new fan's box
-  grid_.query(fan_lo - origin_, fan_hi - origin_, [&](int t) {
-    if (triangle_mark_[t] == triangle_stamp_) return;
-    triangle_mark_[t] = triangle_stamp_;
-    // Most candidates miss the fan's box: test it before copying anything.
-    const int* tv = &corner_vertex_[3 * t];
-    const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
-    const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
-    if (!boxes_overlap(tlo, thi, fan_lo, fan_hi)) return;
-    CandidateBox& box = scratch_boxes_.emplace_back();
-    box.lo = tlo;
-    box.hi = thi;
-    box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
-    for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
-    // Now rather than on its first overlap with a new triangle: nearly every candidate has one,
-    // and the test whether the plane was made mispredicted often.
-    detail::set_plane(box.ref);
-  });
+  const QueryBox fan(fan_lo, fan_hi);
+  // Always inlined: a call for each of the ~125 grid entries visited cost more than the test.
+  grid_.query(
+      fan_lo - origin_, fan_hi - origin_, [&](int t) __attribute__((always_inline)) {
+        if (triangle_mark_[t] == triangle_stamp_) return;
+        triangle_mark_[t] = triangle_stamp_;
+        // Most candidates miss the fan's box: test it before copying anything.
+        const int* tv = &corner_vertex_[3 * t];
+        const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
+        const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
+        const double stored[6] = {tlo.x(), tlo.y(), tlo.z(), -thi.x(), -thi.y(), -thi.z()};
+        if (!fan.meets(stored)) return;
+        CandidateBox& box = scratch_boxes_.emplace_back();
+        std::copy(stored, stored + 6, box.box);
+        box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
+        for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
+        // Now rather than on its first overlap with a new triangle: nearly every candidate has one,
+        // and the test whether the plane was made mispredicted often.
+        detail::set_plane(box.ref);
+      });
   scratch_refs_.clear();  // the new triangles
   for (int c : scratch_triangles_) {
     detail::TriangleRef ref;
@@ -156,12 +223,13 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
+    const QueryBox query(alo, ahi);
     // The candidates whose box meets a's, listed without a branch a candidate (about one in
-    // nine meets it, at no predictable place), then tested.
+    // three meets it, at no predictable place), then tested.
     std::size_t count = 0;
     for (std::size_t i = 0; i < scratch_boxes_.size(); ++i) {
       near[count] = int(i);
-      count += boxes_overlap(scratch_boxes_[i].lo, scratch_boxes_[i].hi, alo, ahi);
+      count += query.meets(scratch_boxes_[i].box);
     }
     for (std::size_t i = 0; i < count; ++i) {
       const detail::TriangleRef& b = scratch_boxes_[std::size_t(near[i])].ref;
@@ -170,11 +238,47 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     }
   }
   // New triangles against each other: they share x, so only folds between neighbours matter.
-  for (std::size_t i = 0; i < scratch_refs_.size(); ++i)
-    for (std::size_t j = i + 1; j < scratch_refs_.size(); ++j)
-      if (!fan_pair_apart(scratch_refs_[i], scratch_refs_[j], tolerance_) &&
-          detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_, true))
+  // With the slots, the side of each ring vertex to each new triangle's plane is computed once
+  // (the same expression as apart's), not once for every pair holding it, and each pair's
+  // verdict is fan_pair_apart's from bit masks. That needs every plane (an invalid triangle is
+  // never apart) and every ring vertex to be some new triangle's p (so it is, on a simple ring).
+  const std::size_t nt = scratch_refs_.size();
+  bool table = slots;
+  std::uint64_t ring = 0, as_p = 0;
+  for (std::size_t i = 0; i < nt; ++i) {
+    table &= scratch_refs_[i].valid;
+    ring |= scratch_new_[i].ring;
+    as_p |= std::uint64_t(1) << scratch_new_[i].p;
+  }
+  if (!table || as_p != ring) {
+    for (std::size_t i = 0; i < nt; ++i)
+      for (std::size_t j = i + 1; j < nt; ++j)
+        if (!fan_pair_apart(scratch_refs_[i], scratch_refs_[j], tolerance_) &&
+            detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_, true))
+          return false;
+    return true;
+  }
+  for (std::size_t i = 0; i < nt; ++i) {
+    const detail::TriangleRef& a = scratch_refs_[i];
+    NewTriangle& na = scratch_new_[i];
+    na.above = na.below = 0;
+    for (std::size_t j = 0; j < nt; ++j) {
+      const double d = a.n.dot(scratch_refs_[j].p[1]) - a.d;
+      na.above |= std::uint64_t(d > tolerance_) << scratch_new_[j].p;
+      na.below |= std::uint64_t(d < -tolerance_) << scratch_new_[j].p;
+    }
+  }
+  // fan_pair_apart's one_side: the other's ring vertices off this one's, all strictly on one side.
+  auto one_side = [](const NewTriangle& pl, std::uint64_t rest) {
+    return (rest != 0) & (((pl.above & rest) == rest) | ((pl.below & rest) == rest));
+  };
+  for (std::size_t i = 0; i < nt; ++i)
+    for (std::size_t j = i + 1; j < nt; ++j) {
+      const NewTriangle &na = scratch_new_[i], &nb = scratch_new_[j];
+      if (one_side(na, nb.ring & ~na.ring) || one_side(nb, na.ring & ~nb.ring)) continue;
+      if (detail::triangles_intersect(scratch_refs_[i], scratch_refs_[j], tolerance_, true))
         return false;
+    }
   return true;
 }
 
