@@ -209,7 +209,7 @@ class Simplifier {
   std::vector<int> scratch_edges_, scratch_triangles_;
   std::vector<int> fan_u_, fan_w_, scratch_back_u_, scratch_back_w_;
   struct CandidateBox {
-    double box[6];            // lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z (see QueryBox)
+    double box[6];            // as detail::BoxQuery::store writes it
     detail::TriangleRef ref;  // with its plane
   };
   // The new fan's ring vertices get slots 0..62 (assign_slots), so that the side of each to each

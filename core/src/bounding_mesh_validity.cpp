@@ -2,9 +2,6 @@
 // degenerate triangle, no self-intersection.
 #include "bounding_mesh_simplifier.hpp"
 
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 #include <Eigen/Geometry>
 #include <algorithm>
 
@@ -81,38 +78,6 @@ static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleR
   return apart_sharing(a, b, a_shared, b_shared, tol);
 }
 
-// Whether closed boxes overlap, one fixed box against many, on SSE2 pairs and without a branch
-// (overlaps come at no predictable place): a candidate box is stored as (lo, -hi), the query as
-// (hi, -lo), and the two are apart exactly when some candidate entry is greater (lo > hi', or
-// -hi > -lo', that is hi < lo': negation is exact, and a NaN compares false either way, as the
-// six scalar comparisons this replaces did). Three packed compares instead of six.
-struct QueryBox {
-#ifdef __SSE2__
-  __m128d v[3];
-  QueryBox(const Vec3& lo, const Vec3& hi) {
-    v[0] = _mm_set_pd(hi.y(), hi.x());
-    v[1] = _mm_set_pd(-lo.x(), hi.z());
-    v[2] = _mm_set_pd(-lo.z(), -lo.y());
-  }
-  bool meets(const double* box) const {  // box: lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z
-    const __m128d apart = _mm_or_pd(
-        _mm_or_pd(_mm_cmpgt_pd(_mm_loadu_pd(box), v[0]), _mm_cmpgt_pd(_mm_loadu_pd(box + 2), v[1])),
-        _mm_cmpgt_pd(_mm_loadu_pd(box + 4), v[2]));
-    return _mm_movemask_pd(apart) == 0;
-  }
-#else
-  double v[6];
-  QueryBox(const Vec3& lo, const Vec3& hi) {
-    for (int i = 0; i < 3; ++i) v[i] = hi[i], v[3 + i] = -lo[i];
-  }
-  bool meets(const double* box) const {
-    bool apart = false;
-    for (int i = 0; i < 6; ++i) apart |= box[i] > v[i];
-    return !apart;
-  }
-#endif
-};
-
 // The new fan's ring vertices numbered 0..n-1 in mark_ (as base + slot: link_condition's stamps
 // lie below base), each once however many new triangles hold it. False when the ring has more
 // than 63 vertices (the masks' width): the ids are compared then.
@@ -186,7 +151,7 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   const Vec3 pad = Vec3::Constant(tolerance_);
   const Vec3 fan_lo = lo - pad, fan_hi = hi + pad;
   scratch_boxes_.clear();  // candidate triangles whose box meets the new fan's box
-  const QueryBox fan(fan_lo, fan_hi);
+  const detail::BoxQuery fan(fan_lo, fan_hi);
   // Always inlined: a call for each of the ~125 grid entries visited cost more than the test.
   grid_.query(
       fan_lo - origin_, fan_hi - origin_, [&](int t) __attribute__((always_inline)) {
@@ -196,7 +161,8 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         const int* tv = &corner_vertex_[3 * t];
         const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
         const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
-        const double stored[6] = {tlo.x(), tlo.y(), tlo.z(), -thi.x(), -thi.y(), -thi.z()};
+        double stored[6];
+        detail::BoxQuery::store(tlo, thi, stored);
         if (!fan.meets(stored)) return;
         CandidateBox& box = scratch_boxes_.emplace_back();
         std::copy(stored, stored + 6, box.box);
@@ -223,7 +189,7 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
-    const QueryBox query(alo, ahi);
+    const detail::BoxQuery query(alo, ahi);
     // The candidates whose box meets a's, listed without a branch a candidate (about one in
     // three meets it, at no predictable place), then tested.
     std::size_t count = 0;

@@ -49,7 +49,10 @@ bool segment_meets_triangle_2d(const Vector2d& p, const Vector2d& q, const Vecto
     }
     return true;
   };
-  if (inside(p) || inside(q)) return true;
+  // A point (the crossing of a segment with the plane comes as p == q): one inside() says all,
+  // and the second, the same pure test again, cost a third of the call.
+  const bool point = p == q;
+  if (inside(p) || (!point && inside(q))) return true;
   const double pq = (q - p).norm();
   if (!(pq > 0)) return false;  // a point: inside() said all
   for (int i = 0; i < 3; ++i) {

@@ -4,6 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace safehull::detail {
 
@@ -27,5 +30,37 @@ void set_plane(TriangleRef& t);
 /// the same).
 bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tolerance,
                          bool sides_tested = false);
+
+/// Whether closed boxes overlap, one fixed box against many, without a branch (overlaps come at
+/// no predictable place) and on SSE2 pairs: a box is stored as (lo, -hi), the query as (hi, -lo),
+/// and the two are apart exactly when some stored entry is greater (lo > hi', or -hi > -lo', that
+/// is hi < lo'; negation is exact and a NaN compares false either way, as in the six scalar
+/// comparisons lo > hi', hi < lo'). Three packed compares instead of six.
+struct BoxQuery {
+  static void store(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double* box) {
+    for (int i = 0; i < 3; ++i) box[i] = lo[i], box[3 + i] = -hi[i];
+  }
+#ifdef __SSE2__
+  BoxQuery(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
+      : v{_mm_set_pd(hi.y(), hi.x()), _mm_set_pd(-lo.x(), hi.z()), _mm_set_pd(-lo.z(), -lo.y())} {}
+  bool meets(const double* box) const {  ///< box: as store() wrote it
+    const __m128d apart = _mm_or_pd(
+        _mm_or_pd(_mm_cmpgt_pd(_mm_loadu_pd(box), v[0]), _mm_cmpgt_pd(_mm_loadu_pd(box + 2), v[1])),
+        _mm_cmpgt_pd(_mm_loadu_pd(box + 4), v[2]));
+    return _mm_movemask_pd(apart) == 0;
+  }
+  __m128d v[3];
+#else
+  BoxQuery(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    for (int i = 0; i < 3; ++i) v[i] = hi[i], v[3 + i] = -lo[i];
+  }
+  bool meets(const double* box) const {
+    bool apart = false;
+    for (int i = 0; i < 6; ++i) apart |= box[i] > v[i];
+    return !apart;
+  }
+  double v[6];
+#endif
+};
 
 }  // namespace safehull::detail

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@
 #include "shapes.hpp"
 #include "shared_data.hpp"
 #include "triangle_grid.hpp"
+#include "triangle_tests.hpp"
 
 using namespace safehull;
 using namespace safehull::test;
@@ -423,6 +426,33 @@ TEST_CASE("the triangle grid keeps triangles over millions of cells in one list"
   grid.remove(0, huge_lo, huge_hi);
   CHECK(found(huge_lo, huge_hi) == std::vector<int>{1});
   CHECK(found(Vec3(7, 7, 7), Vec3(7.0001, 7.0001, 7.0001)).empty());
+}
+
+TEST_CASE("the packed box test agrees with the six scalar comparisons", "[bounding_mesh]") {
+  // Closed boxes: touching counts as meeting; signed zeros are equal; a NaN compares false, so it
+  // never separates (as in the scalar test the self-intersection check used before).
+  auto scalar = [](const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
+    bool apart = false;
+    for (int i = 0; i < 3; ++i) apart |= (blo[i] > ahi[i]) | (bhi[i] < alo[i]);
+    return !apart;
+  };
+  const double values[] = {-1.0, -0.0, 0.0, 0.5, 1.0, std::numeric_limits<double>::quiet_NaN()};
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> pick(0, 5);
+  std::size_t met = 0, missed = 0;
+  for (int n = 0; n < 200000; ++n) {
+    Vec3 v[4];
+    for (Vec3& p : v)
+      for (int i = 0; i < 3; ++i) p[i] = values[pick(rng)];
+    const detail::BoxQuery query(v[0], v[1]);
+    double stored[6];
+    detail::BoxQuery::store(v[2], v[3], stored);
+    const bool expected = scalar(v[0], v[1], v[2], v[3]);
+    REQUIRE(query.meets(stored) == expected);
+    (expected ? met : missed) += 1;
+  }
+  CHECK(met > 1000);  // both answers were exercised
+  CHECK(missed > 1000);
 }
 
 TEST_CASE("a small fine box squeezed to a tetrahedron on float32 points keeps the promise",
