@@ -40,12 +40,20 @@ __attribute__((always_inline)) static inline bool apart_sharing(const detail::Tr
   auto one_side = [tol](const detail::TriangleRef& pl, const detail::TriangleRef& t,
                         unsigned shared) {
     const unsigned rest = 7u & ~shared;
-    unsigned above = 0, below = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double d = pl.n.dot(t.p[i]) - pl.d;
-      above |= unsigned(d > tol) << i;
-      below |= unsigned(d < -tol) << i;
-    }
+    const double d0 = pl.n.dot(t.p[0]) - pl.d, d1 = pl.n.dot(t.p[1]) - pl.d,
+                 d2 = pl.n.dot(t.p[2]) - pl.d;
+#ifdef __SSE2__
+    // The first two compared as a pair: two packed compares and mask moves for four scalar ones.
+    const __m128d d01 = _mm_set_pd(d1, d0);
+    const unsigned above =
+        unsigned(_mm_movemask_pd(_mm_cmpgt_pd(d01, _mm_set1_pd(tol)))) | unsigned(d2 > tol) << 2;
+    const unsigned below =
+        unsigned(_mm_movemask_pd(_mm_cmplt_pd(d01, _mm_set1_pd(-tol)))) | unsigned(d2 < -tol) << 2;
+#else
+    const unsigned above = unsigned(d0 > tol) | unsigned(d1 > tol) << 1 | unsigned(d2 > tol) << 2;
+    const unsigned below =
+        unsigned(d0 < -tol) | unsigned(d1 < -tol) << 1 | unsigned(d2 < -tol) << 2;
+#endif
     return (rest != 0) & (((above & rest) == rest) | ((below & rest) == rest));
   };
   return one_side(a, b, b_shared) || one_side(b, a, a_shared);
