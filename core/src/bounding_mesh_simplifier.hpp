@@ -211,6 +211,9 @@ class Simplifier {
   struct CandidateBox {
     double box[6];            // as detail::BoxQuery::store writes it
     detail::TriangleRef ref;  // with its plane
+#ifdef __SSE2__
+    __m128i ids;  // ref.id and -1, for packed compares
+#endif
   };
   // The new fan's ring vertices get slots 0..62 (assign_slots), so that the side of each to each
   // new triangle's plane is tabled once, and the new triangles' pairs tested on bit masks.

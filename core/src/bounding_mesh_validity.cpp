@@ -72,6 +72,7 @@ static bool fan_pair_apart(const detail::TriangleRef& a, const detail::TriangleR
 // A new triangle (x, p, q), x at vertex k, against a triangle off the fans of k and r: every
 // triangle holding k or r is on those fans (a closed manifold), so the other never holds k and
 // only p and q can be shared: the masks apart would find, from six comparisons instead of nine.
+#ifndef __SSE2__  // (with SSE2, geometry_valid finds the same masks from packed compares)
 static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleRef& b, double tol) {
   // The ids of b are distinct: each of p, q matches one of them at most.
   unsigned a_shared = 0, b_shared = 0;
@@ -85,6 +86,7 @@ static bool apart_from_fan(const detail::TriangleRef& a, const detail::TriangleR
   }
   return apart_sharing(a, b, a_shared, b_shared, tol);
 }
+#endif
 
 // The new fan's ring vertices numbered 0..n-1 in mark_ (as base + slot: link_condition's stamps
 // lie below base), each once however many new triangles hold it. False when the ring has more
@@ -176,6 +178,9 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         std::copy(stored, stored + 6, box.box);
         box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
         for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
+#ifdef __SSE2__
+        box.ids = _mm_set_epi32(-1, tv[2], tv[1], tv[0]);  // no vertex is -1
+#endif
         // Now rather than on its first overlap with a new triangle: nearly every candidate has one,
         // and the test whether the plane was made mispredicted often.
         detail::set_plane(box.ref);
@@ -205,9 +210,23 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
       near[count] = int(i);
       count += query.meets(scratch_boxes_[i].box);
     }
+#ifdef __SSE2__
+    const __m128i vp = _mm_set1_epi32(a.id[1]), vq = _mm_set1_epi32(a.id[2]);
+#endif
     for (std::size_t i = 0; i < count; ++i) {
-      const detail::TriangleRef& b = scratch_boxes_[std::size_t(near[i])].ref;
+      const CandidateBox& box = scratch_boxes_[std::size_t(near[i])];
+      const detail::TriangleRef& b = box.ref;
+#ifdef __SSE2__
+      // apart_from_fan's masks from two packed compares of p and q with b's ids.
+      const unsigned at_p =
+          unsigned(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(box.ids, vp))));
+      const unsigned at_q =
+          unsigned(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(box.ids, vq))));
+      const unsigned a_shared = unsigned(at_p != 0) << 1 | unsigned(at_q != 0) << 2;
+      if (apart_sharing(a, b, a_shared, at_p | at_q, tolerance_)) continue;
+#else
       if (apart_from_fan(a, b, tolerance_)) continue;
+#endif
       if (detail::triangles_intersect(a, b, tolerance_, true)) return false;
     }
   }
