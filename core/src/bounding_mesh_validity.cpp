@@ -151,6 +151,17 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     // No flipped or degenerate triangle.
     if (!(new_len > 1e-10 * (p - x).norm() * (q - x).norm())) return false;
     if (!(n_new.dot(n_old) > 1e-4 * new_len * old_len)) return false;
+    // A sliver's computed normal says nothing about which way it faces (the fork's top face held
+    // one whose normal was nearly horizontal, and a contraction swelled it into a flap facing
+    // down, 0.56% of the diagonal off the input). Judge the new triangle against the one across
+    // its ring edge instead: it may not fold back onto it.
+    if (old_len < 1e-4 * (p - m).norm() * (q - m).norm()) {
+      const int o = opposite_[c];
+      const Vec3& a = position_[vertex(o)];
+      const Vec3 n_across =
+          (position_[vertex(next_corner(o))] - a).cross(position_[vertex(prev_corner(o))] - a);
+      if (!(n_new.dot(n_across) > 0)) return false;
+    }
     lo = lo.cwiseMin(p).cwiseMin(q);
     hi = hi.cwiseMax(p).cwiseMax(q);
   }

@@ -321,6 +321,20 @@ TEST_CASE("a relaxed greedy order keeps the promise", "[bounding_mesh]") {
     }
 }
 
+// A sliver on the fork's flat top had a nearly horizontal computed normal, so the flip test let a
+// contraction swell it into a flap facing down: 4.4% of the diagonal from the input at slack 4
+// (strict: 0.0006%). Measured by sampling the result, independently of the reported bound.
+TEST_CASE("a relaxed order does not fold a sliver into a flap", "[bounding_mesh]") {
+  const Mesh fork = fork_shape(1.0, 1.0, 6);
+  BoundingMeshOptions o;
+  o.target_vertices = 60;
+  o.order_slack = 4.0;
+  const BoundingMeshResult r = bounding_mesh(fork, o);
+  const Check c = check_result(fork, r, Side::outer);
+  CHECK(c.outside <= 1e-6 * diagonal(fork));
+  CHECK(c.measured <= 1e-4 * diagonal(fork));
+}
+
 TEST_CASE("a relaxed order still stops before a cost above epsilon^2", "[bounding_mesh]") {
   const Mesh m = icosphere(4, 1.0);
   BoundingMeshOptions o;
