@@ -100,14 +100,44 @@ struct PointsLess {
   }
 };
 
-// The reduced hulls of point sets made during one decompose call. Its trials (the void rule of
-// cover_clusters, the near segmentation, rebalancing, spending) share most clusters, and the
-// reduction of a cluster's points to the vertex cap is most of what making their hulls costs: a
-// trial then only reduces the clusters it changed. A reused hull contains its points as a fresh
-// one would; it may differ from one reduced now, as the reduction also depends on the worst
-// bulge reached so far (reduce_vertices), but the trials run in a fixed order, so the output is
-// still deterministic.
-using ReducedHulls = std::map<std::vector<Vec3>, Polytope, PointsLess>;
+// A void search of uncovered_pieces over the whole grid: the pieces, and the cells that held them.
+struct VoidSearch {
+  std::vector<std::vector<Vec3>> pieces;
+  std::vector<char> cells;
+};
+
+// What the trials of one decompose call (the void rule of cover_clusters, the near
+// segmentation, rebalancing, spending) share, as they share most clusters.
+// `hulls`: the reduced hull of each point set made. The reduction of a cluster's points to the
+// vertex cap is most of what making their hulls costs: a trial then only reduces the clusters it
+// changed. A reused hull contains its points as a fresh one would; it may differ from one reduced
+// now, as the reduction also depends on the worst bulge reached so far (reduce_vertices), but
+// the trials run in a fixed order, so the output is still deterministic.
+// The rest is what hulls_of_clusters computes the same way from the same input whatever trial
+// asks (so the output does not change): the input's distance and ray structures, each
+// cluster's inner apex, and the first void search of each set of hulls, which the two void
+// rules of cover_clusters both make on the same hulls (keyed by their exact coordinates and
+// faces, see hull_set_key).
+struct ReducedHulls {
+  std::map<std::vector<Vec3>, Polytope, PointsLess> hulls;
+  std::map<std::vector<int>, std::optional<Vec3>> apexes;
+  std::map<std::vector<double>, VoidSearch> voids;
+  std::optional<detail::OutsideBound> outside;
+  std::optional<detail::VerticalRays> rays;
+};
+
+// The exact vertices and faces of `hulls`, flattened (sizes first), as a key of a void search.
+static std::vector<double> hull_set_key(const std::vector<Polytope>& hulls) {
+  std::vector<double> key;
+  for (const Polytope& h : hulls) {
+    key.push_back(static_cast<double>(h.vertices.size()));
+    key.push_back(static_cast<double>(h.faces.size()));
+    for (const Vec3& v : h.vertices) key.insert(key.end(), v.data(), v.data() + 3);
+    for (const Triangle& t : h.faces)
+      for (int k : t) key.push_back(k);
+  }
+  return key;
+}
 
 void validate(const Mesh& mesh, const char* what) {
   if (mesh.triangles.empty())
@@ -379,7 +409,9 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                          const std::vector<std::vector<int>>& clusters, double D,
                                          bool by_growth, ReducedHulls& reduced_hulls) {
   const double tol = 1e-12 * D;
-  const detail::OutsideBound outside(input);
+  if (!reduced_hulls.outside) reduced_hulls.outside.emplace(input);
+  if (!reduced_hulls.rays) reduced_hulls.rays.emplace(input);
+  const detail::OutsideBound& outside = *reduced_hulls.outside;
   HullSet set;
   const std::size_t n = clusters.size();
   set.points.resize(n);
@@ -389,14 +421,20 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   set.thickness = 1e-6 * D;
   for (std::size_t c = 0; c < n; ++c) {
     set.points[c] = cluster_points(input, clusters[c]);
-    Vec3 apex;
-    if (detail::inner_apex(input, clusters[c], outside, apex)) set.points[c].push_back(apex);
+    auto apex = reduced_hulls.apexes.find(clusters[c]);
+    if (apex == reduced_hulls.apexes.end()) {
+      Vec3 p;
+      std::optional<Vec3> found;
+      if (detail::inner_apex(input, clusters[c], outside, p)) found = p;
+      apex = reduced_hulls.apexes.emplace(clusters[c], found).first;
+    }
+    if (apex->second) set.points[c].push_back(*apex->second);
     set.rebuild(c);
   }
 
   DecomposeResult result;
   result.clusters = n;
-  const detail::VerticalRays rays(input);
+  const detail::VerticalRays& rays = *reduced_hulls.rays;
   const double sliver = 1e-9 * D;
   // Interior voids go, piece by piece, to the hull that must grow least to take them. The new
   // hull is that of the old one and the pieces, so hulls only grow: what they cover stays
@@ -409,10 +447,23 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
   bool grown_only = false;        // every hull rebuilt since that search contains its old self
   auto cover_voids = [&](std::vector<char>& touched) {
     if (options.interior_resolution <= 0) return std::size_t{0};
-    if (!grown_only) void_cells.clear();
-    const std::vector<std::vector<Vec3>> voids =
-        detail::uncovered_pieces(set.hulls, set.planes, set.boxes, input, rays,
-                                 options.interior_resolution, tol, sliver, &void_cells);
+    std::vector<std::vector<Vec3>> voids;
+    if (grown_only) {
+      voids = detail::uncovered_pieces(set.hulls, set.planes, set.boxes, input, rays,
+                                       options.interior_resolution, tol, sliver, &void_cells);
+    } else {
+      std::vector<double> key = hull_set_key(set.hulls);
+      auto known = reduced_hulls.voids.find(key);
+      if (known == reduced_hulls.voids.end()) {
+        VoidSearch search;
+        search.pieces =
+            detail::uncovered_pieces(set.hulls, set.planes, set.boxes, input, rays,
+                                     options.interior_resolution, tol, sliver, &search.cells);
+        known = reduced_hulls.voids.emplace(std::move(key), std::move(search)).first;
+      }
+      voids = known->second.pieces;
+      void_cells = known->second.cells;
+    }
     grown_only = true;
     std::vector<char> kept(n, 0);
     std::vector<std::vector<Vec3>> grown(n);
@@ -444,8 +495,8 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
       if (!dirty[c]) continue;
       if (!holds[c]) grown_only = false;
       holds[c] = 0;
-      auto known = reduced_hulls.find(set.points[c]);
-      if (known == reduced_hulls.end()) {
+      auto known = reduced_hulls.hulls.find(set.points[c]);
+      if (known == reduced_hulls.hulls.end()) {
         Polytope full = detail::solid_hull(set.points[c], set.thickness);
         Polytope reduced =
             detail::reduce_vertices(full, options.max_hull_vertices, &outside, &worst);
@@ -455,7 +506,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
         Polytope convex;
         if (detail::qhull_polytope(reduced.vertices, convex)) reduced = std::move(convex);
         detail::grow_to_contain(reduced, set.points[c], tol);
-        known = reduced_hulls.emplace(set.points[c], std::move(reduced)).first;
+        known = reduced_hulls.hulls.emplace(set.points[c], std::move(reduced)).first;
       }
       set.rebuild(c, &known->second);
       dirty[c] = 0;
