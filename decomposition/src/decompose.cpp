@@ -9,7 +9,8 @@
 //     set only grows the hull, and the hull then reaches into the solid, which costs no bulge.
 //  2. Original triangles (when `original` differs from `input`, e.g. the mesh inside its bounding
 //     mesh): a triangle whose three vertices are not in one hull has them added to the point set
-//     of the hull they are nearest to, so it lies in that hull by the same argument.
+//     of the hull they are nearest to, so it lies in that hull by the same argument (before the
+//     reduction, or after it, against the reduced hulls: see decompose).
 //  3. Interior: the hulls of surface clusters of a closed surface need not cover the solid (a
 //     sphere cut into caps leaves its centre uncovered). uncovered_pieces (cover.cpp) finds the
 //     exact uncovered part of the reduced hulls' union as convex pieces, and each piece's
@@ -107,7 +108,13 @@ struct PointsLess {
 // one would; it may differ from one reduced now, as the reduction also depends on the worst
 // bulge reached so far (reduce_vertices), but the trials run in a fixed order, so the output is
 // still deterministic.
-using ReducedHulls = std::map<std::vector<Vec3>, Polytope, PointsLess>;
+// `repair_first`: whether the triangles of the original not in one cluster's hull join their
+// nearest cluster before the reduction (else after it, against the reduced hulls); see
+// decompose. The trials of one call share it with the hulls.
+struct ReducedHulls {
+  std::map<std::vector<Vec3>, Polytope, PointsLess> hulls;
+  bool repair_first = true;
+};
 
 void validate(const Mesh& mesh, const char* what) {
   if (mesh.triangles.empty())
@@ -432,7 +439,8 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
     return voids.size();
   };
 
-  if (&target != &input) result.original_repairs = cover_triangles(set, target, tol);
+  if (&target != &input && reduced_hulls.repair_first)
+    result.original_repairs = cover_triangles(set, target, tol);
 
   // Reduce, then verify everything against the final hulls; repair and redo what fails. Every
   // hull ends up containing its point set, so a repair is never undone by a later pass.
@@ -444,8 +452,8 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
       if (!dirty[c]) continue;
       if (!holds[c]) grown_only = false;
       holds[c] = 0;
-      auto known = reduced_hulls.find(set.points[c]);
-      if (known == reduced_hulls.end()) {
+      auto known = reduced_hulls.hulls.find(set.points[c]);
+      if (known == reduced_hulls.hulls.end()) {
         Polytope full = detail::solid_hull(set.points[c], set.thickness);
         Polytope reduced =
             detail::reduce_vertices(full, options.max_hull_vertices, &outside, &worst);
@@ -455,7 +463,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
         Polytope convex;
         if (detail::qhull_polytope(reduced.vertices, convex)) reduced = std::move(convex);
         detail::grow_to_contain(reduced, set.points[c], tol);
-        known = reduced_hulls.emplace(set.points[c], std::move(reduced)).first;
+        known = reduced_hulls.hulls.emplace(set.points[c], std::move(reduced)).first;
       }
       set.rebuild(c, &known->second);
       dirty[c] = 0;
@@ -473,7 +481,9 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
         for (std::size_t c = 0; c < n && !ok; ++c)
           ok = set.contains(c, ps[0], 2 * tol) && set.contains(c, ps[1], 2 * tol) &&
                set.contains(c, ps[2], 2 * tol);
-        if (!ok) repair(ps);
+        if (ok) continue;
+        repair(ps);
+        if (pass == 0 && m != &input && !reduced_hulls.repair_first) ++result.original_repairs;
       }
     }
     // The void search needs the surface inside the hulls; a pass that had to repair triangles
@@ -812,29 +822,14 @@ static std::vector<std::vector<int>> rebalance_clusters(
   return out;
 }
 
-DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
-                          const Mesh& original) {
-  const auto start = std::chrono::steady_clock::now();
-  validate(input, "input mesh");
-  if (!original.triangles.empty()) validate(original, "original mesh");
-  const Topology topology = analyse_topology(input);
-  if (topology.boundary_edges || topology.nonmanifold_edges || topology.misoriented_edges)
-    throw Error("", "decompose: the input mesh is not closed and consistently oriented (" +
-                        std::to_string(topology.boundary_edges) + " boundary, " +
-                        std::to_string(topology.nonmanifold_edges) + " non-manifold, " +
-                        std::to_string(topology.misoriented_edges) + " misoriented edges)");
-  const Mesh& target = original.triangles.empty() ? input : original;
-  const double D = std::max(diagonal(input), diagonal(target));
-
-  detail::SegmentOptions so;
-  so.max_clusters = std::max<std::size_t>(1, options.max_hulls);
-  so.concavity = options.concavity > 0.0 ? options.concavity : 0.02 * D;
-  so.aspect_weight = options.aspect_weight;
-  so.max_hull_vertices = options.max_hull_vertices;
-  so.virtual_distance = so.concavity;
-  std::vector<std::vector<int>> near;
-  const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
-  ReducedHulls reduced_hulls;
+// The hulls of the segmentation `clusters` (and of its variant `near`) after every trial of
+// decompose: refinement, the near segmentation, rebalancing at the cap, spending below it.
+static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
+                                          const DecomposeOptions& options,
+                                          const detail::SegmentOptions& so, double D,
+                                          const std::vector<std::vector<int>>& clusters,
+                                          const std::vector<std::vector<int>>& near,
+                                          ReducedHulls& reduced_hulls) {
   std::vector<std::vector<int>> current;
   DecomposeResult result =
       cover_refined(input, target, options, clusters, D, so.concavity, reduced_hulls, &current);
@@ -894,6 +889,60 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   if (spend)
     spend_hulls(input, target, options, so, D, certified_bulge(result.hulls, input), result,
                 reduced_hulls);
+  return result;
+}
+
+// The least gain, in thresholds, of the certified bulge (against the bounding mesh) for which
+// the hulls with the original's triangles repaired after the reduction replace those repaired
+// before it (as kRefinedGain: a smaller one need not hold against the part).
+constexpr double kLateRepairGain = 0.05;
+
+DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
+                          const Mesh& original) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(input, "input mesh");
+  if (!original.triangles.empty()) validate(original, "original mesh");
+  const Topology topology = analyse_topology(input);
+  if (topology.boundary_edges || topology.nonmanifold_edges || topology.misoriented_edges)
+    throw Error("", "decompose: the input mesh is not closed and consistently oriented (" +
+                        std::to_string(topology.boundary_edges) + " boundary, " +
+                        std::to_string(topology.nonmanifold_edges) + " non-manifold, " +
+                        std::to_string(topology.misoriented_edges) + " misoriented edges)");
+  const Mesh& target = original.triangles.empty() ? input : original;
+  const double D = std::max(diagonal(input), diagonal(target));
+
+  detail::SegmentOptions so;
+  so.max_clusters = std::max<std::size_t>(1, options.max_hulls);
+  so.concavity = options.concavity > 0.0 ? options.concavity : 0.02 * D;
+  so.aspect_weight = options.aspect_weight;
+  so.max_hull_vertices = options.max_hull_vertices;
+  so.virtual_distance = so.concavity;
+  std::vector<std::vector<int>> near;
+  const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
+  ReducedHulls reduced_hulls;
+  DecomposeResult result =
+      cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+  // The triangles of the original (the part inside its bounding mesh) that no cluster's hull
+  // holds cross a cluster's rim; added to the nearest cluster before the reduction, their
+  // corners change what the collapses start from, and the reduced hull can bulge far more than
+  // the cluster's own (the Robotiq 2F-85 visual base at 16/16: a hull of 2.60% exact, reduced
+  // 2.64% without them and 3.51% with them). The reduced hulls are larger and hold most of them
+  // already, so repairing after the reduction grows fewer hulls, but neither order is better on
+  // every part (the demo's forearm: 3.01% first, 3.03% after): when the result misses the
+  // threshold, the hulls are made again with the repairs after the reduction, and the result
+  // with the smaller certified bulge kept (both verified).
+  if (&target != &input && !bulge_below(result.hulls, input, so.concavity)) {
+    const double bulge = certified_bulge(result.hulls, input);
+    reduced_hulls.repair_first = false;
+    // A trial that cannot be verified is dropped: the first result is verified already.
+    try {
+      DecomposeResult late =
+          cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+      if (bulge_below(late.hulls, input, bulge - kLateRepairGain * so.concavity))
+        result = std::move(late);
+    } catch (const Error&) {
+    }
+  }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

@@ -45,7 +45,9 @@ struct DecomposeResult {
   std::size_t clusters = 0;  ///< clusters of the segmentation (= hulls)
   /// Convex pieces of the solid outside every reduced hull at the first check (then filled).
   std::size_t interior_uncovered = 0;
-  std::size_t original_repairs = 0;  ///< original triangles not in one hull before repair
+  /// Original triangles not in one hull before repair: a cluster's hull, or a reduced hull when
+  /// the repairs came after the reduction (decompose tries both orders where it must).
+  std::size_t original_repairs = 0;
 };
 
 /// `input` must be closed (every edge shared by two triangles) and consistently oriented (the
