@@ -152,10 +152,13 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     if (!(new_len > 1e-10 * (p - x).norm() * (q - x).norm())) return false;
     if (!(n_new.dot(n_old) > 1e-4 * new_len * old_len)) return false;
     // A sliver's computed normal says nothing about which way it faces (the fork's top face held
-    // one whose normal was nearly horizontal, and a contraction swelled it into a flap facing
-    // down, 0.56% of the diagonal off the input). Judge the new triangle against the one across
-    // its ring edge instead: it may not fold back onto it.
-    if (old_len < 1e-4 * (p - m).norm() * (q - m).norm()) {
+    // one whose normal was nearly horizontal, and a contraction in the relaxed order swelled it
+    // into a flap facing down, 0.56% of the diagonal off the input). Judge the new triangle
+    // against the one across its ring edge instead: it may not fold back onto it. Only in the
+    // relaxed order for now: no strict result is known to need it, and in the strict order it
+    // changed the Robotiq 2F-85 visual base at 0.5% slightly for the worse (0.202 -> 0.212 on
+    // one part) and, through it, that base's decomposition at 64/64 (1.25% -> 1.76%).
+    if (slack_ != 1.0 && old_len < 1e-4 * (p - m).norm() * (q - m).norm()) {
       const int o = opposite_[c];
       const Vec3& a = position_[vertex(o)];
       const Vec3 n_across =
