@@ -97,6 +97,27 @@ BoundingMeshResult require_promise(const Mesh& input, std::size_t target, Side s
   return r;
 }
 
+// The generated shapes the bounding mesh is tested on, each with a target vertex count.
+struct Shape {
+  std::string name;
+  Mesh mesh;
+  std::size_t target;
+};
+
+std::vector<Shape> generated_shapes() {
+  return {
+      {"icosphere", icosphere(4, 1.0), 120},
+      {"torus", torus(2.0, 0.5, 64, 32), 200},
+      {"fine cube", box(Vec3(1, 2, 3), 16), 8},
+      {"plate with holes", box_with_through_holes(), 60},
+      {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
+      {"L", l_shape(1.0, 1.0, 6), 40},
+      {"U", u_shape(1.0, 1.0, 6), 40},
+      {"fork", fork_shape(1.0, 1.0, 6), 60},
+      {"hollow box", hollow_box(2.0, 1.0, 8), 40},
+  };
+}
+
 }  // namespace
 
 TEST_CASE("bevel bound: x^T Q(e) x bounds the squared distance to the edge's half-planes",
@@ -277,25 +298,9 @@ TEST_CASE("the minimiser finds a violated constraint behind a lower slack within
 
 TEST_CASE("outer and inner bounding meshes of generated shapes keep the promise",
           "[bounding_mesh]") {
-  struct Shape {
-    const char* name;
-    Mesh mesh;
-    std::size_t target;
-  };
-  const Shape shapes[] = {
-      {"icosphere", icosphere(4, 1.0), 120},
-      {"torus", torus(2.0, 0.5, 64, 32), 200},
-      {"fine cube", box(Vec3(1, 2, 3), 16), 8},
-      {"plate with holes", box_with_through_holes(), 60},
-      {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
-      {"L", l_shape(1.0, 1.0, 6), 40},
-      {"U", u_shape(1.0, 1.0, 6), 40},
-      {"fork", fork_shape(1.0, 1.0, 6), 60},
-      {"hollow box", hollow_box(2.0, 1.0, 8), 40},
-  };
-  for (const Shape& s : shapes) {
-    require_promise(s.mesh, s.target, Side::outer, s.name);
-    require_promise(s.mesh, s.target, Side::inner, s.name);
+  for (const Shape& s : generated_shapes()) {
+    require_promise(s.mesh, s.target, Side::outer, s.name.c_str());
+    require_promise(s.mesh, s.target, Side::inner, s.name.c_str());
   }
 }
 
@@ -564,22 +569,7 @@ TEST_CASE("safehull mesh: clear errors, no output file", "[bounding_mesh][cli]")
 // generated shapes, the bunny and the bumpy sphere, strict and relaxed: the numbers behind the
 // choice of a default order.
 TEST_CASE("bounding mesh: table of distances by order", "[.report]") {
-  struct Shape {
-    std::string name;
-    Mesh mesh;
-    std::size_t target;
-  };
-  std::vector<Shape> shapes = {
-      {"icosphere", icosphere(4, 1.0), 120},
-      {"torus", torus(2.0, 0.5, 64, 32), 200},
-      {"fine cube", box(Vec3(1, 2, 3), 16), 8},
-      {"plate with holes", box_with_through_holes(), 60},
-      {"thin plate", thin_plate(2.0, 1.0, 0.01, 20), 30},
-      {"L", l_shape(1.0, 1.0, 6), 40},
-      {"U", u_shape(1.0, 1.0, 6), 40},
-      {"fork", fork_shape(1.0, 1.0, 6), 60},
-      {"hollow box", hollow_box(2.0, 1.0, 8), 40},
-  };
+  std::vector<Shape> shapes = generated_shapes();
   for (const char* name : {"bunny/bunny.obj", "bumpy/bumpy_s6.off"}) {
     const std::string path = shared_path(std::string("meshes/") + name);
     if (!path.empty()) shapes.push_back({name, load_mesh(path), name[2] == 'm' ? 1000u : 400u});

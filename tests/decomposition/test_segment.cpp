@@ -201,6 +201,47 @@ TEST_CASE("decompose: walled parts meet the bulge targets", "[decomposition]") {
     }
 }
 
+// The slotted bar of the refine_clusters tests, and the largest distance outside it of the
+// clusters' hulls, sampled (chords and convex combinations) and measured by winding number and
+// surface distance: independent of the bulge refine_clusters computes.
+static Mesh slotted_bar() {
+  return extrude_cells({"####.####", "####.####", "####.####", "####.####", "#########"}, 1.0, 0.25,
+                       2);
+}
+
+static double worst_sampled_hull(const Mesh& bar, const std::vector<std::vector<int>>& clusters) {
+  double w = 0.0;
+  for (const std::vector<int>& c : clusters) {
+    std::vector<Vec3> points;
+    for (int t : c)
+      for (int v : bar.triangles[t]) points.push_back(bar.vertices[v]);
+    std::vector<Vec3> samples = chord_points(points, 60);
+    for (const Vec3& p : hull_points(points, 2000, 11)) samples.push_back(p);
+    w = std::max(w, farthest_outside(bar, samples));
+  }
+  return w;
+}
+
+// refine_clusters, checked: deterministic, and a partition of the same triangles into as many
+// sorted, non-empty clusters.
+static std::vector<std::vector<int>> checked_refinement(
+    const Mesh& bar, const std::vector<std::vector<int>>& clusters, double threshold) {
+  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
+  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
+  REQUIRE(refined.size() == clusters.size());
+  std::vector<int> all;
+  for (const std::vector<int>& c : refined) {
+    REQUIRE(!c.empty());
+    CHECK(std::is_sorted(c.begin(), c.end()));
+    all.insert(all.end(), c.begin(), c.end());
+  }
+  std::sort(all.begin(), all.end());
+  std::vector<int> every(bar.triangles.size());
+  for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
+  CHECK(all == every);  // a partition of the same triangles
+  return refined;
+}
+
 // A slotted bar: two prongs either side of a slot one cell wide on a base. Three clusters
 // (each prong, the base) keep their hulls in the solid; here the left prong's cluster also holds
 // a small patch of the slot's far wall, as a greedy merge can leave it, and its hull bridges the
@@ -208,8 +249,7 @@ TEST_CASE("decompose: walled parts meet the bulge targets", "[decomposition]") {
 // clusters' hulls sampled (chords and convex combinations) against the solid by winding number
 // and surface distance.
 TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[decomposition]") {
-  const Mesh bar = extrude_cells({"####.####", "####.####", "####.####", "####.####", "#########"},
-                                 1.0, 0.25, 2);
+  const Mesh bar = slotted_bar();
   const double D = diagonal(bar);
   std::vector<std::vector<int>> clusters(3);  // left prong and patch, right prong, base
   for (int t = 0; t < static_cast<int>(bar.triangles.size()); ++t) {
@@ -224,36 +264,12 @@ TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[
     const bool patch = right && centre.x() < 0.5 + 1e-9 && centre.y() > 1.5 && centre.y() < 2.0;
     clusters[left || patch ? 0 : right ? 1 : 2].push_back(t);
   }
-  auto worst = [&](const std::vector<std::vector<int>>& cs) {
-    double w = 0.0;
-    for (const std::vector<int>& c : cs) {
-      std::vector<Vec3> points;
-      for (int t : c)
-        for (int v : bar.triangles[t]) points.push_back(bar.vertices[v]);
-      std::vector<Vec3> samples = chord_points(points, 60);
-      for (const Vec3& p : hull_points(points, 2000, 11)) samples.push_back(p);
-      w = std::max(w, farthest_outside(bar, samples));
-    }
-    return w;
-  };
-  const double before = worst(clusters);
+  const double before = worst_sampled_hull(bar, clusters);
   REQUIRE(before > 0.03 * D);  // the slot is 1 wide, the diagonal 10.3
 
   const double threshold = 0.02 * D;  // decompose's default
-  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
-  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
-  REQUIRE(refined.size() == clusters.size());
-  std::vector<int> all;
-  for (const std::vector<int>& c : refined) {
-    REQUIRE(!c.empty());
-    CHECK(std::is_sorted(c.begin(), c.end()));
-    all.insert(all.end(), c.begin(), c.end());
-  }
-  std::sort(all.begin(), all.end());
-  std::vector<int> every(bar.triangles.size());
-  for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
-  CHECK(all == every);  // a partition of the same triangles
-  const double after = worst(refined);
+  const std::vector<std::vector<int>> refined = checked_refinement(bar, clusters, threshold);
+  const double after = worst_sampled_hull(bar, refined);
   CHECK(after <= 0.005 * D);
 
   // The clusters of the segmentation itself, at the same cap, are left as they are: they do
@@ -269,8 +285,7 @@ TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[
 // cluster's hull bridged the flange's overhang, 4.2% -> 4.0%). Checked as above.
 TEST_CASE("refine_clusters: a far patch the worst face reaches goes back to its own side",
           "[decomposition]") {
-  const Mesh bar = extrude_cells({"####.####", "####.####", "####.####", "####.####", "#########"},
-                                 1.0, 0.25, 2);
+  const Mesh bar = slotted_bar();
   const double D = diagonal(bar);
   std::vector<std::vector<int>> clusters(3);  // left prong and patch, right prong, base
   for (int t = 0; t < static_cast<int>(bar.triangles.size()); ++t) {
@@ -285,36 +300,12 @@ TEST_CASE("refine_clusters: a far patch the worst face reaches goes back to its 
     clusters[left || patch ? 0 : right ? 1 : 2].push_back(t);
   }
   REQUIRE(!clusters[0].empty());
-  auto worst = [&](const std::vector<std::vector<int>>& cs) {
-    double w = 0.0;
-    for (const std::vector<int>& c : cs) {
-      std::vector<Vec3> points;
-      for (int t : c)
-        for (int v : bar.triangles[t]) points.push_back(bar.vertices[v]);
-      std::vector<Vec3> samples = chord_points(points, 60);
-      for (const Vec3& p : hull_points(points, 2000, 11)) samples.push_back(p);
-      w = std::max(w, farthest_outside(bar, samples));
-    }
-    return w;
-  };
-  const double before = worst(clusters);
+  const double before = worst_sampled_hull(bar, clusters);
   REQUIRE(before > 0.04 * D);  // half the slot's width, 0.5, against a diagonal of 10.3
 
   const double threshold = 0.02 * D;  // decompose's default
-  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
-  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
-  REQUIRE(refined.size() == clusters.size());
-  std::vector<int> all;
-  for (const std::vector<int>& c : refined) {
-    REQUIRE(!c.empty());
-    CHECK(std::is_sorted(c.begin(), c.end()));
-    all.insert(all.end(), c.begin(), c.end());
-  }
-  std::sort(all.begin(), all.end());
-  std::vector<int> every(bar.triangles.size());
-  for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
-  CHECK(all == every);  // a partition of the same triangles
-  CHECK(worst(refined) <= 0.005 * D);
+  const std::vector<std::vector<int>> refined = checked_refinement(bar, clusters, threshold);
+  CHECK(worst_sampled_hull(bar, refined) <= 0.005 * D);
 }
 
 TEST_CASE("segment: bunny table and the 10k torus time", "[.report]") {

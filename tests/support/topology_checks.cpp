@@ -15,6 +15,7 @@ namespace safehull::test {
 
 namespace {
 
+// Not safehull::DisjointSets: the checks stay independent of the code they check.
 struct UnionFind {
   std::vector<int> parent;
   explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
