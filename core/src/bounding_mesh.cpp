@@ -200,7 +200,7 @@ BoundingMeshResult Simplifier::run() {
     const int edge = heap_.top();
     const double cost = heap_.top_key();  // exact costs are rounded up: epsilon is kept
     // Every key above epsilon^2 (1 + order_slack): no edge costs epsilon^2 or less (an exact cost
-    // is its key, a bound at most its key / (1 + order_slack)).
+    // or a subset bound is its key, an unconstrained bound at least its key / (1 + order_slack)).
     if (cost > epsilon2 * slack_) {
       result_.stop_reason = "epsilon";
       break;
@@ -218,7 +218,7 @@ BoundingMeshResult Simplifier::run() {
       // heap; then the exact cost.
       if (!(edge_flags_[edge] & kRefined)) {
         edge_flags_[edge] |= kRefined;
-        const float bound = waiting_key(subset_bound(edge));
+        const float bound = subset_bound(edge);
         if (bound > cost) {
           heap_.set(edge, bound);
           continue;

@@ -260,7 +260,7 @@ void Simplifier::dirty(int edge, std::uint32_t changed_stamp) {
   // most went back down. (Not so for the edges at the contraction point, nor at the start: most
   // of those change again before their floor reaches the top.)
   flags = kRefined;
-  heap_.set(edge, waiting_key(subset_bound(edge)));
+  heap_.set(edge, subset_bound(edge));  // unscaled: see waiting_key
 }
 
 }  // namespace safehull::bounding_detail

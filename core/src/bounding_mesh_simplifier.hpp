@@ -107,9 +107,13 @@ class Simplifier {
     }
     return e.q;
   }
-  // The heap key of an edge known only by a lower bound: the bound itself in the strict order,
-  // else the bound times (1 + order_slack), rounded down (see BoundingMeshOptions::order_slack).
-  // An exact cost at the top then costs at most that factor more than any edge's true cost.
+  // The heap key of an edge known only by its floor (unconstrained_bound): the floor itself in
+  // the strict order, else the floor times (1 + order_slack), rounded down (see
+  // BoundingMeshOptions::order_slack). An exact cost at the top then costs at most that factor
+  // more than any such edge's floor. A subset bound is its own key in either order: it is close
+  // to the cost, so scaling it let through contractions up to (1 + order_slack) times dearer
+  // than the cheapest one (bunny inner at 400 vertices, slack 4: 1.66% of the diagonal against
+  // 1.29% strict; with subset bounds unscaled 1.11%).
   float waiting_key(float bound) const {
     return slack_ == 1.0 ? bound : detail::key_below(double(bound) * slack_);
   }

@@ -514,6 +514,30 @@ TEST_CASE("bunny: outer and inner bounding meshes keep the promise", "[bounding_
   require_promise(bunny, 400, Side::inner, "bunny", 4.0);
 }
 
+// Scaling the subset bounds too let the relaxed order contract edges up to five times dearer
+// than the cheapest: the bunny's inner side came out at 1.66% of the diagonal at 400 vertices
+// (strict 1.29%) and 0.65% at 1,000 (0.44%). Measured by sampling, independently of the bound.
+TEST_CASE("a relaxed order keeps the bunny's inner side near the strict order's distance",
+          "[bounding_mesh][data]") {
+  const std::string path = shared_path("meshes/bunny/bunny.obj");
+  if (path.empty()) return;
+  const Mesh bunny = load_mesh(path);
+  for (std::size_t target : {400u, 1000u}) {
+    double measured[2];
+    for (int relaxed = 0; relaxed < 2; ++relaxed) {
+      BoundingMeshOptions o;
+      o.side = Side::inner;
+      o.target_vertices = target;
+      o.order_slack = relaxed ? 4.0 : 0.0;
+      o.certify_distance = false;
+      measured[relaxed] = check_result(bunny, bounding_mesh(bunny, o), Side::inner).measured;
+    }
+    INFO(target << " vertices: sampled distance strict " << measured[0] / diagonal(bunny)
+                << ", relaxed " << measured[1] / diagonal(bunny) << " of the diagonal");
+    CHECK(measured[1] <= 1.1 * measured[0]);
+  }
+}
+
 TEST_CASE("bumpy sphere 41k -> 1000 keeps the promise", "[bounding_mesh][data]") {
   const std::string path = shared_path("meshes/bumpy/bumpy_s6.off");
   if (path.empty()) return;

@@ -49,12 +49,15 @@ struct BoundingMeshOptions {
   /// Record BoundingMeshResult::cost_history (one value per contraction): lets a caller share a
   /// vertex budget between parts by cost instead of by size.
   bool record_costs = false;
-  /// Relaxed greedy order (experimental; 0: the strict order). Each contraction then costs at
-  /// most (1 + order_slack) times what any edge still in the queue costs (up to the tiny
-  /// midpoint pull), rather than the least: an edge known only by a lower bound waits until that
-  /// bound times (1 + order_slack) reaches the top, so fewer edges are solved before a nearby
-  /// contraction changes them again. The promise does not depend on the order; the result does
-  /// (bench_bounding_mesh's BM_bounding_mesh_relaxed has the numbers). Finite, >= 0.
+  /// Relaxed greedy order (experimental; 0: the strict order). An edge known only by its
+  /// unconstrained lower bound (2-20 times below its cost) waits until that bound times
+  /// (1 + order_slack) reaches the top, so fewer edges are solved before a nearby contraction
+  /// changes them again; tighter bounds (the optimum under a subset of the constraints) and exact
+  /// costs keep the strict order among themselves. Each contraction then costs at most what any
+  /// edge known by a tighter bound costs, and at most (1 + order_slack) times any other edge's
+  /// unconstrained bound (up to the tiny midpoint pull). The promise does not depend on the
+  /// order; the result does (bench_bounding_mesh's BM_bounding_mesh_relaxed has the numbers).
+  /// Finite, >= 0.
   double order_slack = 0.0;
 };
 
