@@ -11,6 +11,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bounding_mesh_simplifier.hpp"
@@ -590,13 +591,17 @@ TEST_CASE("safehull mesh: clear errors, no output file", "[bounding_mesh][cli]")
 }
 
 // The certified distance (percent of the diagonal) and the exact solves per contraction of the
-// generated shapes, the bunny and the bumpy sphere, strict and relaxed: the numbers behind the
-// choice of a default order.
+// generated shapes, the bunny (at 400 and 1,000 vertices) and the bumpy spheres, strict and
+// relaxed: the numbers behind the choice of a default order.
 TEST_CASE("bounding mesh: table of distances by order", "[.report]") {
   std::vector<Shape> shapes = generated_shapes();
-  for (const char* name : {"bunny/bunny.obj", "bumpy/bumpy_s6.off"}) {
+  const std::pair<const char*, std::size_t> meshes[] = {{"bunny/bunny.obj", 400},
+                                                        {"bunny/bunny.obj", 1000},
+                                                        {"bumpy/bumpy_s6.off", 1000},
+                                                        {"bumpy/bumpy_s7.off", 1000}};
+  for (const auto& [name, target] : meshes) {
     const std::string path = shared_path(std::string("meshes/") + name);
-    if (!path.empty()) shapes.push_back({name, load_mesh(path), name[2] == 'm' ? 1000u : 400u});
+    if (!path.empty()) shapes.push_back({name, load_mesh(path), target});
   }
   std::printf("%-20s %-5s %5s %8s %12s %8s\n", "shape", "side", "slack", "vertices", "distance %",
               "solves");
