@@ -105,6 +105,11 @@ class Bvh {
     b_.swap(b);
     c_.swap(c);
     id_ = order;
+    // Each triangle's box, made once: nearest() tests it for every triangle of a leaf it
+    // visits, far more often than there are triangles.
+    box_.resize(m);
+    for (std::size_t t = 0; t < m; ++t)
+      box_[t] = {a_[t].cwiseMin(b_[t]).cwiseMin(c_[t]), a_[t].cwiseMax(b_[t]).cwiseMax(c_[t])};
   }
 
   bool empty() const { return nodes_.empty(); }
@@ -143,9 +148,7 @@ class Bvh {
             // A triangle whose own box lies farther than the best cannot beat it, nor tie with
             // it, and the box is cheaper than the closest point (the bunny's decomposition at
             // 16/16: 3.7% fewer instructions).
-            const Vec3 lo = a_[t].cwiseMin(b_[t]).cwiseMin(c_[t]);
-            const Vec3 hi = a_[t].cwiseMax(b_[t]).cwiseMax(c_[t]);
-            if (box_distance2(p, lo, hi) > best) continue;
+            if (box_distance2(p, box_[t].lo, box_[t].hi) > best) continue;
             const Vec3 q = closest_on_triangle(p, a_[t], b_[t], c_[t]);
             const double d2 = (q - p).squaredNorm();
             // Among equally near triangles found, prefer the smaller original index.
@@ -160,13 +163,15 @@ class Bvh {
         const int l = e.node + 1, r = n.first;
         const double dl = box_distance2(p, nodes_[l].lo, nodes_[l].hi);
         const double dr = box_distance2(p, nodes_[r].lo, nodes_[r].hi);
-        // Push the farther child first so that the nearer one is searched first.
+        // Push the farther child first so that the nearer one is searched first. A child
+        // already no nearer than the best is left out: the best only falls, so it would be
+        // skipped when popped anyway.
         if (dl <= dr) {
-          stack[top++] = {r, dr};
-          stack[top++] = {l, dl};
+          if (dr < best) stack[top++] = {r, dr};
+          if (dl < best) stack[top++] = {l, dl};
         } else {
-          stack[top++] = {l, dl};
-          stack[top++] = {r, dr};
+          if (dl < best) stack[top++] = {l, dl};
+          if (dr < best) stack[top++] = {r, dr};
         }
       }
     }
@@ -225,7 +230,11 @@ class Bvh {
     return node;
   }
 
+  struct TriangleBox {
+    Vec3 lo, hi;
+  };
   std::vector<Vec3> a_, b_, c_;
+  std::vector<TriangleBox> box_;
   std::vector<int> id_;
   std::vector<Node> nodes_;
 };

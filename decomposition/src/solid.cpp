@@ -33,13 +33,15 @@ Crossing cross(double x, double y, const Vec3& a, const Vec3& b, const Vec3& c, 
   Crossing out;
   if (d == 0.0) return out;
   const int sign = d > 0.0 ? 1 : -1;
-  // Edge functions of the edges opposite a, b and c, positive inside for either orientation.
+  // Edge functions of the edges opposite a, b and c, positive inside for either orientation
+  // (negated rather than multiplied by the sign: the same numbers, fewer instructions).
   const Vec3* p[3] = {&a, &b, &c};
   double e[3];
   for (int k = 0; k < 3; ++k) {
     const Vec3& u = *p[(k + 1) % 3];
     const Vec3& w = *p[(k + 2) % 3];
-    e[k] = sign * ((u.x() - x) * (w.y() - y) - (u.y() - y) * (w.x() - x));
+    const double f = (u.x() - x) * (w.y() - y) - (u.y() - y) * (w.x() - x);
+    e[k] = sign > 0 ? f : -f;
     if (e[k] < 0.0) return out;
     if (e[k] == 0.0) {
       const double ex = sign * (w.x() - u.x()), ey = sign * (w.y() - u.y());

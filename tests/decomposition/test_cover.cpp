@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 
 #include "checkers.hpp"
 #include "decompose_internal.hpp"
@@ -45,6 +46,31 @@ std::vector<Vec3> box_corners(const Vec3& lo, const Vec3& hi) {
 }
 
 }  // namespace
+
+TEST_CASE("VerticalRays: winding numbers and vertical gaps against independent checkers",
+          "[decomposition]") {
+  // Both orientations: a flipped mesh has footprints of the other sign, the branch of the
+  // crossing test that negates its edge functions.
+  for (bool flip : {false, true})
+    for (const Mesh& shape : {torus(1.0, 0.3, 40, 16), icosphere(3)}) {
+      Mesh m = shape;
+      if (flip)
+        for (Triangle& t : m.triangles) std::swap(t[1], t[2]);
+      const detail::VerticalRays rays(m);
+      Random random(11);
+      for (int i = 0; i < 400; ++i) {
+        const Vec3 p = random.in_box(Vec3::Constant(-1.4), Vec3::Constant(1.4));
+        const int expected = static_cast<int>(std::lround(winding_number(m, p)));
+        INFO("flip " << flip << ", point " << i);
+        CHECK(rays.winding(p) == expected);
+        double gap = 0.0;
+        CHECK(rays.winding(p, gap, 0.0) == expected);
+        CHECK(gap == rays.vertical_gap(p));
+        // A crossing is a point of the surface, so no nearer than the surface.
+        if (std::isfinite(gap)) CHECK(gap >= max_distance_to(m, {p}) - 1e-12);
+      }
+    }
+}
 
 TEST_CASE("uncovered_pieces: six face slabs leave exactly the inner cube", "[decomposition]") {
   const Mesh cube = box(Vec3(2, 2, 2), 3);  // the solid [-1, 1]^3
