@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 
 namespace safehull::bounding_detail {
 
@@ -175,7 +176,12 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
   const Vec3 pad = Vec3::Constant(tolerance_);
   const Vec3 fan_lo = lo - pad, fan_hi = hi + pad;
   scratch_boxes_.clear();  // candidate triangles whose box meets the new fan's box
+#ifdef __SSE2__
+  const __m128d fan_lo_xy = _mm_loadu_pd(fan_lo.data()), fan_lo_z = _mm_load_sd(fan_lo.data() + 2);
+  const __m128d fan_hi_xy = _mm_loadu_pd(fan_hi.data()), fan_hi_z = _mm_load_sd(fan_hi.data() + 2);
+#else
   const detail::BoxQuery fan(fan_lo, fan_hi);
+#endif
   // Always inlined: a call for each of the ~125 grid entries visited cost more than the test.
   grid_.query(
       fan_lo - origin_, fan_hi - origin_, [&](int t) __attribute__((always_inline)) {
@@ -184,12 +190,38 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
         // Most candidates miss the fan's box: test it before copying anything.
         const int* tv = &corner_vertex_[3 * t];
         const Vec3 &p0 = position_[tv[0]], &p1 = position_[tv[1]], &p2 = position_[tv[2]];
+#ifdef __SSE2__
+        // The box and its test on packed pairs (x, y) and z: about half the instructions of
+        // Eigen's component-wise minima and BoxQuery's stored form, for ~90 triangles a check.
+        // (Minima may differ from std::min's in the sign of a zero, which no compare sees.)
+        const __m128d xy0 = _mm_loadu_pd(p0.data()), xy1 = _mm_loadu_pd(p1.data()),
+                      xy2 = _mm_loadu_pd(p2.data());
+        const __m128d z0 = _mm_load_sd(p0.data() + 2), z1 = _mm_load_sd(p1.data() + 2),
+                      z2 = _mm_load_sd(p2.data() + 2);
+        const __m128d lo_xy = _mm_min_pd(_mm_min_pd(xy0, xy1), xy2);
+        const __m128d hi_xy = _mm_max_pd(_mm_max_pd(xy0, xy1), xy2);
+        const __m128d lo_z = _mm_min_sd(_mm_min_sd(z0, z1), z2);
+        const __m128d hi_z = _mm_max_sd(_mm_max_sd(z0, z1), z2);
+        const __m128d apart_xy =
+            _mm_or_pd(_mm_cmpgt_pd(lo_xy, fan_hi_xy), _mm_cmplt_pd(hi_xy, fan_lo_xy));
+        const __m128d apart_z =
+            _mm_or_pd(_mm_cmpgt_sd(lo_z, fan_hi_z), _mm_cmplt_sd(hi_z, fan_lo_z));
+        if (_mm_movemask_pd(apart_xy) | (_mm_movemask_pd(apart_z) & 1)) return;
+        // Stored as BoxQuery::store writes it: lo, then -hi.
+        CandidateBox& box = scratch_boxes_.emplace_back();
+        const __m128d minus = _mm_set1_pd(-0.0);
+        _mm_storeu_pd(box.box, lo_xy);
+        _mm_store_sd(box.box + 2, lo_z);
+        _mm_storeu_pd(box.box + 3, _mm_xor_pd(hi_xy, minus));
+        _mm_store_sd(box.box + 5, _mm_xor_pd(hi_z, minus));
+#else
         const Vec3 tlo = p0.cwiseMin(p1).cwiseMin(p2), thi = p0.cwiseMax(p1).cwiseMax(p2);
         double stored[6];
         detail::BoxQuery::store(tlo, thi, stored);
         if (!fan.meets(stored)) return;
         CandidateBox& box = scratch_boxes_.emplace_back();
         std::copy(stored, stored + 6, box.box);
+#endif
         box.ref.p[0] = p0, box.ref.p[1] = p1, box.ref.p[2] = p2;
         for (int i = 0; i < 3; ++i) box.ref.id[i] = tv[i];
 #ifdef __SSE2__
@@ -211,14 +243,14 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
     detail::set_plane(ref);
     scratch_refs_.push_back(ref);
   }
+  // Each new triangle against the candidates whose box meets its own, listed without a branch
+  // a candidate (about one in three meets it, at no predictable place), then tested.
   std::vector<int>& near = scratch_near_;
   near.resize(scratch_boxes_.size());
   for (const detail::TriangleRef& a : scratch_refs_) {
     const Vec3 alo = a.p[0].cwiseMin(a.p[1]).cwiseMin(a.p[2]) - pad;
     const Vec3 ahi = a.p[0].cwiseMax(a.p[1]).cwiseMax(a.p[2]) + pad;
     const detail::BoxQuery query(alo, ahi);
-    // The candidates whose box meets a's, listed without a branch a candidate (about one in
-    // three meets it, at no predictable place), then tested.
     std::size_t count = 0;
     for (std::size_t i = 0; i < scratch_boxes_.size(); ++i) {
       near[count] = int(i);
@@ -244,12 +276,12 @@ bool Simplifier::geometry_valid(int k, int r, int t0, int t1, const Vec3& x) {
       if (detail::triangles_intersect(a, b, tolerance_, true)) return false;
     }
   }
+  const std::size_t nt = scratch_refs_.size();
   // New triangles against each other: they share x, so only folds between neighbours matter.
   // With the slots, the side of each ring vertex to each new triangle's plane is computed once
   // (the same expression as apart's), not once for every pair holding it, and each pair's
   // verdict is fan_pair_apart's from bit masks. That needs every plane (an invalid triangle is
   // never apart) and every ring vertex to be some new triangle's p (so it is, on a simple ring).
-  const std::size_t nt = scratch_refs_.size();
   bool table = slots;
   std::uint64_t ring = 0, as_p = 0;
   for (std::size_t i = 0; i < nt; ++i) {

@@ -4,12 +4,19 @@
 // Triangles whose box spans more than kMaxCells cells live in one list that every query
 // visits: a contraction point far out (a small part simplified towards a tetrahedron, with
 // float32 vertices) made triangles spanning millions of cells, and one insert ran for minutes.
+//
+// The cells are a flat open-addressing table (linear probing, at most 3/4 full) rather than an
+// unordered_map: a lookup is a multiply and a compare or two instead of a division and a node
+// chase, and a cell whose list empties keeps its slot (no erase, no free) until the next reset,
+// which the simplifier calls whenever the triangle count halves. Queries report the same
+// triangles as before; only the order of a query over every occupied cell (a huge box) differs,
+// and no caller depends on the order (the self-intersection check is a yes or no, wrap_shell's
+// pairs are gathered per triangle and used as a set).
 #pragma once
 
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace safehull::detail {
@@ -19,9 +26,15 @@ class TriangleGrid {
   void reset(double cell_size, std::size_t expected_triangles) {
     cell_ = cell_size;
     inv_ = 1.0 / cell_size;
-    cells_.clear();
     large_.clear();
-    cells_.reserve(expected_triangles / 8);  // a cell holds several triangles
+    // A cell holds several triangles (about 20 on the bumpy spheres): room for a cell per 6
+    // triangles, at most three quarters full, before the table first grows.
+    std::size_t size = 16;
+    while (size < expected_triangles / 8) size *= 2;
+    slots_.assign(size, Slot());
+    shift_ = 64 - bits(size);
+    lists_.clear();
+    lists_.reserve(expected_triangles / 8);
   }
   double cell_size() const { return cell_; }
 
@@ -30,7 +43,7 @@ class TriangleGrid {
       large_.push_back(t);
       return;
     }
-    for_cells(lo, hi, [&](std::uint64_t key) { cells_[key].push_back(t); });
+    for_cells(lo, hi, [&](std::uint64_t key) { cell(key).push_back(t); });
   }
   /// `lo`, `hi`: the box `t` was inserted with.
   void remove(int t, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
@@ -44,16 +57,14 @@ class TriangleGrid {
       return;
     }
     for_cells(lo, hi, [&](std::uint64_t key) {
-      auto it = cells_.find(key);
-      if (it == cells_.end()) return;
-      auto& v = it->second;
-      for (std::size_t i = 0; i < v.size(); ++i)
-        if (v[i] == t) {
-          v[i] = v.back();
-          v.pop_back();
+      std::vector<int>* v = find(key);
+      if (!v) return;
+      for (std::size_t i = 0; i < v->size(); ++i)
+        if ((*v)[i] == t) {
+          (*v)[i] = v->back();
+          v->pop_back();
           break;
         }
-      if (v.empty()) cells_.erase(it);
     });
   }
   /// Whether two boxes overlap the same cells (a triangle moving from one to the other stays).
@@ -68,15 +79,14 @@ class TriangleGrid {
   /// Calls f(t) for every triangle registered in a cell the box overlaps (possibly repeatedly).
   template <class F>
   void query(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
-    if (cell_count(lo, hi) > double(cells_.size())) {
+    if (cell_count(lo, hi) > double(lists_.size())) {
       // A box over more cells than are occupied: every occupied cell instead.
-      for (const auto& cell : cells_)
-        for (int t : cell.second) f(t);
+      for (const std::vector<int>& list : lists_)
+        for (int t : list) f(t);
     } else {
       for_cells(lo, hi, [&](std::uint64_t key) {
-        auto it = cells_.find(key);
-        if (it == cells_.end()) return;
-        for (int t : it->second) f(t);
+        if (const std::vector<int>* v = find(key))
+          for (int t : *v) f(t);
       });
     }
     for (int t : large_) f(t);
@@ -109,9 +119,60 @@ class TriangleGrid {
             std::uint64_t(z + 1048576));
   }
 
+  // A cell's slot: its key (never 0: every coordinate is offset to at least 1) and its list's
+  // index in lists_. 16 bytes: the table is mostly empty slots.
+  struct Slot {
+    std::uint64_t key = 0;
+    std::uint32_t list = 0;
+  };
+  std::size_t home(std::uint64_t key) const {
+    // Fibonacci hashing: the top bits of the product depend on every bit of the key.
+    return std::size_t((key * 0x9e3779b97f4a7c15ull) >> shift_);
+  }
+  const std::vector<int>* find(std::uint64_t key) const {
+    for (std::size_t i = home(key);; i = (i + 1) & (slots_.size() - 1)) {
+      if (slots_[i].key == key) return &lists_[slots_[i].list];
+      if (slots_[i].key == 0) return nullptr;
+    }
+  }
+  std::vector<int>* find(std::uint64_t key) {
+    return const_cast<std::vector<int>*>(static_cast<const TriangleGrid*>(this)->find(key));
+  }
+  // The cell's list, made (and the table grown) if absent.
+  std::vector<int>& cell(std::uint64_t key) {
+    std::size_t i = home(key);
+    for (; slots_[i].key != 0; i = (i + 1) & (slots_.size() - 1))
+      if (slots_[i].key == key) return lists_[slots_[i].list];
+    if (4 * (lists_.size() + 1) > 3 * slots_.size()) {
+      grow();
+      return cell(key);
+    }
+    slots_[i] = {key, std::uint32_t(lists_.size())};
+    return lists_.emplace_back();
+  }
+  void grow() {
+    std::vector<Slot> old(2 * slots_.size());
+    old.swap(slots_);
+    shift_ = 64 - bits(slots_.size());
+    for (const Slot& s : old) {
+      if (s.key == 0) continue;
+      std::size_t i = home(s.key);
+      while (slots_[i].key != 0) i = (i + 1) & (slots_.size() - 1);
+      slots_[i] = s;
+    }
+  }
+
+  static int bits(std::size_t power_of_two) {
+    int b = 0;
+    while ((std::size_t(1) << b) < power_of_two) ++b;
+    return b;
+  }
+
   double cell_ = 1.0, inv_ = 1.0;
-  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
-  std::vector<int> large_;  // triangles over more than kMaxCells cells
+  int shift_ = 60;                                   // 64 - log2(slots_.size())
+  std::vector<Slot> slots_ = std::vector<Slot>(16);  // a power of two, at most 3/4 occupied
+  std::vector<std::vector<int>> lists_;              // a cell's triangles (possibly none left)
+  std::vector<int> large_;                           // triangles over more than kMaxCells cells
 };
 
 }  // namespace safehull::detail

@@ -447,6 +447,56 @@ TEST_CASE("the triangle grid keeps triangles over millions of cells in one list"
   CHECK(found(Vec3(7, 7, 7), Vec3(7.0001, 7.0001, 7.0001)).empty());
 }
 
+TEST_CASE("the triangle grid finds every listed triangle whose box meets a query",
+          "[bounding_mesh]") {
+  // Random boxes inserted, removed and moved in a grid reset small, so that its table grows
+  // (and rehashes) many times; every query is checked against a brute-force scan of the boxes:
+  // each live triangle whose box meets the query box must be reported, no removed one may be.
+  detail::TriangleGrid grid;
+  grid.reset(0.05, 16);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> at(-1.0, 1.0), size(0.0, 0.08);
+  auto random_box = [&](Vec3& lo, Vec3& hi) {
+    lo = Vec3(at(rng), at(rng), at(rng));
+    hi = lo + Vec3(size(rng), size(rng), size(rng));
+  };
+  const int n = 4000;
+  std::vector<Vec3> lo(n), hi(n);
+  std::vector<char> live(n, 1);
+  for (int t = 0; t < n; ++t) {
+    random_box(lo[t], hi[t]);
+    grid.insert(t, lo[t], hi[t]);
+  }
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  for (int i = 0; i < 1500; ++i) {
+    const int t = pick(rng);
+    if (!live[t]) continue;
+    grid.remove(t, lo[t], hi[t]);
+    if (i % 3 == 0) {
+      live[t] = 0;
+    } else {  // moved: removed with its old box, inserted with a new one
+      random_box(lo[t], hi[t]);
+      grid.insert(t, lo[t], hi[t]);
+    }
+  }
+  std::size_t found = 0;
+  for (int q = 0; q < 300; ++q) {
+    Vec3 qlo, qhi;
+    random_box(qlo, qhi);
+    if (q % 50 == 0) qlo -= Vec3::Constant(10.0), qhi += Vec3::Constant(10.0);  // over every cell
+    std::vector<char> reported(n, 0);
+    grid.query(qlo, qhi, [&](int t) { reported[t] = 1; });
+    for (int t = 0; t < n; ++t) {
+      const bool meets =
+          (lo[t].array() <= qhi.array()).all() && (hi[t].array() >= qlo.array()).all();
+      if (!live[t]) REQUIRE(!reported[t]);
+      if (live[t] && meets) REQUIRE(reported[t]);
+      found += live[t] && meets;
+    }
+  }
+  CHECK(found > 1000);  // the queries met many boxes
+}
+
 TEST_CASE("the packed box test agrees with the six scalar comparisons", "[bounding_mesh]") {
   // Closed boxes: touching counts as meeting; signed zeros are equal; a NaN compares false, so it
   // never separates (as in the scalar test the self-intersection check used before).
