@@ -54,12 +54,13 @@ void Simplifier::contract(int edge, const Vec3& x) {
 
   vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r), x - origin_, diagonal_);
   // Every edge around k or r gets a new end point, so a new anchor: unpack them while the old
-  // anchors are known, repack them once the fan is relinked.
+  // anchors are known, repack them once the fan is relinked. (Not the contracted edge, met from
+  // both ends: it goes.)
   fan_quadrics_.clear();
   for (int v : {k, r})
     for_corners_around(v, [&](int cc) {
       const int e = corner_edge_[prev_corner(cc)];
-      fan_quadrics_.emplace_back(e, edge_quadric(e));
+      if (e != edge) fan_quadrics_.emplace_back(e, edge_quadric(e));
     });
   // Close the gap each removed triangle leaves: its two other edges become one.
   auto close_triangle = [&](int t, int apex_corner) {

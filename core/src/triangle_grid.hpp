@@ -18,6 +18,9 @@
 #include <cmath>
 #include <cstdint>
 #include <vector>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace safehull::detail {
 
@@ -70,11 +73,29 @@ class TriangleGrid {
   /// Whether two boxes overlap the same cells (a triangle moving from one to the other stays).
   bool same_cells(const Eigen::Vector3d& lo0, const Eigen::Vector3d& hi0,
                   const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1) const {
+#ifdef __SSE2__
+    // Twelve clamp_cell on packed pairs: asked for every triangle of each contraction's new fan,
+    // the scalar form took a third of the grid's instructions.
+    const __m128d inv = _mm_set1_pd(inv_);
+    auto cells = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, __m128i* c) {
+      c[0] = clamp_cells(_mm_mul_pd(_mm_loadu_pd(lo.data()), inv));
+      c[1] = clamp_cells(_mm_mul_pd(_mm_set_pd(hi.x(), lo.z()), inv));
+      c[2] = clamp_cells(_mm_mul_pd(_mm_loadu_pd(hi.data() + 1), inv));
+    };
+    __m128i c0[3], c1[3];
+    cells(lo0, hi0, c0);
+    cells(lo1, hi1, c1);
+    const __m128i same =
+        _mm_and_si128(_mm_and_si128(_mm_cmpeq_epi32(c0[0], c1[0]), _mm_cmpeq_epi32(c0[1], c1[1])),
+                      _mm_cmpeq_epi32(c0[2], c1[2]));
+    return _mm_movemask_epi8(same) == 0xffff;
+#else
     for (int i = 0; i < 3; ++i)
       if (clamp_cell(lo0[i] * inv_) != clamp_cell(lo1[i] * inv_) ||
           clamp_cell(hi0[i] * inv_) != clamp_cell(hi1[i] * inv_))
         return false;
     return true;
+#endif
   }
   /// Calls f(t) for every triangle registered in a cell the box overlaps (possibly repeatedly).
   template <class F>
@@ -100,6 +121,16 @@ class TriangleGrid {
     const std::int64_t i = std::int64_t(c);
     return i - (double(i) > c);
   }
+#ifdef __SSE2__
+  // clamp_cell of both lanes, as 32-bit integers in lanes 0 and 1 (2 and 3 zero): the same
+  // minimum, maximum (a NaN clamps to the top, as std::min gives it), truncation and correction.
+  static __m128i clamp_cells(__m128d v) {
+    const __m128d c = _mm_max_pd(_mm_min_pd(v, _mm_set1_pd(1048575.0)), _mm_set1_pd(-1048575.0));
+    const __m128i i = _mm_cvttpd_epi32(c);
+    const __m128i above = _mm_castpd_si128(_mm_cmpgt_pd(_mm_cvtepi32_pd(i), c));  // -1: above
+    return _mm_add_epi32(i, _mm_move_epi64(_mm_shuffle_epi32(above, _MM_SHUFFLE(3, 2, 2, 0))));
+  }
+#endif
   static constexpr double kMaxCells = 64;
   // In double: 2^21 cells a side overflow a 64-bit product.
   double cell_count(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {

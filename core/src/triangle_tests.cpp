@@ -17,14 +17,6 @@ struct Plane {
   bool valid;
 };
 
-Plane plane_of(const Vector3d& a, const Vector3d& b, const Vector3d& c) {
-  Vector3d n = (b - a).cross(c - a);
-  const double len = n.norm();
-  if (!(len > 0)) return {Vector3d::Zero(), 0, false};
-  n /= len;
-  return {n, n.dot(a), true};
-}
-
 // 2D helpers for the coplanar case, in the plane's dominant projection.
 double cross2(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
   return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
@@ -103,13 +95,6 @@ bool segment_meets_triangle(const Vector3d& p, const Vector3d& q, const Vector3d
 }
 
 }  // namespace
-
-void set_plane(TriangleRef& t) {
-  const Plane pl = plane_of(t.p[0], t.p[1], t.p[2]);
-  t.n = pl.n;
-  t.d = pl.d;
-  t.valid = pl.valid;
-}
 
 bool triangles_intersect(const TriangleRef& a, const TriangleRef& b, double tol,
                          bool sides_tested) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
@@ -19,8 +20,22 @@ struct TriangleRef {
 };
 
 /// Computes the plane of t from its points; call before triangles_intersect (once per triangle,
-/// however many others it is tested against).
-void set_plane(TriangleRef& t);
+/// however many others it is tested against). Inline: the self-intersection check calls it for
+/// ~30 triangles a contraction, and the call cost a quarter of it.
+inline void set_plane(TriangleRef& t) {
+  Eigen::Vector3d n = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]);
+  const double len = n.norm();
+  if (!(len > 0)) {
+    t.n = Eigen::Vector3d::Zero();
+    t.d = 0.0;
+    t.valid = false;
+    return;
+  }
+  n /= len;
+  t.n = n;
+  t.d = n.dot(t.p[0]);
+  t.valid = true;
+}
 
 /// True when the two triangles intersect anywhere except in the vertices (or the edge) they share.
 /// A triangle without a valid plane (degenerate) counts as intersecting.

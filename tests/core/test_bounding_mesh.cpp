@@ -495,6 +495,33 @@ TEST_CASE("the triangle grid finds every listed triangle whose box meets a query
     }
   }
   CHECK(found > 1000);  // the queries met many boxes
+
+  // same_cells (packed with SSE2) against the cells' coordinates computed one by one: boxes near
+  // cell borders, far beyond the clamped range and with a NaN.
+  auto cell_of = [](double v) {
+    const double c = std::max(-1048575.0, std::min(1048575.0, v));
+    return std::floor(c);
+  };
+  const double inv = 1.0 / 0.05;
+  const double specials[] = {0.0, -0.0, 0.05, -0.05, 1e5, -1e5, 1e9, -1e9, std::nan("")};
+  std::uniform_int_distribution<int> special(0, 8), coin(0, 3);
+  std::size_t same = 0;
+  for (int i = 0; i < 20000; ++i) {
+    // The second box a jitter of the first (mostly within a cell), now and then a special value.
+    Vec3 b[4];
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) {
+        b[k][j] = coin(rng) == 0 ? specials[special(rng)] : 0.05 * std::round(at(rng) * 4.0);
+        b[k + 2][j] = coin(rng) == 0 ? specials[special(rng)] : b[k][j] + 1e-3 * at(rng);
+      }
+    bool expected = true;
+    for (int j = 0; j < 3; ++j)
+      expected &= cell_of(b[0][j] * inv) == cell_of(b[2][j] * inv) &&
+                  cell_of(b[1][j] * inv) == cell_of(b[3][j] * inv);
+    REQUIRE(grid.same_cells(b[0], b[1], b[2], b[3]) == expected);
+    same += expected;
+  }
+  CHECK(same > 100);
 }
 
 TEST_CASE("the packed box test agrees with the six scalar comparisons", "[bounding_mesh]") {
