@@ -12,7 +12,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <iterator>
 #include <limits>
 #include <optional>
 #include <utility>
@@ -95,13 +94,6 @@ struct Refiner {
                                 const std::vector<int>& allowed);
   double try_move(int w, const std::vector<std::pair<int, int>>& moves, double cap);
   void apply(int w, const std::vector<std::pair<int, int>>& moves);
-  std::vector<std::vector<int>> halves(const std::vector<int>& triangles, const Vec3& at,
-                                       const std::array<Vec3, 3>& face) const;
-  double best_split(const std::vector<int>& triangles, const Vec3* probe, double cap,
-                    std::vector<int>& part);
-  bool dissolve(int d, int w, std::vector<std::pair<int, int>>& moves);
-  double restructure(int w, double best, std::vector<std::pair<int, int>>& moves);
-  void apply_moves(const std::vector<std::pair<int, int>>& moves);
   bool round();
 };
 
@@ -300,202 +292,6 @@ void Refiner::apply(int w, const std::vector<std::pair<int, int>>& moves) {
                          nullptr, &worst_face[c]);
 }
 
-// Candidate splits of `triangles` in two, each given as the triangles of one side: by planes
-// through `at`, the worst point of their hull (normals along the sides of the hull face `face`
-// holding it, across them within that face, and along the axes), and at the median of the
-// centroids along their longest extent (halve_cluster's cut in decompose.cpp). A hull that
-// bridges a cavity reaches farthest over the cavity's middle: a cut through that point, along
-// the bridging face (a bore arc cut at its middle, a cone along its axis), leaves each side's
-// chord nearer the wall. Sides that would be empty, and repeats, are left out.
-std::vector<std::vector<int>> Refiner::halves(const std::vector<int>& triangles, const Vec3& at,
-                                              const std::array<Vec3, 3>& face) const {
-  std::vector<Vec3> centroids;
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (int t : triangles) {
-    const Triangle& tri = mesh.triangles[t];
-    centroids.push_back((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) /
-                        3.0);
-    lo = lo.cwiseMin(centroids.back()), hi = hi.cwiseMax(centroids.back());
-  }
-  std::vector<std::vector<int>> out;
-  auto add = [&](std::vector<int> side) {
-    if (side.empty() || side.size() == triangles.size()) return;
-    std::sort(side.begin(), side.end());
-    if (std::find(out.begin(), out.end(), side) == out.end()) out.push_back(std::move(side));
-  };
-  std::vector<Vec3> normals;
-  const Vec3 n = (face[1] - face[0]).cross(face[2] - face[0]);
-  for (int k = 0; k < 3; ++k) {
-    const Vec3 e = face[(k + 1) % 3] - face[k];
-    normals.push_back(e);
-    normals.push_back(n.cross(e));
-  }
-  for (int k = 0; k < 3; ++k) normals.push_back(Vec3::Unit(k));
-  for (const Vec3& u : normals) {
-    if (!(u.norm() > 0.0)) continue;
-    const Vec3 dir = u.normalized();
-    std::vector<int> side;
-    for (std::size_t i = 0; i < triangles.size(); ++i)
-      if (dir.dot(centroids[i] - at) > 0.0) side.push_back(triangles[i]);
-    add(std::move(side));
-  }
-  int axis = 0;
-  (hi - lo).maxCoeff(&axis);
-  std::vector<std::pair<double, int>> order;
-  for (std::size_t i = 0; i < triangles.size(); ++i)
-    order.emplace_back(centroids[i][axis], triangles[i]);
-  std::sort(order.begin(), order.end());
-  std::vector<int> side;
-  for (std::size_t i = 0; 2 * i < order.size(); ++i) side.push_back(order[i].second);
-  add(std::move(side));
-  return out;
-}
-
-// The least larger bulge of the two sides over the candidate splits of `triangles` (halves),
-// some value >= `cap` when none is below it; `part` receives that split's side. `probe`: a point
-// at least `cap` outside the solid, or null.
-double Refiner::best_split(const std::vector<int>& triangles, const Vec3* probe, double cap,
-                           std::vector<int>& part) {
-  Vec3 at = Vec3::Zero();
-  std::array<Vec3, 3> face = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-  const double whole =
-      set_bulge(triangles, std::numeric_limits<double>::infinity(), &at, nullptr, &face);
-  if (whole <= kRefineAbove * threshold) at = Vec3::Zero();  // nothing bulges: the median cut
-  double best = cap;
-  part.clear();
-  for (const std::vector<int>& side : halves(triangles, at, face)) {
-    std::vector<int> rest;
-    std::set_difference(triangles.begin(), triangles.end(), side.begin(), side.end(),
-                        std::back_inserter(rest));
-    double b = set_bulge(side, best, nullptr, probe);
-    if (b < best) b = std::max(b, set_bulge(rest, best, nullptr, probe));
-    if (b < best) best = b, part = side;
-  }
-  return best;
-}
-
-// The (triangle, cluster) moves that give every triangle of cluster d to the cluster beside it
-// whose boundary reaches it first from outside d (w excluded: its triangles are being split).
-// False when some triangle is not reached.
-bool Refiner::dissolve(int d, int w, std::vector<std::pair<int, int>>& moves) {
-  std::vector<int> allowed;
-  for (int c = 0; c < static_cast<int>(clusters.size()); ++c)
-    if (c != d && c != w) allowed.push_back(c);
-  const std::vector<int> label =
-      patch_labels(d, worst_at[d], std::numeric_limits<double>::infinity(), allowed);
-  moves.clear();
-  for (std::size_t i = 0; i < label.size(); ++i) {
-    if (label[i] < 0) return false;
-    moves.emplace_back(clusters[d][i], label[i]);
-  }
-  return true;
-}
-
-// A cluster given up and one split, so the count stays: at the cap the worst cluster, whose
-// hull bridges a cavity, can only be split when another cluster goes. Either the worst cluster
-// is dissolved into its neighbours (a whole drill-point cone: every split of it keeps its tip
-// in both halves) and then the worst of the clusters is split, or the worst is split (halves)
-// and some other cluster dissolved into its neighbours (a flat face whose triangles cost its
-// neighbours nothing). The largest bulge of the clusters it touches, or some value >= `best`
-// when no such change is below it; `moves` receives that change.
-double Refiner::restructure(int w, double best, std::vector<std::pair<int, int>>& moves) {
-  const int n = static_cast<int>(clusters.size());
-  moves.clear();
-  std::vector<std::pair<int, int>> gone;
-  std::vector<int> part;
-  // Each cluster's triangles ascending, as the splits need them.
-  auto sorted = [](std::vector<int> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  // The worst cluster dissolved, the worst of the rest split (into the freed index w).
-  if (dissolve(w, -1, gone)) {
-    std::vector<std::vector<int>> grown(n);
-    for (const auto& [t, c] : gone) grown[c].push_back(t);
-    std::vector<double> after(n, 0.0);
-    int over = -1, top = -1;
-    bool fail = false;
-    for (int c = 0; c < n && !fail; ++c) {
-      if (c == w) continue;
-      if (grown[c].empty()) {
-        after[c] = bulge[c];
-      } else {
-        grown[c].insert(grown[c].end(), clusters[c].begin(), clusters[c].end());
-        after[c] = set_bulge(grown[c], best, nullptr, &worst_at[w]);
-      }
-      if (after[c] >= best) {  // only the cluster split may reach it
-        fail = over >= 0;
-        over = c;
-      }
-      if (top < 0 || after[c] > after[top]) top = c;
-    }
-    const int s = over >= 0 ? over : top;
-
-    if (!fail && s >= 0) {
-      const std::vector<int> tris = sorted(grown[s].empty() ? clusters[s] : grown[s]);
-      double m = best_split(tris, nullptr, best, part);
-      for (int c = 0; c < n; ++c)
-        if (c != w && c != s && !grown[c].empty()) m = std::max(m, after[c]);
-      if (m < best && !part.empty()) {
-        best = m;
-        moves = gone;
-        for (int t : part) moves.emplace_back(t, w);
-      }
-    }
-  }
-  // The worst cluster split (into a freed index), another dissolved.
-  const double split = best_split(sorted(clusters[w]), &worst_at[w], best, part);
-  if (split >= best || part.empty()) return best;
-  const std::vector<int> side = part;
-  for (int d = 0; d < n; ++d) {
-    if (d == w) continue;
-    const bool ok = dissolve(d, w, gone);
-    if (!ok) continue;
-    std::vector<std::vector<int>> grown(n);
-    for (const auto& [t, c] : gone) grown[c].push_back(t);
-    double m = split;
-    for (int c = 0; c < n && m < best; ++c) {
-      if (c == w || c == d) continue;
-      if (grown[c].empty()) continue;
-      grown[c].insert(grown[c].end(), clusters[c].begin(), clusters[c].end());
-      m = std::max(m, set_bulge(grown[c], best, nullptr, &worst_at[w]));
-    }
-    if (m < best) {
-      best = m;
-      moves = gone;
-      for (int t : side) moves.emplace_back(t, d);
-    }
-  }
-  return best;
-}
-
-// Makes the (triangle, cluster) `moves`, from whichever clusters hold the triangles, and prices
-// the clusters they touch again.
-void Refiner::apply_moves(const std::vector<std::pair<int, int>>& moves) {
-  // A triangle may move twice (to a neighbour of the dissolved cluster, then into a split's
-  // side): the last move counts.
-  std::vector<int> touched, moved;
-  for (const auto& [t, c] : moves) {
-    touched.push_back(owner[t]);
-    touched.push_back(c);
-    moved.push_back(t);
-    owner[t] = c;
-  }
-  std::sort(touched.begin(), touched.end());
-  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
-  std::sort(moved.begin(), moved.end());
-  moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
-  for (int c : touched)
-    clusters[c].erase(
-        std::remove_if(clusters[c].begin(), clusters[c].end(),
-                       [&](int t) { return std::binary_search(moved.begin(), moved.end(), t); }),
-        clusters[c].end());
-  for (int t : moved) clusters[owner[t]].push_back(t);
-  for (int c : touched)
-    bulge[c] = set_bulge(clusters[c], std::numeric_limits<double>::infinity(), &worst_at[c],
-                         nullptr, &worst_face[c]);
-}
-
 // One move out of the worst cluster: of the patches around its worst point and around each
 // corner of the hull face that point lies on (every radius; to each neighbour the triangles it
 // reached first, or the patch split among up to kSplit of the neighbours by the search from
@@ -554,11 +350,6 @@ bool Refiner::round() {
       const double b = try_move(w, moves, best);
       if (b < best) best = b, chosen = moves;
     }
-  }
-  std::vector<std::pair<int, int>> changed;
-  if (restructure(w, best, changed) < best) {
-    apply_moves(changed);
-    return true;
   }
   if (chosen.empty()) return false;
   apply(w, chosen);
