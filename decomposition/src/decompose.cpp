@@ -594,9 +594,10 @@ constexpr double kRefinedGain = 0.05;
 
 // Hulls of the clusters as cover_clusters makes them, and of the clusters refined at their worst
 // boundary (refine_clusters) when that moved anything: those of the refined clusters are kept
-// when their certified bulge is smaller by kRefinedGain thresholds (both verified). The
-// refinement lowers the largest bulge of the clusters' own hulls, which the reduction to the
-// vertex cap and the void pieces need not follow.
+// when their certified bulge is smaller by kRefinedGain thresholds (both verified); then, where
+// the result still misses `goal`, those of the second refinement that refine_clusters gives, the
+// same way. The refinement lowers the largest bulge of the clusters' own hulls, which the
+// reduction to the vertex cap and the void pieces need not follow.
 static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
                                      const DecomposeOptions& options,
                                      const std::vector<std::vector<int>>& clusters, double D,
@@ -604,22 +605,31 @@ static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
                                      std::vector<std::vector<int>>* used = nullptr) {
   DecomposeResult result = cover_clusters(input, target, options, clusters, D, goal, reduced_hulls);
   if (used) *used = clusters;
-  double floor = 0.0;
-  std::vector<std::vector<int>> refined = detail::refine_clusters(input, clusters, goal, &floor);
+  double floor = 0.0, deep_floor = 0.0;
+  std::vector<std::vector<int>> deeper;
+  std::vector<std::vector<int>> refined =
+      detail::refine_clusters(input, clusters, goal, &floor, &deeper, &deep_floor);
   if (refined == clusters) return result;
   // Hulls that contain the refined clusters bulge at least as far as their grid maximum: when
   // that is no less than the result's certified bulge, they cannot do better.
-  const double bulge = certified_bulge(result.hulls, input);
-  if (floor >= bulge) return result;
   // A trial that cannot be verified is dropped: the first result is verified already.
-  try {
-    DecomposeResult other = cover_clusters(input, target, options, refined, D, goal, reduced_hulls);
-    if (bulge_below(other.hulls, input, bulge - kRefinedGain * goal)) {
-      result = std::move(other);
-      if (used) *used = std::move(refined);
+  auto trial = [&](std::vector<std::vector<int>>& candidate, double lowest) {
+    const double bulge = certified_bulge(result.hulls, input);
+    if (lowest >= bulge) return;
+    try {
+      DecomposeResult other =
+          cover_clusters(input, target, options, candidate, D, goal, reduced_hulls);
+      if (bulge_below(other.hulls, input, bulge - kRefinedGain * goal)) {
+        result = std::move(other);
+        if (used) *used = std::move(candidate);
+      }
+    } catch (const Error&) {
     }
-  } catch (const Error&) {
-  }
+  };
+  trial(refined, floor);
+  // Where the result still misses the threshold, the refinement that also takes on clusters
+  // below its usual gate (the demo's upper arm at 16/16: 3.49% -> 3.15%).
+  if (!deeper.empty() && !bulge_below(result.hulls, input, goal)) trial(deeper, deep_floor);
   return result;
 }
 

@@ -33,9 +33,14 @@ std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& op
 /// The result is a partition of the same triangles, in the order segment() returns. `largest`,
 /// when given, receives the largest grid bulge of the refined clusters' hulls when anything moved
 /// (0 otherwise): a lower bound of the bulge of any hulls containing them.
+/// `deeper`, when given and anything moved, receives a second refinement of `clusters` that
+/// refines clusters bulging more than 1.4 `threshold` (and makes up to 16 moves), or stays
+/// empty when that gives nothing new; `deeper_largest` its lower bound as `largest`.
 std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
                                               const std::vector<std::vector<int>>& clusters,
-                                              double threshold, double* largest = nullptr);
+                                              double threshold, double* largest = nullptr,
+                                              std::vector<std::vector<int>>* deeper = nullptr,
+                                              double* deeper_largest = nullptr);
 
 /// A convex polytope during reduction and repair: its vertices and outward triangles.
 struct Polytope {

@@ -30,6 +30,15 @@ namespace {
 // worst cluster, 2.1 thresholds, is refined from 1.75 as from 1.5.
 constexpr double kRefineAbove = 1.75;
 
+// A second refinement of the same clusters, with bulges told apart and refined down to this
+// many thresholds and up to kDeepRounds moves, for the caller to try where the first one's
+// result misses the threshold (see refine_clusters): the target, 1.5 thresholds, lies
+// below kRefineAbove. Measured on the demo links at 16/16 (certified %): the upper arm 3.49 ->
+// 3.15; as the only refinement it would take the gripper palm from 3.7390 to 3.7401, and going
+// on from the first refinement's clusters instead (8 more moves) the upper arm only to 3.39.
+constexpr double kDeepAbove = 1.4;
+constexpr int kDeepRounds = 16;
+
 // The grid spacing of the bulge, in thresholds: the near-cap pricing's (kNearStep in
 // segment_union.cpp), so a face's bulge is within it of its samples'.
 constexpr double kStep = 0.5;
@@ -57,6 +66,7 @@ constexpr double kGain = 0.02;
 struct Refiner {
   const Mesh& mesh;
   double threshold;
+  double gate = kRefineAbove;  // in thresholds: bulges below are not told apart or refined
   double diagonal;
   OutsideBound lines;  // line bounds, an upper bound that clears most grid points at once
   std::optional<OutsideBound> exact;
@@ -129,7 +139,7 @@ void Refiner::build_across() {
 // on the surface, so a face all of whose points lie within the worst so far of a corner is
 // skipped. A flat set is thickened along its plane's
 // normal, as the segmentation does, so its polygon is sampled too. A bulge within
-// kRefineAbove thresholds is returned as that value. `probe`, when given, is a
+// `gate` thresholds is returned as that value. `probe`, when given, is a
 // point at least `cap` outside the solid: a hull that holds it bulges that far, and `cap` is
 // returned without sampling (most moves tried leave the worst point in some hull).
 double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* where,
@@ -156,7 +166,7 @@ double Refiner::set_bulge(const std::vector<int>& triangles, double cap, Vec3* w
   const double h = std::max(kStep * threshold, 1e-9 * diagonal);
   // Below the gate nothing is refined, and bulges are not told apart (most clusters, on most
   // parts: their faces and grid points are cleared without exact distances).
-  double worst = kRefineAbove * threshold;
+  double worst = gate * threshold;
   int hint = -1;
   for (const Triangle& f : hull.faces) {
     const Vec3& p0 = points[f[0]];
@@ -297,7 +307,7 @@ void Refiner::apply(int w, const std::vector<std::pair<int, int>>& moves) {
 // reached first, or the patch split among up to kSplit of the neighbours by the search from
 // their boundaries alone), the one that leaves the lowest larger bulge of the clusters
 // involved, if that is at least kGain thresholds below the worst's. False when there is none,
-// or the worst cluster is within kRefineAbove thresholds.
+// or the worst cluster is within `gate` thresholds.
 // The corners matter where a face runs far: the point lies on that face because of its
 // corners, and one of them may be a stray triangle far from it (the demo's base: a long bottom
 // triangle 54 mm from the flange overhang its cluster's hull bridged, out of reach of every
@@ -306,7 +316,7 @@ bool Refiner::round() {
   int w = 0;
   for (std::size_t c = 1; c < clusters.size(); ++c)
     if (bulge[c] > bulge[w]) w = static_cast<int>(c);
-  if (bulge[w] <= kRefineAbove * threshold) return false;
+  if (bulge[w] <= gate * threshold) return false;
   double best = bulge[w] - kGain * threshold;
   std::vector<std::pair<int, int>> chosen;
   std::vector<std::pair<int, int>> last_all;
@@ -360,25 +370,64 @@ bool Refiner::round() {
 
 std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
                                               const std::vector<std::vector<int>>& clusters,
-                                              double threshold, double* largest) {
+                                              double threshold, double* largest,
+                                              std::vector<std::vector<int>>* deeper,
+                                              double* deeper_largest) {
   if (largest) *largest = 0.0;
+  if (deeper) deeper->clear();
+  if (deeper_largest) *deeper_largest = 0.0;
   if (clusters.size() < 2 || !(threshold > 0.0)) return clusters;
   Refiner r(mesh, clusters, threshold);
   r.bulge.resize(clusters.size());
   r.worst_at.assign(clusters.size(), Vec3::Zero());
   r.worst_face.assign(clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
-  for (std::size_t c = 0; c < clusters.size(); ++c)
-    r.bulge[c] = r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(), &r.worst_at[c],
-                             nullptr, &r.worst_face[c]);
+  auto price_all = [&] {
+    for (std::size_t c = 0; c < r.clusters.size(); ++c)
+      r.bulge[c] = r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(),
+                               &r.worst_at[c], nullptr, &r.worst_face[c]);
+  };
+  // Exact above the gate; at it, the bulges may be anything below.
+  auto top = [&] {
+    const double b = *std::max_element(r.bulge.begin(), r.bulge.end());
+    return b > r.gate * threshold ? b : 0.0;
+  };
+  auto sorted = [&] {
+    std::vector<std::vector<int>> out = r.clusters;
+    for (auto& c : out) std::sort(c.begin(), c.end());
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  price_all();
   int moves = 0;
   while (moves < kRounds && r.round()) ++moves;
   if (moves == 0) return clusters;
-  // Exact above the gate; at it, the bulges may be anything below.
-  const double top = *std::max_element(r.bulge.begin(), r.bulge.end());
-  if (largest && top > kRefineAbove * threshold) *largest = top;
-  for (auto& c : r.clusters) std::sort(c.begin(), c.end());
-  std::sort(r.clusters.begin(), r.clusters.end());
-  return r.clusters;
+  if (largest) *largest = top();
+  std::vector<std::vector<int>> out = sorted();
+  // Only parts refined at all are refined again (smooth parts, whose clusters stay below
+  // kRefineAbove, pay nothing): from the given clusters, with the lower gate, which tells apart
+  // the bulges between the gates. The grid maxima of hull faces found so far still hold.
+  if (deeper) {
+    Refiner d(mesh, clusters, threshold);
+    d.gate = kDeepAbove;
+    d.faces = std::move(r.faces);
+    d.exact = std::move(r.exact);
+    d.bulge.resize(clusters.size());
+    d.worst_at.assign(clusters.size(), Vec3::Zero());
+    d.worst_face.assign(clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
+    for (std::size_t c = 0; c < d.clusters.size(); ++c)
+      d.bulge[c] = d.set_bulge(d.clusters[c], std::numeric_limits<double>::infinity(),
+                               &d.worst_at[c], nullptr, &d.worst_face[c]);
+    int more = 0;
+    while (more < kDeepRounds && d.round()) ++more;
+    if (more > 0) {
+      const double b = *std::max_element(d.bulge.begin(), d.bulge.end());
+      if (deeper_largest && b > kDeepAbove * threshold) *deeper_largest = b;
+      for (auto& c : d.clusters) std::sort(c.begin(), c.end());
+      std::sort(d.clusters.begin(), d.clusters.end());
+      if (d.clusters != out) *deeper = std::move(d.clusters);
+    }
+  }
+  return out;
 }
 
 }  // namespace safehull::detail
