@@ -129,6 +129,11 @@ struct ReducedHulls {
   std::optional<detail::OutsideBound> outside;
   std::optional<detail::VerticalRays> rays;
   bool repair_first = true;
+  // refine_clusters of each set of clusters (with its threshold): the refinement depends on the
+  // bounding mesh alone, and the late repairs (see decompose) refine the same clusters again.
+  using Clusters = std::vector<std::vector<int>>;
+  std::map<std::pair<Clusters, double>, std::pair<Clusters, double>> refined;
+  std::optional<Clusters> spent;  // the segmentation of spend_hulls, made once for the same reason
 };
 
 // The exact vertices and faces of `hulls`, flattened (sizes first), as a key of a void search.
@@ -605,7 +610,15 @@ static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
   DecomposeResult result = cover_clusters(input, target, options, clusters, D, goal, reduced_hulls);
   if (used) *used = clusters;
   double floor = 0.0;
-  std::vector<std::vector<int>> refined = detail::refine_clusters(input, clusters, goal, &floor);
+  auto known = reduced_hulls.refined.find({clusters, goal});
+  if (known == reduced_hulls.refined.end()) {
+    std::vector<std::vector<int>> moved = detail::refine_clusters(input, clusters, goal, &floor);
+    known = reduced_hulls.refined
+                .emplace(std::make_pair(clusters, goal), std::make_pair(std::move(moved), floor))
+                .first;
+  }
+  std::vector<std::vector<int>> refined = known->second.first;
+  floor = known->second.second;
   if (refined == clusters) return result;
   // Hulls that contain the refined clusters bulge at least as far as their grid maximum: when
   // that is no less than the result's certified bulge, they cannot do better.
@@ -632,8 +645,9 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
   spend.concavity = kSpendConcavity * so.concavity;
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
-    DecomposeResult spent = cover_refined(input, target, options, detail::segment(input, spend), D,
-                                          so.concavity, reduced_hulls);
+    if (!reduced_hulls.spent) reduced_hulls.spent = detail::segment(input, spend);
+    DecomposeResult spent =
+        cover_refined(input, target, options, *reduced_hulls.spent, D, so.concavity, reduced_hulls);
     if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
   } catch (const Error&) {
   }
@@ -871,6 +885,14 @@ static std::vector<std::vector<int>> rebalance_clusters(
   return out;
 }
 
+// How cover_segmentation's first trial (the segmentation's clusters, refined) compares across
+// its calls: `hulls` receives its hulls; with `beat` given, the trials stop after it unless its
+// certified bulge is below `beat`.
+struct FirstTrial {
+  std::vector<ConvexHull> hulls;
+  std::optional<double> beat;
+};
+
 // The hulls of the segmentation `clusters` (and of its variant `near`) after every trial of
 // decompose: refinement, the near segmentation, rebalancing at the cap, spending below it.
 static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
@@ -878,10 +900,13 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
                                           const detail::SegmentOptions& so, double D,
                                           const std::vector<std::vector<int>>& clusters,
                                           const std::vector<std::vector<int>>& near,
-                                          ReducedHulls& reduced_hulls) {
+                                          ReducedHulls& reduced_hulls, FirstTrial& first,
+                                          std::optional<Rebalancing>& rebalancing) {
   std::vector<std::vector<int>> current;
   DecomposeResult result =
       cover_refined(input, target, options, clusters, D, so.concavity, reduced_hulls, &current);
+  if (first.beat && !bulge_below(result.hulls, input, *first.beat)) return result;
+  first.hulls = result.hulls;
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
@@ -914,7 +939,6 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
   // At the cap and missing the threshold: the worst hull's cluster halved, two others merged
   // (rebalance_clusters), kept when its certified bulge is smaller (both verified); again from
   // the kept one, a few rounds, as the next worst hull may be halved the same way.
-  std::optional<Rebalancing> rebalancing;
   for (int round = 0; round < kRebalanceRounds && clusters.size() == so.max_clusters &&
                       !bulge_below(result.hulls, input, so.concavity);
        ++round) {
@@ -969,8 +993,11 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   std::vector<std::vector<int>> near;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
   ReducedHulls reduced_hulls;
-  DecomposeResult result =
-      cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+  FirstTrial first;
+  // What rebalance_clusters prices depends on clusters and hulls alone: shared by both passes.
+  std::optional<Rebalancing> rebalancing;
+  DecomposeResult result = cover_segmentation(input, target, options, so, D, clusters, near,
+                                              reduced_hulls, first, rebalancing);
   // The triangles of the original (the part inside its bounding mesh) that no cluster's hull
   // holds cross a cluster's rim; added to the nearest cluster before the reduction, their
   // corners change what the collapses start from, and the reduced hull can bulge far more than
@@ -980,13 +1007,21 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // every part (the demo's forearm: 3.01% first, 3.03% after): when the result misses the
   // threshold, the hulls are made again with the repairs after the reduction, and the result
   // with the smaller certified bulge kept (both verified).
+  // That second pass cost as much as the first and was rarely kept. Where it was kept, its
+  // first trial (the segmentation's clusters, refined) already did better than the first pass's
+  // did (against the bounding mesh: the demo's base 4.14% against 4.20%, wrist pitch 4.00%
+  // against 4.17%, the Robotiq 2F-85 visual base in bench_decompose 3.00% against 3.52%); where
+  // it does not, it stops after that trial (measured: it was then never kept, as on the demo's
+  // gripper palm, shoulder, tool flange, upper arm and wrist roll, the visual base through
+  // safehull decompose 3.92% against 3.53%).
   if (&target != &input && !bulge_below(result.hulls, input, so.concavity)) {
     const double bulge = certified_bulge(result.hulls, input);
     reduced_hulls.repair_first = false;
+    first.beat = certified_bulge(first.hulls, input);
     // A trial that cannot be verified is dropped: the first result is verified already.
     try {
-      DecomposeResult late =
-          cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+      DecomposeResult late = cover_segmentation(input, target, options, so, D, clusters, near,
+                                                reduced_hulls, first, rebalancing);
       if (bulge_below(late.hulls, input, bulge - kLateRepairGain * so.concavity))
         result = std::move(late);
     } catch (const Error&) {
