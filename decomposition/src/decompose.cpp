@@ -240,18 +240,18 @@ static double growth_bulge(const std::vector<Vec3>& vertices, const std::vector<
 
 constexpr std::size_t kVoidCandidates = 3;  // hulls of least excess a void piece may join
 
-// Which hull takes the void piece `piece`: of the few that must grow least to take it (by plane
-// excess), the one whose grown faces leave the solid least (ties to less excess). `grown[c]`
-// holds the vertices of hull c with the pieces it took so far (empty: set.hulls[c] as it is),
-// and receives the winner's grown hull. The least excess alone can grow a hull across a recess:
-// a small step beyond a face, whose new faces from the far rim bridge the recess.
+// Which hull takes the void piece `piece`: of the `candidates` that must grow least to take it
+// (by plane excess), the one whose grown faces leave the solid least (ties to less excess).
+// `grown[c]` holds the vertices of hull c with the pieces it took so far (empty: set.hulls[c] as it
+// is), and receives the winner's grown hull. The least excess alone can grow a hull across a
+// recess: a small step beyond a face, whose new faces from the far rim bridge the recess.
 static std::size_t void_recipient(const HullSet& set, const std::vector<Vec3>& piece,
-                                  const detail::OutsideBound& outside,
+                                  const detail::OutsideBound& outside, std::size_t candidates,
                                   std::vector<std::vector<Vec3>>& grown) {
   // The candidates, kept sorted by (excess, index); a hull that cannot beat the last stops early.
   std::vector<std::pair<double, std::size_t>> keyed;
   for (std::size_t c = 0; c < set.hulls.size(); ++c) {
-    const bool full = keyed.size() == kVoidCandidates;
+    const bool full = keyed.size() == candidates;
     const double cap = full ? keyed.back().first : std::numeric_limits<double>::infinity();
     const double e = set.excess(c, piece, cap);
     if (full && e >= cap) continue;
@@ -413,11 +413,12 @@ static std::vector<Vec3> cluster_points(const Mesh& mesh, const std::vector<int>
 
 // Hulls of the clusters of `input`, reduced to the vertex cap, repaired until they contain
 // every triangle of `input` and `target` and cover the solid, then verified (see the top).
-// `by_growth`: void pieces go to the hull chosen by void_recipient, else to the nearest.
+// `candidates` > 0: void pieces go to the hull void_recipient chooses of that many, else to the
+// nearest.
 static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                          const DecomposeOptions& options,
                                          const std::vector<std::vector<int>>& clusters, double D,
-                                         bool by_growth, ReducedHulls& reduced_hulls) {
+                                         std::size_t candidates, ReducedHulls& reduced_hulls) {
   const double tol = 1e-12 * D;
   if (!reduced_hulls.outside) reduced_hulls.outside.emplace(input);
   if (!reduced_hulls.rays) reduced_hulls.rays.emplace(input);
@@ -479,7 +480,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
     std::vector<std::vector<Vec3>> grown(n);
     for (const std::vector<Vec3>& piece : voids) {
       const std::size_t c =
-          by_growth ? void_recipient(set, piece, outside, grown) : set.nearest(piece);
+          candidates ? void_recipient(set, piece, outside, candidates, grown) : set.nearest(piece);
       if (!kept[c]) {
         // The hull stands for its point set from now on: it contains them all, and it keeps
         // the new hull small, so the reduction that follows is quick and stays local.
@@ -575,19 +576,36 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
 static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
                                       const DecomposeOptions& options,
                                       const std::vector<std::vector<int>>& clusters, double D,
-                                      double goal, ReducedHulls& reduced_hulls) {
+                                      double goal, ReducedHulls& reduced_hulls,
+                                      double rescue = 0.0) {
   DecomposeResult nearest =
-      hulls_of_clusters(input, target, options, clusters, D, false, reduced_hulls);
+      hulls_of_clusters(input, target, options, clusters, D, 0, reduced_hulls);
   if (nearest.interior_uncovered == 0 || bulge_below(nearest.hulls, input, goal)) return nearest;
-  const double bulge = certified_bulge(nearest.hulls, input);
-  // A trial that cannot be verified is dropped: the first result is verified already.
-  try {
-    DecomposeResult grown =
-        hulls_of_clusters(input, target, options, clusters, D, true, reduced_hulls);
-    if (bulge_below(grown.hulls, input, bulge)) return grown;
-  } catch (const Error&) {
+  DecomposeResult result = std::move(nearest);
+  double bulge = certified_bulge(result.hulls, input);
+  // Of the few hulls that must grow least; then, given `rescue` (a rebalanced segmentation, see
+  // cover_segmentation) and when that result is not below it nor `goal`, of all hulls: the
+  // pieces a halved cluster leaves between its halves can grow a neighbour of least excess across
+  // a pocket where a farther hull takes them flat (the Robotiq 2F-85 visual base through
+  // safehull decompose: its rebalanced round covers at 3.34% with three candidates, 2.88% with
+  // all). Only to rescue a round that would not be kept: tried on every round, it changed which
+  // rounds the bunny kept (2.7715% -> 2.7720% at 16/16).
+  std::vector<std::size_t> tries = {kVoidCandidates};
+  if (rescue > 0.0 && clusters.size() > kVoidCandidates) tries.push_back(clusters.size());
+  for (const std::size_t candidates : tries) {
+    if (candidates > kVoidCandidates && (bulge < goal || bulge < rescue)) break;
+    // A trial that cannot be verified is dropped: the result is verified already.
+    try {
+      DecomposeResult grown =
+          hulls_of_clusters(input, target, options, clusters, D, candidates, reduced_hulls);
+      if (bulge_below(grown.hulls, input, bulge)) {
+        result = std::move(grown);
+        if (candidates < clusters.size()) bulge = certified_bulge(result.hulls, input);
+      }
+    } catch (const Error&) {
+    }
   }
-  return nearest;
+  return result;
 }
 
 // The least gain, in thresholds, of the certified bulge (against the solid decomposed, the
@@ -948,9 +966,10 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
     if (rebalanced.empty()) break;
     bool kept = false;
     try {
+      const double now = certified_bulge(result.hulls, input);
       DecomposeResult other =
-          cover_clusters(input, target, options, rebalanced, D, so.concavity, reduced_hulls);
-      if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
+          cover_clusters(input, target, options, rebalanced, D, so.concavity, reduced_hulls, now);
+      if (bulge_below(other.hulls, input, now)) {
         result = std::move(other);
         current = std::move(rebalanced);
         kept = true;

@@ -8,6 +8,7 @@
 
 #include "checkers.hpp"
 #include "safehull/bounding_mesh.hpp"
+#include "safehull/bounding_parts.hpp"
 #include "safehull/decompose.hpp"
 #include "safehull/error.hpp"
 #include "safehull/io.hpp"
@@ -362,6 +363,38 @@ TEST_CASE("decompose: the original's triangles are repaired after the reduction 
                     << "%");
   CHECK(bulge <= 0.0293 * p.D);
   CHECK(sampled_bulge(r, p.closed) <= bulge + 1e-9 * p.D);
+}
+
+TEST_CASE("decompose: the Robotiq visual base on an epsilon-stopped bounding mesh, as the CLI",
+          "[decomposition][shared]") {
+  // safehull decompose stops the bounding mesh by epsilon alone (0.5% of the diagonal). At 16/16
+  // its worst hull spanned the pockets where the ring meets the finger housing (3.41%); the
+  // rebalanced round that halves its cluster covered at 3.34%, as the void pieces between the
+  // halves went to a neighbour of least excess that grew across a pocket. Given to whichever
+  // hull grows flattest, 2.88%.
+  const std::string path = shared_path(
+      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes/visual/"
+      "robotiq_arg2f_85_base_link.dae");
+  if (path.empty()) return;
+  const Mesh original = load_mesh(path);
+  const double D = diagonal(original);
+  RepairOptions ro;
+  ro.wrapper_distance = 0.0025 * D;
+  const RepairResult repaired = make_closed(original, ro);
+  Mesh closed;
+  for (const Mesh& part : repaired.parts) append_mesh(closed, part);
+  BoundingMeshOptions bm;
+  bm.epsilon = 0.005 * D;
+  bm.certify_distance = false;
+  const Mesh bounding = bounding_parts(repaired, bm).mesh;
+  const DecomposeOptions o = caps(16, 16);
+  const DecomposeResult r = decompose(bounding, o, original);
+  check(bounding, o, r, original);  // containment, by half-spaces written in this file
+  const double bulge = certified_bulge(r.hulls, closed);
+  INFO("certified " << 100 * bulge / D << "%, sampled " << 100 * sampled_bulge(r, closed) / D
+                    << "%");
+  CHECK(bulge <= 0.029 * D);
+  CHECK(sampled_bulge(r, closed) <= bulge + 1e-9 * D);
 }
 
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {
