@@ -129,6 +129,15 @@ struct ReducedHulls {
   std::optional<detail::OutsideBound> outside;
   std::optional<detail::VerticalRays> rays;
   bool repair_first = true;
+  // refine_clusters of each set of clusters (with its threshold): the refinement depends on the
+  // bounding mesh alone, and the late repairs (see decompose) refine the same clusters again.
+  using Clusters = std::vector<std::vector<int>>;
+  struct Refined {
+    Clusters clusters, deeper;  // refine_clusters' result and its second refinement
+    double floor = 0.0, deep_floor = 0.0;
+  };
+  std::map<std::pair<Clusters, double>, Refined> refined;
+  std::optional<Clusters> spent;  // the segmentation of spend_hulls, made once for the same reason
 };
 
 // The exact vertices and faces of `hulls`, flattened (sizes first), as a key of a void search.
@@ -235,18 +244,18 @@ static double growth_bulge(const std::vector<Vec3>& vertices, const std::vector<
 
 constexpr std::size_t kVoidCandidates = 3;  // hulls of least excess a void piece may join
 
-// Which hull takes the void piece `piece`: of the few that must grow least to take it (by plane
-// excess), the one whose grown faces leave the solid least (ties to less excess). `grown[c]`
-// holds the vertices of hull c with the pieces it took so far (empty: set.hulls[c] as it is),
-// and receives the winner's grown hull. The least excess alone can grow a hull across a recess:
-// a small step beyond a face, whose new faces from the far rim bridge the recess.
+// Which hull takes the void piece `piece`: of the `candidates` that must grow least to take it
+// (by plane excess), the one whose grown faces leave the solid least (ties to less excess).
+// `grown[c]` holds the vertices of hull c with the pieces it took so far (empty: set.hulls[c] as it
+// is), and receives the winner's grown hull. The least excess alone can grow a hull across a
+// recess: a small step beyond a face, whose new faces from the far rim bridge the recess.
 static std::size_t void_recipient(const HullSet& set, const std::vector<Vec3>& piece,
-                                  const detail::OutsideBound& outside,
+                                  const detail::OutsideBound& outside, std::size_t candidates,
                                   std::vector<std::vector<Vec3>>& grown) {
   // The candidates, kept sorted by (excess, index); a hull that cannot beat the last stops early.
   std::vector<std::pair<double, std::size_t>> keyed;
   for (std::size_t c = 0; c < set.hulls.size(); ++c) {
-    const bool full = keyed.size() == kVoidCandidates;
+    const bool full = keyed.size() == candidates;
     const double cap = full ? keyed.back().first : std::numeric_limits<double>::infinity();
     const double e = set.excess(c, piece, cap);
     if (full && e >= cap) continue;
@@ -408,11 +417,12 @@ static std::vector<Vec3> cluster_points(const Mesh& mesh, const std::vector<int>
 
 // Hulls of the clusters of `input`, reduced to the vertex cap, repaired until they contain
 // every triangle of `input` and `target` and cover the solid, then verified (see the top).
-// `by_growth`: void pieces go to the hull chosen by void_recipient, else to the nearest.
+// `candidates` > 0: void pieces go to the hull void_recipient chooses of that many, else to the
+// nearest.
 static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
                                          const DecomposeOptions& options,
                                          const std::vector<std::vector<int>>& clusters, double D,
-                                         bool by_growth, ReducedHulls& reduced_hulls) {
+                                         std::size_t candidates, ReducedHulls& reduced_hulls) {
   const double tol = 1e-12 * D;
   if (!reduced_hulls.outside) reduced_hulls.outside.emplace(input);
   if (!reduced_hulls.rays) reduced_hulls.rays.emplace(input);
@@ -474,7 +484,7 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
     std::vector<std::vector<Vec3>> grown(n);
     for (const std::vector<Vec3>& piece : voids) {
       const std::size_t c =
-          by_growth ? void_recipient(set, piece, outside, grown) : set.nearest(piece);
+          candidates ? void_recipient(set, piece, outside, candidates, grown) : set.nearest(piece);
       if (!kept[c]) {
         // The hull stands for its point set from now on: it contains them all, and it keeps
         // the new hull small, so the reduction that follows is quick and stays local.
@@ -570,19 +580,36 @@ static DecomposeResult hulls_of_clusters(const Mesh& input, const Mesh& target,
 static DecomposeResult cover_clusters(const Mesh& input, const Mesh& target,
                                       const DecomposeOptions& options,
                                       const std::vector<std::vector<int>>& clusters, double D,
-                                      double goal, ReducedHulls& reduced_hulls) {
+                                      double goal, ReducedHulls& reduced_hulls,
+                                      double rescue = 0.0) {
   DecomposeResult nearest =
-      hulls_of_clusters(input, target, options, clusters, D, false, reduced_hulls);
+      hulls_of_clusters(input, target, options, clusters, D, 0, reduced_hulls);
   if (nearest.interior_uncovered == 0 || bulge_below(nearest.hulls, input, goal)) return nearest;
-  const double bulge = certified_bulge(nearest.hulls, input);
-  // A trial that cannot be verified is dropped: the first result is verified already.
-  try {
-    DecomposeResult grown =
-        hulls_of_clusters(input, target, options, clusters, D, true, reduced_hulls);
-    if (bulge_below(grown.hulls, input, bulge)) return grown;
-  } catch (const Error&) {
+  DecomposeResult result = std::move(nearest);
+  double bulge = certified_bulge(result.hulls, input);
+  // Of the few hulls that must grow least; then, given `rescue` (a rebalanced segmentation, see
+  // cover_segmentation) and when that result is not below it nor `goal`, of all hulls: the
+  // pieces a halved cluster leaves between its halves can grow a neighbour of least excess across
+  // a pocket where a farther hull takes them flat (the Robotiq 2F-85 visual base through
+  // safehull decompose: its rebalanced round covers at 3.34% with three candidates, 2.88% with
+  // all). Only to rescue a round that would not be kept: tried on every round, it changed which
+  // rounds the bunny kept (2.7715% -> 2.7720% at 16/16).
+  std::vector<std::size_t> tries = {kVoidCandidates};
+  if (rescue > 0.0 && clusters.size() > kVoidCandidates) tries.push_back(clusters.size());
+  for (const std::size_t candidates : tries) {
+    if (candidates > kVoidCandidates && (bulge < goal || bulge < rescue)) break;
+    // A trial that cannot be verified is dropped: the result is verified already.
+    try {
+      DecomposeResult grown =
+          hulls_of_clusters(input, target, options, clusters, D, candidates, reduced_hulls);
+      if (bulge_below(grown.hulls, input, bulge)) {
+        result = std::move(grown);
+        if (candidates < clusters.size()) bulge = certified_bulge(result.hulls, input);
+      }
+    } catch (const Error&) {
+    }
   }
-  return nearest;
+  return result;
 }
 
 // The least gain, in thresholds, of the certified bulge (against the solid decomposed, the
@@ -605,10 +632,15 @@ static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
                                      std::vector<std::vector<int>>* used = nullptr) {
   DecomposeResult result = cover_clusters(input, target, options, clusters, D, goal, reduced_hulls);
   if (used) *used = clusters;
-  double floor = 0.0, deep_floor = 0.0;
-  std::vector<std::vector<int>> deeper;
-  std::vector<std::vector<int>> refined =
-      detail::refine_clusters(input, clusters, goal, &floor, &deeper, &deep_floor);
+  auto known = reduced_hulls.refined.find({clusters, goal});
+  if (known == reduced_hulls.refined.end()) {
+    ReducedHulls::Refined r;
+    r.clusters = detail::refine_clusters(input, clusters, goal, &r.floor, &r.deeper, &r.deep_floor);
+    known = reduced_hulls.refined.emplace(std::make_pair(clusters, goal), std::move(r)).first;
+  }
+  std::vector<std::vector<int>> refined = known->second.clusters;
+  std::vector<std::vector<int>> deeper = known->second.deeper;
+  const double floor = known->second.floor, deep_floor = known->second.deep_floor;
   if (refined == clusters) return result;
   // Hulls that contain the refined clusters bulge at least as far as their grid maximum: when
   // that is no less than the result's certified bulge, they cannot do better.
@@ -642,8 +674,9 @@ static void spend_hulls(const Mesh& input, const Mesh& target, const DecomposeOp
   spend.concavity = kSpendConcavity * so.concavity;
   // A trial that cannot be verified is dropped: the first result is verified already.
   try {
-    DecomposeResult spent = cover_refined(input, target, options, detail::segment(input, spend), D,
-                                          so.concavity, reduced_hulls);
+    if (!reduced_hulls.spent) reduced_hulls.spent = detail::segment(input, spend);
+    DecomposeResult spent =
+        cover_refined(input, target, options, *reduced_hulls.spent, D, so.concavity, reduced_hulls);
     if (bulge_below(spent.hulls, input, bulge)) result = std::move(spent);
   } catch (const Error&) {
   }
@@ -881,6 +914,14 @@ static std::vector<std::vector<int>> rebalance_clusters(
   return out;
 }
 
+// How cover_segmentation's first trial (the segmentation's clusters, refined) compares across
+// its calls: `hulls` receives its hulls; with `beat` given, the trials stop after it unless its
+// certified bulge is below `beat`.
+struct FirstTrial {
+  std::vector<ConvexHull> hulls;
+  std::optional<double> beat;
+};
+
 // The hulls of the segmentation `clusters` (and of its variant `near`) after every trial of
 // decompose: refinement, the near segmentation, rebalancing at the cap, spending below it.
 static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
@@ -888,10 +929,13 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
                                           const detail::SegmentOptions& so, double D,
                                           const std::vector<std::vector<int>>& clusters,
                                           const std::vector<std::vector<int>>& near,
-                                          ReducedHulls& reduced_hulls) {
+                                          ReducedHulls& reduced_hulls, FirstTrial& first,
+                                          std::optional<Rebalancing>& rebalancing) {
   std::vector<std::vector<int>> current;
   DecomposeResult result =
       cover_refined(input, target, options, clusters, D, so.concavity, reduced_hulls, &current);
+  if (first.beat && !bulge_below(result.hulls, input, *first.beat)) return result;
+  first.hulls = result.hulls;
   // Below the hull cap the segmentation merges while a union's concavity (along the normals of
   // its points, on the clusters' exact hulls) stays within the threshold; the final hulls,
   // reduced to the vertex cap and grown by the repairs, can still leave the solid farther. When
@@ -924,7 +968,6 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
   // At the cap and missing the threshold: the worst hull's cluster halved, two others merged
   // (rebalance_clusters), kept when its certified bulge is smaller (both verified); again from
   // the kept one, a few rounds, as the next worst hull may be halved the same way.
-  std::optional<Rebalancing> rebalancing;
   for (int round = 0; round < kRebalanceRounds && clusters.size() == so.max_clusters &&
                       !bulge_below(result.hulls, input, so.concavity);
        ++round) {
@@ -934,9 +977,10 @@ static DecomposeResult cover_segmentation(const Mesh& input, const Mesh& target,
     if (rebalanced.empty()) break;
     bool kept = false;
     try {
+      const double now = certified_bulge(result.hulls, input);
       DecomposeResult other =
-          cover_clusters(input, target, options, rebalanced, D, so.concavity, reduced_hulls);
-      if (bulge_below(other.hulls, input, certified_bulge(result.hulls, input))) {
+          cover_clusters(input, target, options, rebalanced, D, so.concavity, reduced_hulls, now);
+      if (bulge_below(other.hulls, input, now)) {
         result = std::move(other);
         current = std::move(rebalanced);
         kept = true;
@@ -979,8 +1023,11 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   std::vector<std::vector<int>> near;
   const std::vector<std::vector<int>> clusters = detail::segment(input, so, &near);
   ReducedHulls reduced_hulls;
-  DecomposeResult result =
-      cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+  FirstTrial first;
+  // What rebalance_clusters prices depends on clusters and hulls alone: shared by both passes.
+  std::optional<Rebalancing> rebalancing;
+  DecomposeResult result = cover_segmentation(input, target, options, so, D, clusters, near,
+                                              reduced_hulls, first, rebalancing);
   // The triangles of the original (the part inside its bounding mesh) that no cluster's hull
   // holds cross a cluster's rim; added to the nearest cluster before the reduction, their
   // corners change what the collapses start from, and the reduced hull can bulge far more than
@@ -990,13 +1037,21 @@ DecomposeResult decompose(const Mesh& input, const DecomposeOptions& options,
   // every part (the demo's forearm: 3.01% first, 3.03% after): when the result misses the
   // threshold, the hulls are made again with the repairs after the reduction, and the result
   // with the smaller certified bulge kept (both verified).
+  // That second pass cost as much as the first and was rarely kept. Where it was kept, its
+  // first trial (the segmentation's clusters, refined) already did better than the first pass's
+  // did (against the bounding mesh: the demo's base 4.14% against 4.20%, wrist pitch 4.00%
+  // against 4.17%, the Robotiq 2F-85 visual base in bench_decompose 3.00% against 3.52%); where
+  // it does not, it stops after that trial (measured: it was then never kept, as on the demo's
+  // gripper palm, shoulder, tool flange, upper arm and wrist roll, the visual base through
+  // safehull decompose 3.92% against 3.53%).
   if (&target != &input && !bulge_below(result.hulls, input, so.concavity)) {
     const double bulge = certified_bulge(result.hulls, input);
     reduced_hulls.repair_first = false;
+    first.beat = certified_bulge(first.hulls, input);
     // A trial that cannot be verified is dropped: the first result is verified already.
     try {
-      DecomposeResult late =
-          cover_segmentation(input, target, options, so, D, clusters, near, reduced_hulls);
+      DecomposeResult late = cover_segmentation(input, target, options, so, D, clusters, near,
+                                                reduced_hulls, first, rebalancing);
       if (bulge_below(late.hulls, input, bulge - kLateRepairGain * so.concavity))
         result = std::move(late);
     } catch (const Error&) {
