@@ -22,6 +22,17 @@ static std::uint64_t spread_bits(std::uint64_t x) {
   return x;
 }
 
+// order = the indices 0..key.size()-1 sorted by key (each in [0, range)), ties ascending.
+static void counting_order(const std::vector<int>& key, std::size_t range,
+                           std::vector<int>& order) {
+  std::vector<int> start(range + 1, 0);
+  for (int k : key) ++start[std::size_t(k) + 1];
+  for (std::size_t k = 0; k < range; ++k) start[k + 1] += start[k];
+  order.resize(key.size());
+  for (std::size_t i = 0; i < key.size(); ++i)
+    order[std::size_t(start[std::size_t(key[i])]++)] = int(i);
+}
+
 Vec3 Simplifier::unit_normal_of_input(int t) const {
   const Triangle& tr = input_.triangles[input_triangle_[t]];
   const Vec3& a = input_.vertices[tr[0]];
@@ -98,9 +109,9 @@ void Simplifier::build() {
       const Triangle& tr = input_.triangles[t];
       first[t] = std::min({vertex_rank[tr[0]], vertex_rank[tr[1]], vertex_rank[tr[2]]});
     }
-    std::iota(input_triangle_.begin(), input_triangle_.end(), 0);
-    std::sort(input_triangle_.begin(), input_triangle_.end(),
-              [&](int a, int b) { return first[a] != first[b] ? first[a] < first[b] : a < b; });
+    // A counting sort by first vertex; triangles stay ascending within one, the order of a sort
+    // by (first, index) (that sort was 15M of 216M instructions of build on the 41k bumpy sphere).
+    counting_order(first, nv, input_triangle_);
   }
   corner_vertex_.resize(3 * nt);
   for (std::size_t t = 0; t < nt; ++t)
@@ -123,19 +134,16 @@ void Simplifier::build() {
       half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
     }
     if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
-    // By lo with a counting sort (the corners stay ascending), then each lo's few entries by
-    // (hi, corner): the order of a full sort by (lo, hi, corner) at a fraction of its work.
-    std::vector<int> order(half.size());
+    // Two stable counting sorts, by hi and then by lo: the order of a full sort by
+    // (lo, hi, corner), without the per-vertex comparison sorts that took 10M instructions.
+    std::vector<int> order;
     {
-      std::vector<int> start(nv + 1, 0);
-      for (const HalfEdge& h : half) ++start[h.lo + 1];
-      for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-      std::vector<int> fill(start.begin(), start.end() - 1);
-      for (std::size_t c = 0; c < half.size(); ++c) order[fill[half[c].lo]++] = int(c);
-      for (std::size_t v = 0; v < nv; ++v)
-        std::sort(order.begin() + start[v], order.begin() + start[v + 1], [&](int a, int b) {
-          return half[a].hi != half[b].hi ? half[a].hi < half[b].hi : a < b;
-        });
+      std::vector<int> key(half.size()), by_hi;
+      for (std::size_t c = 0; c < half.size(); ++c) key[c] = half[c].hi;
+      counting_order(key, nv, by_hi);
+      for (std::size_t c = 0; c < half.size(); ++c) key[c] = half[by_hi[c]].lo;
+      counting_order(key, nv, order);
+      for (int& o : order) o = by_hi[std::size_t(o)];
     }
     auto at = [&](std::size_t i) -> const HalfEdge& { return half[order[i]]; };
     opposite_.assign(3 * nt, -1);
@@ -200,15 +208,16 @@ void Simplifier::build() {
   {
     std::vector<Vec3> normal(nt);
     for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
-    auto plane_of = [&](int t) {
-      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_),
-                            plane_weight(options_, input_triangle_[t]));
-    };
+    // Each plane once: the edges read both of theirs again (the same values, computed once).
+    std::vector<Quadric> plane(nt);
+    for (std::size_t t = 0; t < nt; ++t)
+      plane[t] =
+          Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_),
+                         plane_weight(options_, input_triangle_[t]));
+    auto plane_of = [&](int t) -> const Quadric& { return plane[std::size_t(t)]; };
     std::vector<Quadric> vertex_sum(nv);
-    for (std::size_t t = 0; t < nt; ++t) {
-      const Quadric q = plane_of(int(t));
-      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += q;
-    }
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += plane[t];
     edge_quadric_.resize(ne);
     for (std::size_t e = 0; e < ne; ++e) {
       const int c = edge_corner_[e];
