@@ -208,16 +208,15 @@ void Simplifier::build() {
   {
     std::vector<Vec3> normal(nt);
     for (std::size_t t = 0; t < nt; ++t) normal[t] = unit_normal_of_input(int(t));
-    // Each plane once: the edges read both of theirs again (the same values, computed once).
-    std::vector<Quadric> plane(nt);
-    for (std::size_t t = 0; t < nt; ++t)
-      plane[t] =
-          Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_),
-                         plane_weight(options_, input_triangle_[t]));
-    auto plane_of = [&](int t) -> const Quadric& { return plane[std::size_t(t)]; };
+    auto plane_of = [&](int t) {
+      return Quadric::plane(normal[t], normal[t].dot(position_[corner_vertex_[3 * t]] - origin_),
+                            plane_weight(options_, input_triangle_[t]));
+    };
     std::vector<Quadric> vertex_sum(nv);
-    for (std::size_t t = 0; t < nt; ++t)
-      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += plane[t];
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Quadric q = plane_of(int(t));
+      for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += q;
+    }
     edge_quadric_.resize(ne);
     for (std::size_t e = 0; e < ne; ++e) {
       const int c = edge_corner_[e];
