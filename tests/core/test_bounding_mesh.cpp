@@ -504,6 +504,29 @@ TEST_CASE("broken input is refused with a clear error", "[bounding_mesh]") {
   CHECK_THROWS_AS(bounding_mesh(doubled, o), Error);
 }
 
+// The corner table pairs each edge's two corners by sorting them (bounding_mesh_build.cpp); a
+// pairing that lost or merged corners would count other edges than these.
+TEST_CASE("broken edges and fans are counted exactly", "[bounding_mesh]") {
+  BoundingMeshOptions o;
+  o.target_vertices = 10;
+  Mesh flipped = icosphere(2, 1.0);
+  std::swap(flipped.triangles[7][0], flipped.triangles[7][1]);
+  CHECK_THROWS_WITH(bounding_mesh(flipped, o),
+                    Catch::Contains("0 boundary edges, 0 non-manifold edges, 3 misoriented edges"));
+  Mesh fin = icosphere(2, 1.0);
+  fin.triangles.push_back(fin.triangles[5]);
+  CHECK_THROWS_WITH(bounding_mesh(fin, o),
+                    Catch::Contains("0 boundary edges, 3 non-manifold edges, 0 misoriented edges"));
+  // Two closed spheres sharing one vertex: every edge pairs up, the vertex's fan is two discs.
+  const Mesh a = icosphere(1, 1.0);
+  Mesh pinched = merged(a, translated(icosphere(1, 1.0), Vec3(3.0, 0.0, 0.0)));
+  const int shared = int(a.vertices.size());
+  for (Triangle& t : pinched.triangles)
+    for (int& v : t)
+      if (v == shared) v = 0;
+  CHECK_THROWS_WITH(bounding_mesh(pinched, o), Catch::Contains("joins several surface sheets"));
+}
+
 TEST_CASE("bunny: outer and inner bounding meshes keep the promise", "[bounding_mesh][data]") {
   const std::string path = shared_path("meshes/bunny/bunny.obj");
   if (path.empty()) return;
