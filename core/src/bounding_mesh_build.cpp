@@ -22,6 +22,34 @@ static std::uint64_t spread_bits(std::uint64_t x) {
   return x;
 }
 
+// order = the indices 0..key.size()-1 sorted by key (each in [0, range)), ties ascending.
+static void counting_order(const std::vector<int>& key, std::size_t range,
+                           std::vector<int>& order) {
+  std::vector<int> start(range + 1, 0);
+  for (int k : key) ++start[std::size_t(k) + 1];
+  for (std::size_t k = 0; k < range; ++k) start[k + 1] += start[k];
+  order.resize(key.size());
+  for (std::size_t i = 0; i < key.size(); ++i)
+    order[std::size_t(start[std::size_t(key[i])]++)] = int(i);
+}
+
+// order = the indices of code sorted by code (63 bits), ties ascending: a stable radix sort of
+// six 11-bit digits, the order of a comparison sort by (code, index) at a third of its work.
+static void radix_order(const std::vector<std::uint64_t>& code, std::vector<int>& order) {
+  const std::size_t n = code.size();
+  std::vector<int> from(n);
+  order.resize(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<int> start(2049);
+  for (int shift = 0; shift < 63; shift += 11) {
+    std::fill(start.begin(), start.end(), 0);
+    for (std::size_t i = 0; i < n; ++i) ++start[((code[i] >> shift) & 2047) + 1];
+    for (std::size_t d = 0; d < 2048; ++d) start[d + 1] += start[d];
+    from.swap(order);
+    for (int i : from) order[std::size_t(start[(code[std::size_t(i)] >> shift) & 2047]++)] = i;
+  }
+}
+
 Vec3 Simplifier::unit_normal_of_input(int t) const {
   const Triangle& tr = input_.triangles[input_triangle_[t]];
   const Vec3& a = input_.vertices[tr[0]];
@@ -84,9 +112,7 @@ void Simplifier::build() {
       for (int i = 0; i < 3; ++i)
         code[v] |= spread_bits(std::uint64_t(std::min(std::max(f[i], 0.0), 2097151.0))) << i;
     }
-    std::iota(vertex_order.begin(), vertex_order.end(), 0);
-    std::sort(vertex_order.begin(), vertex_order.end(),
-              [&](int a, int b) { return code[a] != code[b] ? code[a] < code[b] : a < b; });
+    radix_order(code, vertex_order);
   }
   for (std::size_t i = 0; i < nv; ++i) vertex_rank[vertex_order[i]] = int(i);
   position_.resize(nv);
@@ -98,9 +124,9 @@ void Simplifier::build() {
       const Triangle& tr = input_.triangles[t];
       first[t] = std::min({vertex_rank[tr[0]], vertex_rank[tr[1]], vertex_rank[tr[2]]});
     }
-    std::iota(input_triangle_.begin(), input_triangle_.end(), 0);
-    std::sort(input_triangle_.begin(), input_triangle_.end(),
-              [&](int a, int b) { return first[a] != first[b] ? first[a] < first[b] : a < b; });
+    // A counting sort by first vertex; triangles stay ascending within one, the order of a sort
+    // by (first, index) (that sort was 15M of 216M instructions of build on the 41k bumpy sphere).
+    counting_order(first, nv, input_triangle_);
   }
   corner_vertex_.resize(3 * nt);
   for (std::size_t t = 0; t < nt; ++t)
@@ -123,19 +149,16 @@ void Simplifier::build() {
       half[c] = {std::min(u, w), std::max(u, w), int(c), u < w};
     }
     if (degenerate) throw Error("", "bounding mesh: the mesh has degenerate triangles");
-    // By lo with a counting sort (the corners stay ascending), then each lo's few entries by
-    // (hi, corner): the order of a full sort by (lo, hi, corner) at a fraction of its work.
-    std::vector<int> order(half.size());
+    // Two stable counting sorts, by hi and then by lo: the order of a full sort by
+    // (lo, hi, corner), without the per-vertex comparison sorts that took 10M instructions.
+    std::vector<int> order;
     {
-      std::vector<int> start(nv + 1, 0);
-      for (const HalfEdge& h : half) ++start[h.lo + 1];
-      for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-      std::vector<int> fill(start.begin(), start.end() - 1);
-      for (std::size_t c = 0; c < half.size(); ++c) order[fill[half[c].lo]++] = int(c);
-      for (std::size_t v = 0; v < nv; ++v)
-        std::sort(order.begin() + start[v], order.begin() + start[v + 1], [&](int a, int b) {
-          return half[a].hi != half[b].hi ? half[a].hi < half[b].hi : a < b;
-        });
+      std::vector<int> key(half.size()), by_hi;
+      for (std::size_t c = 0; c < half.size(); ++c) key[c] = half[c].hi;
+      counting_order(key, nv, by_hi);
+      for (std::size_t c = 0; c < half.size(); ++c) key[c] = half[by_hi[c]].lo;
+      counting_order(key, nv, order);
+      for (int& o : order) o = by_hi[std::size_t(o)];
     }
     auto at = [&](std::size_t i) -> const HalfEdge& { return half[order[i]]; };
     opposite_.assign(3 * nt, -1);
@@ -209,7 +232,9 @@ void Simplifier::build() {
       const Quadric q = plane_of(int(t));
       for (int i = 0; i < 3; ++i) vertex_sum[corner_vertex_[3 * t + i]] += q;
     }
-    edge_quadric_.resize(ne);
+    // Reserved and appended: resize would first construct every entry (6.5M instructions).
+    edge_quadric_.clear();
+    edge_quadric_.reserve(ne);
     for (std::size_t e = 0; e < ne; ++e) {
       const int c = edge_corner_[e];
       Quadric q = plane_of(c / 3) + plane_of(opposite_[c] / 3);
@@ -221,11 +246,13 @@ void Simplifier::build() {
         vertex_sum[p] += b;
         vertex_sum[w] += b;
       }
-      edge_quadric_[e] = PackedQuadric::pack(q, edge_anchor(int(e)), diagonal_);
+      edge_quadric_.push_back(PackedQuadric::pack(q, edge_anchor(int(e)), diagonal_));
     }
-    vertex_quadric_.resize(nv);
+    vertex_quadric_.clear();
+    vertex_quadric_.reserve(nv);
     for (std::size_t v = 0; v < nv; ++v)
-      vertex_quadric_[v] = PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_);
+      vertex_quadric_.push_back(
+          PackedQuadric::pack(vertex_sum[v], vertex_anchor(int(v)), diagonal_));
   }
 
   heap_.reset(ne);
