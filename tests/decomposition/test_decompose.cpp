@@ -157,6 +157,23 @@ PreparedPart prepare_part(const std::string& path) {
   return p;
 }
 
+// The part as `safehull decompose` prepares it: the parts' bounding meshes share one budget
+// (bounding_parts) and stop at epsilon alone.
+PreparedPart prepare_part_as_cli(const std::string& path) {
+  PreparedPart p;
+  p.original = load_mesh(path);
+  p.D = diagonal(p.original);
+  RepairOptions ro;
+  ro.wrapper_distance = 0.0025 * p.D;
+  const RepairResult repaired = make_closed(p.original, ro);
+  for (const Mesh& part : repaired.parts) append_mesh(p.closed, part);
+  BoundingMeshOptions bm;
+  bm.epsilon = 0.005 * p.D;
+  bm.certify_distance = false;
+  p.bounding = bounding_parts(repaired, bm).mesh;
+  return p;
+}
+
 // The largest distance outside `closed` of samples of the hull surfaces: independent of
 // certified_bulge, and a lower bound of it.
 double sampled_bulge(const DecomposeResult& r, const Mesh& closed) {
@@ -376,25 +393,15 @@ TEST_CASE("decompose: the Robotiq visual base on an epsilon-stopped bounding mes
       "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes/visual/"
       "robotiq_arg2f_85_base_link.dae");
   if (path.empty()) return;
-  const Mesh original = load_mesh(path);
-  const double D = diagonal(original);
-  RepairOptions ro;
-  ro.wrapper_distance = 0.0025 * D;
-  const RepairResult repaired = make_closed(original, ro);
-  Mesh closed;
-  for (const Mesh& part : repaired.parts) append_mesh(closed, part);
-  BoundingMeshOptions bm;
-  bm.epsilon = 0.005 * D;
-  bm.certify_distance = false;
-  const Mesh bounding = bounding_parts(repaired, bm).mesh;
+  const PreparedPart p = prepare_part_as_cli(path);
   const DecomposeOptions o = caps(16, 16);
-  const DecomposeResult r = decompose(bounding, o, original);
-  check(bounding, o, r, original);  // containment, by half-spaces written in this file
-  const double bulge = certified_bulge(r.hulls, closed);
-  INFO("certified " << 100 * bulge / D << "%, sampled " << 100 * sampled_bulge(r, closed) / D
+  const DecomposeResult r = decompose(p.bounding, o, p.original);
+  check(p.bounding, o, r, p.original);  // containment, by half-spaces written in this file
+  const double bulge = certified_bulge(r.hulls, p.closed);
+  INFO("certified " << 100 * bulge / p.D << "%, sampled " << 100 * sampled_bulge(r, p.closed) / p.D
                     << "%");
-  CHECK(bulge <= 0.029 * D);
-  CHECK(sampled_bulge(r, closed) <= bulge + 1e-9 * D);
+  CHECK(bulge <= 0.029 * p.D);
+  CHECK(sampled_bulge(r, p.closed) <= bulge + 1e-9 * p.D);
 }
 
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {
