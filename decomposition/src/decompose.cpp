@@ -132,9 +132,12 @@ struct ReducedHulls {
   // refine_clusters of each set of clusters (with its threshold): the refinement depends on the
   // bounding mesh alone, and the late repairs (see decompose) refine the same clusters again.
   using Clusters = std::vector<std::vector<int>>;
+  // The second refinement is made the first time a trial needs it (most never do: the first
+  // one meets the goal), from what refine_clusters left in `pending`.
   struct Refined {
     Clusters clusters, deeper;  // refine_clusters' result and its second refinement
     double floor = 0.0, deep_floor = 0.0;
+    std::shared_ptr<detail::RefineCache> pending;
   };
   std::map<std::pair<Clusters, double>, Refined> refined;
   std::optional<Clusters> spent;  // the segmentation of spend_hulls, made once for the same reason
@@ -635,12 +638,12 @@ static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
   auto known = reduced_hulls.refined.find({clusters, goal});
   if (known == reduced_hulls.refined.end()) {
     ReducedHulls::Refined r;
-    r.clusters = detail::refine_clusters(input, clusters, goal, &r.floor, &r.deeper, &r.deep_floor);
+    r.clusters = detail::refine_clusters(input, clusters, goal, &r.floor, &r.pending);
     known = reduced_hulls.refined.emplace(std::make_pair(clusters, goal), std::move(r)).first;
   }
-  std::vector<std::vector<int>> refined = known->second.clusters;
-  std::vector<std::vector<int>> deeper = known->second.deeper;
-  const double floor = known->second.floor, deep_floor = known->second.deep_floor;
+  ReducedHulls::Refined& entry = known->second;
+  std::vector<std::vector<int>> refined = entry.clusters;
+  const double floor = entry.floor;
   if (refined == clusters) return result;
   // Hulls that contain the refined clusters bulge at least as far as their grid maximum: when
   // that is no less than the result's certified bulge, they cannot do better.
@@ -661,7 +664,14 @@ static DecomposeResult cover_refined(const Mesh& input, const Mesh& target,
   trial(refined, floor);
   // Where the result still misses the threshold, the refinement that also takes on clusters
   // below its usual gate (the demo's upper arm at 16/16: 3.49% -> 3.15%).
-  if (!deeper.empty() && !bulge_below(result.hulls, input, goal)) trial(deeper, deep_floor);
+  if (!entry.pending && entry.deeper.empty()) return result;
+  if (bulge_below(result.hulls, input, goal)) return result;
+  if (entry.pending) {
+    entry.deeper = detail::refine_deeper(*entry.pending, &entry.deep_floor);
+    entry.pending.reset();
+  }
+  std::vector<std::vector<int>> deeper = entry.deeper;
+  if (!deeper.empty()) trial(deeper, entry.deep_floor);
   return result;
 }
 

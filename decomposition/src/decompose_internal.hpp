@@ -1,6 +1,7 @@
 // Internal stages of the decomposition, shared between its translation units.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "hull3d.hpp"
@@ -24,6 +25,9 @@ struct SegmentOptions {
 std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& options,
                                       std::vector<std::vector<int>>* near = nullptr);
 
+/// The state refine_clusters leaves for refine_deeper.
+struct RefineCache;
+
 /// The clusters (ascending triangle lists of the closed `mesh`) after moving triangles out of
 /// the cluster whose hull bulges most, near its worst point or near a corner of the hull face
 /// that point lies on, to the clusters beside them, a few times, each time only when that
@@ -33,14 +37,18 @@ std::vector<std::vector<int>> segment(const Mesh& mesh, const SegmentOptions& op
 /// The result is a partition of the same triangles, in the order segment() returns. `largest`,
 /// when given, receives the largest grid bulge of the refined clusters' hulls when anything moved
 /// (0 otherwise): a lower bound of the bulge of any hulls containing them.
-/// `deeper`, when given and anything moved, receives a second refinement of `clusters` that
-/// refines clusters bulging more than 1.4 `threshold` (and makes up to 16 moves), or stays
-/// empty when that gives nothing new; `deeper_largest` its lower bound as `largest`.
+/// `deeper`, when given and anything moved, receives what refine_deeper needs (else null); it
+/// refers to `mesh`, which must outlive it.
 std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
                                               const std::vector<std::vector<int>>& clusters,
                                               double threshold, double* largest = nullptr,
-                                              std::vector<std::vector<int>>* deeper = nullptr,
-                                              double* deeper_largest = nullptr);
+                                              std::shared_ptr<RefineCache>* deeper = nullptr);
+
+/// A second refinement of the clusters given to the refine_clusters that made `cache`, with its
+/// caches: it refines clusters bulging more than 1.4 `threshold` (and makes up to 16 moves).
+/// Empty when that gives nothing new; `largest` its lower bound as refine_clusters'. Consumes
+/// `cache` (call it once).
+std::vector<std::vector<int>> refine_deeper(RefineCache& cache, double* largest = nullptr);
 
 /// A convex polytope during reduction and repair: its vertices and outward triangles.
 struct Polytope {

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <utility>
 
@@ -95,6 +96,15 @@ struct Refiner {
     for (std::size_t c = 0; c < clusters.size(); ++c)
       for (int t : clusters[c]) owner[t] = static_cast<int>(c);
     build_across();
+  }
+  // Starts again from `given`, keeping the caches (the grid maxima of hull faces, the exact
+  // distances, the line bounds and the edge pairing all depend on the mesh alone). The caches
+  // stay in place: the rays of an OutsideBound refer to its own meshes, so it must not move.
+  void restart(const std::vector<std::vector<int>>& given) {
+    clusters = given;
+    owner.assign(mesh.triangles.size(), -1);
+    for (std::size_t c = 0; c < clusters.size(); ++c)
+      for (int t : clusters[c]) owner[t] = static_cast<int>(c);
   }
 
   void build_across();
@@ -368,65 +378,73 @@ bool Refiner::round() {
 
 }  // namespace
 
+// The first refinement after its rounds, and the clusters it started from: what refine_deeper
+// needs, kept so that it runs only where the caller tries its result.
+struct RefineCache {
+  RefineCache(const Mesh& mesh, const std::vector<std::vector<int>>& clusters, double threshold)
+      : first(mesh, clusters, threshold), given(clusters) {}
+  Refiner first;
+  std::vector<std::vector<int>> given, refined;  // refined: refine_clusters' result
+};
+
+// Each cluster's bulge, worst point and the hull face holding it, as the rounds start.
+static void price_all(Refiner& r) {
+  r.bulge.resize(r.clusters.size());
+  r.worst_at.assign(r.clusters.size(), Vec3::Zero());
+  r.worst_face.assign(r.clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
+  for (std::size_t c = 0; c < r.clusters.size(); ++c)
+    r.bulge[c] = r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(), &r.worst_at[c],
+                             nullptr, &r.worst_face[c]);
+}
+
+static std::vector<std::vector<int>> sorted_clusters(std::vector<std::vector<int>> out) {
+  for (auto& c : out) std::sort(c.begin(), c.end());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 std::vector<std::vector<int>> refine_clusters(const Mesh& mesh,
                                               const std::vector<std::vector<int>>& clusters,
                                               double threshold, double* largest,
-                                              std::vector<std::vector<int>>* deeper,
-                                              double* deeper_largest) {
+                                              std::shared_ptr<RefineCache>* deeper) {
   if (largest) *largest = 0.0;
-  if (deeper) deeper->clear();
-  if (deeper_largest) *deeper_largest = 0.0;
+  if (deeper) deeper->reset();
   if (clusters.size() < 2 || !(threshold > 0.0)) return clusters;
-  Refiner r(mesh, clusters, threshold);
-  r.bulge.resize(clusters.size());
-  r.worst_at.assign(clusters.size(), Vec3::Zero());
-  r.worst_face.assign(clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
-  auto price_all = [&] {
-    for (std::size_t c = 0; c < r.clusters.size(); ++c)
-      r.bulge[c] = r.set_bulge(r.clusters[c], std::numeric_limits<double>::infinity(),
-                               &r.worst_at[c], nullptr, &r.worst_face[c]);
-  };
-  // Exact above the gate; at it, the bulges may be anything below.
-  auto top = [&] {
-    const double b = *std::max_element(r.bulge.begin(), r.bulge.end());
-    return b > r.gate * threshold ? b : 0.0;
-  };
-  auto sorted = [&] {
-    std::vector<std::vector<int>> out = r.clusters;
-    for (auto& c : out) std::sort(c.begin(), c.end());
-    std::sort(out.begin(), out.end());
-    return out;
-  };
-  price_all();
+  // On the heap from the start, for refine_deeper to go on with its caches where they are.
+  auto cache = std::make_shared<RefineCache>(mesh, clusters, threshold);
+  Refiner& r = cache->first;
+  price_all(r);
   int moves = 0;
   while (moves < kRounds && r.round()) ++moves;
   if (moves == 0) return clusters;
-  if (largest) *largest = top();
-  std::vector<std::vector<int>> out = sorted();
+  // Exact above the gate; at it, the bulges may be anything below.
+  const double b = *std::max_element(r.bulge.begin(), r.bulge.end());
+  if (largest) *largest = b > r.gate * threshold ? b : 0.0;
+  std::vector<std::vector<int>> out = sorted_clusters(r.clusters);
   // Only parts refined at all are refined again (smooth parts, whose clusters stay below
-  // kRefineAbove, pay nothing): from the given clusters, with the lower gate, which tells apart
-  // the bulges between the gates. The grid maxima of hull faces found so far still hold.
+  // kRefineAbove, pay nothing), and only when the caller asks (see refine_deeper).
   if (deeper) {
-    Refiner d(mesh, clusters, threshold);
-    d.gate = kDeepAbove;
-    d.faces = std::move(r.faces);
-    d.exact = std::move(r.exact);
-    d.bulge.resize(clusters.size());
-    d.worst_at.assign(clusters.size(), Vec3::Zero());
-    d.worst_face.assign(clusters.size(), {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
-    for (std::size_t c = 0; c < d.clusters.size(); ++c)
-      d.bulge[c] = d.set_bulge(d.clusters[c], std::numeric_limits<double>::infinity(),
-                               &d.worst_at[c], nullptr, &d.worst_face[c]);
-    int more = 0;
-    while (more < kDeepRounds && d.round()) ++more;
-    if (more > 0) {
-      const double b = *std::max_element(d.bulge.begin(), d.bulge.end());
-      if (deeper_largest && b > kDeepAbove * threshold) *deeper_largest = b;
-      for (auto& c : d.clusters) std::sort(c.begin(), c.end());
-      std::sort(d.clusters.begin(), d.clusters.end());
-      if (d.clusters != out) *deeper = std::move(d.clusters);
-    }
+    cache->refined = out;
+    *deeper = std::move(cache);
   }
+  return out;
+}
+
+// From the given clusters, with the lower gate, which tells apart the bulges between the
+// gates. The grid maxima of hull faces the first refinement found still hold.
+std::vector<std::vector<int>> refine_deeper(RefineCache& cache, double* largest) {
+  if (largest) *largest = 0.0;
+  Refiner& d = cache.first;
+  d.restart(cache.given);
+  d.gate = kDeepAbove;
+  price_all(d);
+  int more = 0;
+  while (more < kDeepRounds && d.round()) ++more;
+  if (more == 0) return {};
+  const double b = *std::max_element(d.bulge.begin(), d.bulge.end());
+  if (largest && b > kDeepAbove * d.threshold) *largest = b;
+  std::vector<std::vector<int>> out = sorted_clusters(d.clusters);
+  if (out == cache.refined) return {};
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <memory>
 #include <random>
 
 #include "checkers.hpp"
@@ -248,9 +249,9 @@ static std::vector<std::vector<int>> checked_refinement(
 // slot. refine_clusters moves the patch back. Checked independently: the partition, and the
 // clusters' hulls sampled (chords and convex combinations) against the solid by winding number
 // and surface distance.
-TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[decomposition]") {
-  const Mesh bar = slotted_bar();
-  const double D = diagonal(bar);
+// The bar's clusters: the left prong with a patch of the slot's far wall, the right prong, the
+// base.
+static std::vector<std::vector<int>> slot_patch_clusters(const Mesh& bar) {
   std::vector<std::vector<int>> clusters(3);  // left prong and patch, right prong, base
   for (int t = 0; t < static_cast<int>(bar.triangles.size()); ++t) {
     Vec3 lo = bar.vertices[bar.triangles[t][0]], hi = lo, centre = Vec3::Zero();
@@ -264,6 +265,13 @@ TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[
     const bool patch = right && centre.x() < 0.5 + 1e-9 && centre.y() > 1.5 && centre.y() < 2.0;
     clusters[left || patch ? 0 : right ? 1 : 2].push_back(t);
   }
+  return clusters;
+}
+
+TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[decomposition]") {
+  const Mesh bar = slotted_bar();
+  const double D = diagonal(bar);
+  const std::vector<std::vector<int>> clusters = slot_patch_clusters(bar);
   const double before = worst_sampled_hull(bar, clusters);
   REQUIRE(before > 0.03 * D);  // the slot is 1 wide, the diagonal 10.3
 
@@ -283,6 +291,48 @@ TEST_CASE("refine_clusters: a patch across a slot goes back to its own side", "[
 // the hull's worst point (over the slot) can take that point out of the hull, but those around
 // a corner of the face holding it can (the demo's base: a bottom triangle 54 mm from where its
 // cluster's hull bridged the flange's overhang, 4.2% -> 4.0%). Checked as above.
+// The second refinement, made later from what refine_clusters left (decompose makes it only
+// where a trial needs it): the first result is the same as without it, the state outlives the
+// call (the caches it keeps refer to each other, so they must not have moved), and the second
+// refinement is deterministic, new, and a partition of the same triangles into as many sorted,
+// non-empty clusters. Nothing is left where nothing moved.
+TEST_CASE("refine_deeper: made later from the state refine_clusters leaves", "[decomposition]") {
+  const Mesh bar = slotted_bar();
+  const std::vector<std::vector<int>> clusters = slot_patch_clusters(bar);
+  const double threshold = 0.01 * diagonal(bar);  // lower than the default, for deeper moves
+  auto deeper = [&](std::vector<std::vector<int>>* first, double* largest) {
+    std::shared_ptr<detail::RefineCache> cache;
+    *first = detail::refine_clusters(bar, clusters, threshold, nullptr, &cache);
+    REQUIRE(cache);
+    return detail::refine_deeper(*cache, largest);
+  };
+  std::vector<std::vector<int>> first, again;
+  double largest = -1.0, largest_again = -1.0;
+  const std::vector<std::vector<int>> deep = deeper(&first, &largest);
+  CHECK(first == detail::refine_clusters(bar, clusters, threshold));
+  CHECK(deep == deeper(&again, &largest_again));  // deterministic
+  CHECK(largest == largest_again);
+  CHECK(largest >= 0.0);
+  if (!deep.empty()) {
+    CHECK(deep != first);
+    REQUIRE(deep.size() == clusters.size());
+    std::vector<int> all;
+    for (const std::vector<int>& c : deep) {
+      REQUIRE(!c.empty());
+      CHECK(std::is_sorted(c.begin(), c.end()));
+      all.insert(all.end(), c.begin(), c.end());
+    }
+    std::sort(all.begin(), all.end());
+    std::vector<int> every(bar.triangles.size());
+    for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
+    CHECK(all == every);
+  }
+  std::shared_ptr<detail::RefineCache> none;
+  const std::vector<std::vector<int>> own = clusters_of(bar, 3);
+  CHECK(detail::refine_clusters(bar, own, 0.02 * diagonal(bar), nullptr, &none) == own);
+  CHECK(!none);
+}
+
 TEST_CASE("refine_clusters: a far patch the worst face reaches goes back to its own side",
           "[decomposition]") {
   const Mesh bar = slotted_bar();
