@@ -24,7 +24,9 @@
 namespace safehull {
 namespace bounding_detail {
 
-void Simplifier::contract(int edge, const Vec3& x) {
+// q: the edge's contraction_quadric, as run computed it for the cost (Q(k) + Q(r) and Q(u) + Q(w)
+// are the same sum, bit for bit: no need to compute it again).
+void Simplifier::contract(int edge, const Vec3& x, const Quadric& q) {
   const int c = edge_corner_[edge];
   const int co = opposite_[c];
   const int u = vertex(next_corner(c)), w = vertex(prev_corner(c));
@@ -52,7 +54,7 @@ void Simplifier::contract(int edge, const Vec3& x) {
   r_corners.clear();
   for_corners_around(r, [&](int cr) { r_corners.push_back(cr); });
 
-  vertex_quadric_[k] = PackedQuadric::pack(contraction_quadric(edge, k, r), x - origin_, diagonal_);
+  vertex_quadric_[k] = PackedQuadric::pack(q, x - origin_, diagonal_);
   // Every edge around k or r gets a new end point, so a new anchor: unpack them while the old
   // anchors are known, repack them once the fan is relinked. (Not the contracted edge, met from
   // both ends: it goes.)
@@ -248,7 +250,7 @@ BoundingMeshResult Simplifier::run() {
     }
     const Quadric q = contraction_quadric(edge, u, w);
     max_cost = std::max(max_cost, q(x - origin_));
-    contract(edge, x);
+    contract(edge, x, q);
     ++result_.contractions;
     if (options_.record_costs) result_.cost_history.push_back(max_cost);
     if (live_triangles_ * 2 < grid_built_at_) rebuild_grid();

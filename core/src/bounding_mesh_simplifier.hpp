@@ -73,7 +73,7 @@ class Simplifier {
   bool satisfies_changed(int edge) const;  // against the planes of changed_triangles_
   bool link_condition(int k, int r, int a, int b);
   bool geometry_valid(int k, int r, int t0, int t1, const Vec3& x);
-  void contract(int edge, const Vec3& x);
+  void contract(int edge, const Vec3& x, const Quadric& q);
   void rebuild_grid();
   void tri_box(int t, Vec3& lo, Vec3& hi) const;
   HalfSpace plane(int t) const;
