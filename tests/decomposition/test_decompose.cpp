@@ -360,6 +360,25 @@ TEST_CASE("decompose: flat end faces of the ATHLETE ankle and foot at 16 hulls o
   }
 }
 
+// The Robotiq 2F-85 visual base, prepared by `prepare`, at 16/16: contained (by half-spaces
+// written in this file), certified within `limit` of the diagonal, and the sampled bulge no
+// larger than the certified one.
+static void check_visual_base_16(PreparedPart (*prepare)(const std::string&), double limit) {
+  const std::string path = shared_path(
+      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes/visual/"
+      "robotiq_arg2f_85_base_link.dae");
+  if (path.empty()) return;
+  const PreparedPart p = prepare(path);
+  const DecomposeOptions o = caps(16, 16);
+  const DecomposeResult r = decompose(p.bounding, o, p.original);
+  check(p.bounding, o, r, p.original);
+  const double bulge = certified_bulge(r.hulls, p.closed);
+  INFO("certified " << 100 * bulge / p.D << "%, sampled " << 100 * sampled_bulge(r, p.closed) / p.D
+                    << "%");
+  CHECK(bulge <= limit * p.D);
+  CHECK(sampled_bulge(r, p.closed) <= bulge + 1e-9 * p.D);
+}
+
 TEST_CASE("decompose: the original's triangles are repaired after the reduction where it helps",
           "[decomposition][shared]") {
   // The Robotiq 2F-85 visual base at 16/16: the triangles of the visual mesh that no cluster's
@@ -367,19 +386,7 @@ TEST_CASE("decompose: the original's triangles are repaired after the reduction 
   // the solid by 2.98% of the diagonal (certified, on this bounding mesh of 3000 vertices a
   // part; 3.40% on bench_decompose's of 3000 in all); repaired against the reduced hulls,
   // 2.88% (3.09%).
-  const std::string path = shared_path(
-      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes/visual/"
-      "robotiq_arg2f_85_base_link.dae");
-  if (path.empty()) return;
-  const PreparedPart p = prepare_part(path);
-  const DecomposeOptions o = caps(16, 16);
-  const DecomposeResult r = decompose(p.bounding, o, p.original);
-  check(p.bounding, o, r, p.original);  // containment, by half-spaces written in this file
-  const double bulge = certified_bulge(r.hulls, p.closed);
-  INFO("certified " << 100 * bulge / p.D << "%, sampled " << 100 * sampled_bulge(r, p.closed) / p.D
-                    << "%");
-  CHECK(bulge <= 0.0293 * p.D);
-  CHECK(sampled_bulge(r, p.closed) <= bulge + 1e-9 * p.D);
+  check_visual_base_16(prepare_part, 0.0293);
 }
 
 TEST_CASE("decompose: the Robotiq visual base on an epsilon-stopped bounding mesh, as the CLI",
@@ -389,19 +396,7 @@ TEST_CASE("decompose: the Robotiq visual base on an epsilon-stopped bounding mes
   // rebalanced round that halves its cluster covered at 3.34%, as the void pieces between the
   // halves went to a neighbour of least excess that grew across a pocket. Given to whichever
   // hull grows flattest, 2.88%.
-  const std::string path = shared_path(
-      "robots/robotiq_2f85/robotiq_2f_85_gripper_visualization/meshes/visual/"
-      "robotiq_arg2f_85_base_link.dae");
-  if (path.empty()) return;
-  const PreparedPart p = prepare_part_as_cli(path);
-  const DecomposeOptions o = caps(16, 16);
-  const DecomposeResult r = decompose(p.bounding, o, p.original);
-  check(p.bounding, o, r, p.original);  // containment, by half-spaces written in this file
-  const double bulge = certified_bulge(r.hulls, p.closed);
-  INFO("certified " << 100 * bulge / p.D << "%, sampled " << 100 * sampled_bulge(r, p.closed) / p.D
-                    << "%");
-  CHECK(bulge <= 0.029 * p.D);
-  CHECK(sampled_bulge(r, p.closed) <= bulge + 1e-9 * p.D);
+  check_visual_base_16(prepare_part_as_cli, 0.029);
 }
 
 TEST_CASE("decompose: bad input gives a clear error", "[decomposition]") {

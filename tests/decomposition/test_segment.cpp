@@ -223,15 +223,12 @@ static double worst_sampled_hull(const Mesh& bar, const std::vector<std::vector<
   return w;
 }
 
-// refine_clusters, checked: deterministic, and a partition of the same triangles into as many
-// sorted, non-empty clusters.
-static std::vector<std::vector<int>> checked_refinement(
-    const Mesh& bar, const std::vector<std::vector<int>>& clusters, double threshold) {
-  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
-  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
-  REQUIRE(refined.size() == clusters.size());
+// `clusters` is a partition of `bar`'s triangles into `count` sorted, non-empty clusters.
+static void check_partition(const Mesh& bar, const std::vector<std::vector<int>>& clusters,
+                            std::size_t count) {
+  REQUIRE(clusters.size() == count);
   std::vector<int> all;
-  for (const std::vector<int>& c : refined) {
+  for (const std::vector<int>& c : clusters) {
     REQUIRE(!c.empty());
     CHECK(std::is_sorted(c.begin(), c.end()));
     all.insert(all.end(), c.begin(), c.end());
@@ -240,6 +237,15 @@ static std::vector<std::vector<int>> checked_refinement(
   std::vector<int> every(bar.triangles.size());
   for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
   CHECK(all == every);  // a partition of the same triangles
+}
+
+// refine_clusters, checked: deterministic, and a partition of the same triangles into as many
+// sorted, non-empty clusters.
+static std::vector<std::vector<int>> checked_refinement(
+    const Mesh& bar, const std::vector<std::vector<int>>& clusters, double threshold) {
+  const std::vector<std::vector<int>> refined = detail::refine_clusters(bar, clusters, threshold);
+  CHECK(refined == detail::refine_clusters(bar, clusters, threshold));  // deterministic
+  check_partition(bar, refined, clusters.size());
   return refined;
 }
 
@@ -315,17 +321,7 @@ TEST_CASE("refine_deeper: made later from the state refine_clusters leaves", "[d
   CHECK(largest >= 0.0);
   if (!deep.empty()) {
     CHECK(deep != first);
-    REQUIRE(deep.size() == clusters.size());
-    std::vector<int> all;
-    for (const std::vector<int>& c : deep) {
-      REQUIRE(!c.empty());
-      CHECK(std::is_sorted(c.begin(), c.end()));
-      all.insert(all.end(), c.begin(), c.end());
-    }
-    std::sort(all.begin(), all.end());
-    std::vector<int> every(bar.triangles.size());
-    for (std::size_t t = 0; t < every.size(); ++t) every[t] = static_cast<int>(t);
-    CHECK(all == every);
+    check_partition(bar, deep, clusters.size());
   }
   std::shared_ptr<detail::RefineCache> none;
   const std::vector<std::vector<int>> own = clusters_of(bar, 3);
